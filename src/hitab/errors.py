@@ -1,0 +1,82 @@
+"""Errors raised by hitab, one hierarchy for the whole package.
+
+::
+
+    HitabError
+    ├── DefinitionError        an HFA, state, feature or parameter that cannot be defined
+    ├── LibraryFormatError     a library file that is not valid hitab JSON
+    ├── NotFittedError         a learner or transition used before it was fitted
+    ├── StoreError             a project file that cannot be opened, read or written
+    ├── SessionError           a teaching command that does not fit the session's state
+    └── WorldError             a world asked for something it does not have
+
+Errors carry the context that locates the problem (file, HFA, state, JSON path)
+as attributes as well as in their message.
+"""
+
+from __future__ import annotations
+
+__all__ = [
+    "DefinitionError",
+    "HitabError",
+    "LibraryFormatError",
+    "NotFittedError",
+    "SessionError",
+    "StoreError",
+    "WorldError",
+]
+
+
+class HitabError(Exception):
+    """Base class of every error hitab raises on purpose."""
+
+
+class DefinitionError(HitabError, ValueError):
+    """An HFA, state, behaviour, feature or parameter that cannot be defined as given."""
+
+    def __init__(self, message: str, *, hfa: str | None = None, state: str | None = None) -> None:
+        where = []
+        if hfa is not None:
+            where.append(f"HFA {hfa!r}")
+        if state is not None:
+            where.append(f"state {state!r}")
+        prefix = ", ".join(where)
+        super().__init__(f"{prefix}: {message}" if prefix else message)
+        self.hfa = hfa
+        self.state = state
+        self.problem = message
+
+
+class LibraryFormatError(HitabError, ValueError):
+    """A library document that is not valid: names the file, the JSON path and what was expected."""
+
+    def __init__(self, message: str, *, path: str = "$", file: str | None = None) -> None:
+        loc = f"{file}: {path}" if file else path
+        super().__init__(f"{loc}: {message}")
+        self.file = file
+        self.path = path
+        self.problem = message
+
+
+class NotFittedError(HitabError, AttributeError):
+    """A learner or learned transition used before it was fitted."""
+
+
+class StoreError(HitabError, OSError):
+    """A project file that cannot be opened, read or written; the file is left as it was."""
+
+    def __init__(self, message: str, *, file: str | None = None) -> None:
+        super().__init__(f"{file}: {message}" if file else message)
+        self.file = file
+        self.problem = message
+
+
+class SessionError(HitabError, RuntimeError):
+    """A teaching command that does not fit the session's current state."""
+
+
+class WorldError(HitabError, KeyError):
+    """A world asked for an agent, target or feature it does not have."""
+
+    def __str__(self) -> str:  # KeyError would quote the message
+        return str(self.args[0]) if self.args else ""
