@@ -58,7 +58,7 @@ class LibraryFormatError(HitabError, ValueError):
         self.problem = message
 
 
-class NotFittedError(HitabError, AttributeError):
+class NotFittedError(HitabError, ValueError, AttributeError):
     """A learner or learned transition used before it was fitted."""
 
 
