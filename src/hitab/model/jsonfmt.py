@@ -1,0 +1,279 @@
+"""The library's JSON format: versioned, validated field by field, and never executed.
+
+A library document::
+
+    {
+      "hitab": "library",
+      "version": 1,
+      "basics": "line",                       # the registered basic behaviours it builds on
+      "signatures": {"behaviours": {...}, "features": {...}},   # what the basics looked like
+      "behaviours": {                         # trained HFAs, by name
+        "fetch": {
+          "parameters": ["T"],
+          "doc": "",
+          "states": [{"name": "start", "behaviour": "start"},
+                     {"name": "go", "behaviour": "goto", "bind": {"T": {"param": "T"}}}],
+          "features": [{"feature": "at", "bind": {"T": {"param": "T"}}}],
+          "transitions": {"start": {"kind": "rules", "rules": [...], "otherwise": "go"}}
+        }
+      }
+    }
+
+Every problem is a ``LibraryFormatError`` that names the file, the JSON path
+(``$.behaviours.fetch.states[1].bind.T``) and what was expected.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+from hitab.errors import DefinitionError, LibraryFormatError
+from hitab.model.features import FeatureUse
+from hitab.model.hfa import HFA, State, transition_from_json
+from hitab.model.library import Library, basics
+from hitab.model.params import binding_from_json, binding_to_json
+
+__all__ = [
+    "FORMAT_VERSION",
+    "hfa_from_json",
+    "hfa_to_json",
+    "library_from_json",
+    "library_to_json",
+    "load_library",
+    "save_library",
+]
+
+FORMAT_VERSION = 1
+
+
+def hfa_to_json(h: HFA) -> dict[str, Any]:
+    """One HFA as JSON data."""
+    return {
+        "parameters": list(h.parameters),
+        "doc": h.doc,
+        "states": [
+            {"name": s.name, "behaviour": s.behaviour}
+            | ({"bind": {k: binding_to_json(v) for k, v in s.bindings.items()}} if s.bindings else {})
+            for s in h.states
+        ],
+        "features": [
+            {"feature": f.feature}
+            | ({"bind": {k: binding_to_json(v) for k, v in f.bindings.items()}} if f.bindings else {})
+            for f in h.features
+        ],
+        "transitions": {s: fn.to_json() for s, fn in h.transitions.items()},
+    }
+
+
+def library_to_json(lib: Library) -> dict[str, Any]:
+    """The library's HFAs (bottom-up) and the signatures of the basics they rest on."""
+    return {
+        "hitab": "library",
+        "version": FORMAT_VERSION,
+        "basics": lib.basics,
+        "signatures": {
+            "behaviours": {n: b.signature() for n, b in sorted(lib.basic_behaviours.items())},
+            "features": {n: f.signature() for n, f in sorted(lib.features.items()) if not f.builtin},
+        },
+        "behaviours": {n: hfa_to_json(lib.hfa(n)) for n in lib.order()},
+    }
+
+
+class _Reader:
+    """Walks a JSON document, raising LibraryFormatError with the path of whatever is wrong."""
+
+    def __init__(self, file: str | None) -> None:
+        self.file = file
+
+    def fail(self, path: str, msg: str) -> LibraryFormatError:
+        return LibraryFormatError(msg, path=path, file=self.file)
+
+    def obj(self, v: Any, path: str, keys: set[str], required: set[str] = frozenset()) -> dict[str, Any]:  # type: ignore[assignment]
+        if not isinstance(v, dict):
+            raise self.fail(path, f"expected an object, got {_kind(v)}")
+        extra = sorted(set(v) - keys)
+        if extra:
+            raise self.fail(path, f"unknown field {extra[0]!r}; expected only {sorted(keys)}")
+        for k in sorted(required):
+            if k not in v:
+                raise self.fail(path, f"missing field {k!r}")
+        return v
+
+    def string(self, v: Any, path: str) -> str:
+        if not isinstance(v, str):
+            raise self.fail(path, f"expected a string, got {_kind(v)}")
+        return v
+
+    def strings(self, v: Any, path: str) -> list[str]:
+        if not isinstance(v, list):
+            raise self.fail(path, f"expected a list of strings, got {_kind(v)}")
+        return [self.string(x, f"{path}[{i}]") for i, x in enumerate(v)]
+
+    def guarded(self, path: str, fn: Callable[[], Any]) -> Any:
+        try:
+            return fn()
+        except DefinitionError as e:
+            raise self.fail(path, e.problem if hasattr(e, "problem") else str(e)) from None
+        except (TypeError, ValueError, KeyError, AttributeError, IndexError) as e:
+            raise self.fail(path, f"invalid value ({e})") from None
+
+    def bindings(self, v: Any, path: str) -> dict[str, Any]:
+        if v is None:
+            return {}
+        if not isinstance(v, dict):
+            raise self.fail(path, f"expected an object of bindings, got {_kind(v)}")
+        return {
+            self.string(k, path): self.guarded(f"{path}.{k}", lambda x=x: binding_from_json(x))  # type: ignore[misc]
+            for k, x in v.items()
+        }
+
+    def hfa(self, name: str, v: Any, path: str) -> HFA:
+        d = self.obj(v, path, {"parameters", "doc", "states", "features", "transitions"}, {"states"})
+        params = self.strings(d.get("parameters", []), f"{path}.parameters")
+        doc = self.string(d.get("doc", ""), f"{path}.doc")
+        raw_states = d["states"]
+        if not isinstance(raw_states, list) or not raw_states:
+            raise self.fail(f"{path}.states", f"expected a non-empty list of states, got {_kind(raw_states)}")
+        states = []
+        for i, s in enumerate(raw_states):
+            sp = f"{path}.states[{i}]"
+            sd = self.obj(s, sp, {"name", "behaviour", "bind"}, {"name", "behaviour"})
+            sn = self.string(sd["name"], f"{sp}.name")
+            sb = self.string(sd["behaviour"], f"{sp}.behaviour")
+            binds = self.bindings(sd.get("bind"), f"{sp}.bind")
+            states.append(self.guarded(sp, lambda sn=sn, sb=sb, binds=binds: State(sn, sb, binds)))  # type: ignore[misc]
+        raw_f = d.get("features", [])
+        if not isinstance(raw_f, list):
+            raise self.fail(f"{path}.features", f"expected a list, got {_kind(raw_f)}")
+        feats = []
+        for i, f in enumerate(raw_f):
+            fp = f"{path}.features[{i}]"
+            fd = self.obj(f, fp, {"feature", "bind"}, {"feature"})
+            fname = self.string(fd["feature"], f"{fp}.feature")
+            binds = self.bindings(fd.get("bind"), f"{fp}.bind")
+            feats.append(FeatureUse(fname, binds))
+        raw_t = d.get("transitions", {})
+        if not isinstance(raw_t, dict):
+            raise self.fail(f"{path}.transitions", f"expected an object by state name, got {_kind(raw_t)}")
+        trans = {
+            self.string(k, f"{path}.transitions"): self.guarded(
+                f"{path}.transitions.{k}", lambda t=t: transition_from_json(t)  # type: ignore[misc]
+            )
+            for k, t in raw_t.items()
+        }
+        return self.guarded(path, lambda: HFA(name, tuple(states), tuple(feats), tuple(params), trans, doc))
+
+
+def library_from_json(doc: Any, *, base: Library | None = None, file: str | None = None) -> Library:
+    """A library from its JSON document, validated as it is built.
+
+    ``base`` supplies the basic behaviours and features; without it the
+    registered basics the document names are used.
+    """
+    r = _Reader(file)
+    d = r.obj(doc, "$", {"hitab", "version", "basics", "signatures", "behaviours"}, {"hitab", "version", "behaviours"})
+    if d["hitab"] != "library":
+        raise r.fail("$.hitab", f'expected "library", got {d["hitab"]!r}')
+    v = d["version"]
+    if not isinstance(v, int) or isinstance(v, bool):
+        raise r.fail("$.version", f"expected an integer, got {_kind(v)}")
+    if v > FORMAT_VERSION:
+        raise r.fail("$.version", f"this file is format version {v}; this hitab reads up to {FORMAT_VERSION} (upgrade hitab)")
+    if v < 1:
+        raise r.fail("$.version", f"expected a version from 1 to {FORMAT_VERSION}, got {v}")
+    name = d.get("basics")
+    if name is not None and not isinstance(name, str):
+        raise r.fail("$.basics", f"expected a string or null, got {_kind(name)}")
+    if base is None:
+        if name is None:
+            lib = Library()
+        else:
+            lib = r.guarded("$.basics", lambda: basics(name))
+    else:
+        lib = base.copy()
+    if "signatures" in d:
+        _check_signatures(r, d["signatures"], lib)
+    hfas = d["behaviours"]
+    if not isinstance(hfas, dict):
+        raise r.fail("$.behaviours", f"expected an object of HFAs by name, got {_kind(hfas)}")
+    parsed = {}
+    for n, h in hfas.items():
+        parsed[n] = r.hfa(n, h, f"$.behaviours.{n}")
+    # Add bottom-up, whatever order the file lists them in.
+    pending = dict(parsed)
+    while pending:
+        ready = [n for n, h in pending.items() if not any(s.behaviour in pending and s.behaviour != n for s in h.states)]
+        if not ready:
+            n = next(iter(pending))
+            raise r.fail(f"$.behaviours.{n}", f"HFAs {sorted(pending)} run each other in a cycle")
+        for n in ready:
+            h = pending.pop(n)
+            r.guarded(f"$.behaviours.{n}", lambda h=h: lib.add(h))  # type: ignore[misc]
+    return lib
+
+
+def _check_signatures(r: _Reader, sig: Any, lib: Library) -> None:
+    d = r.obj(sig, "$.signatures", {"behaviours", "features"})
+    for kind, table in (("behaviours", lib.basic_behaviours), ("features", lib.features)):
+        got = d.get(kind, {})
+        if not isinstance(got, dict):
+            raise r.fail(f"$.signatures.{kind}", f"expected an object, got {_kind(got)}")
+        for n, s in got.items():
+            if n in table:
+                now = table[n].signature()
+                if s != now:
+                    raise r.fail(
+                        f"$.signatures.{kind}.{n}",
+                        f"the file was made with {n} as {s}, but it is now {now}",
+                    )
+
+
+def save_library(lib: Library, path: str | os.PathLike[str]) -> None:
+    """Write the library as JSON, atomically (a crash never leaves half a file)."""
+    p = Path(path)
+    tmp = p.with_name(p.name + ".tmp")
+    tmp.write_text(json.dumps(library_to_json(lib), indent=1, allow_nan=False) + "\n", encoding="utf-8")
+    os.replace(tmp, p)
+
+
+def load_library(path: str | os.PathLike[str], *, base: Library | None = None) -> Library:
+    """Read a library JSON file; every problem names the file and the place in it."""
+    p = str(path)
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise LibraryFormatError("no such file", file=p) from None
+    except (OSError, UnicodeDecodeError) as e:
+        raise LibraryFormatError(f"cannot read it as UTF-8 text ({e})", file=p) from None
+    try:
+        doc = json.loads(text, parse_constant=_no_constant)
+    except json.JSONDecodeError as e:
+        raise LibraryFormatError(f"not valid JSON: {e.msg} at line {e.lineno} column {e.colno}", file=p) from None
+    except ValueError as e:
+        raise LibraryFormatError(str(e), file=p) from None
+    return library_from_json(doc, base=base, file=p)
+
+
+def _no_constant(name: str) -> float:
+    raise ValueError(f"{name} is not valid JSON")
+
+
+def _kind(v: Any) -> str:
+    if v is None:
+        return "null"
+    if isinstance(v, bool):
+        return "a boolean"
+    if isinstance(v, int | float):
+        return "a number" if not (isinstance(v, float) and math.isnan(v)) else "NaN"
+    if isinstance(v, str):
+        return f"the string {v!r}"
+    if isinstance(v, list):
+        return "a list"
+    if isinstance(v, dict):
+        return "an object"
+    return type(v).__name__

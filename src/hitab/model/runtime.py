@@ -1,0 +1,525 @@
+"""The HFA runtime: a population of agents, each running a (nested) HFA, one tick at a time.
+
+One tick, for every agent and every level of its stack from the top down
+(DESIGN.md, Semantics):
+
+1. choose the next state: a pending request wins; a held top level stays;
+   otherwise T_s(f), computed together for all agents in the same state of
+   the same HFA instance; a state without a transition function stays;
+2. on a change: stop the old state's behaviour (and everything below it),
+   clear the level's flags, start the new one (an HFA starts in ``start``);
+3. entering ``done`` or ``failed`` raises that flag to the level above (its
+   ``done``/``failed`` feature reads true until it changes state) and the
+   level returns to ``start``;
+4. run the current state's behaviour: a basic behaviour yields the action;
+   an HFA is the next level down, which does its own steps 1-4.
+
+Then the world applies every agent's action at once.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from hitab.errors import DefinitionError, WorldError
+from hitab.model.behaviours import FLAG_BEHAVIOURS, Behaviour, Context, Flag
+from hitab.model.features import Feature
+from hitab.model.hfa import HFA, Decide
+from hitab.model.library import Library
+from hitab.model.params import Binding, Param
+from hitab.model.world import World
+
+__all__ = ["Event", "FlagRaised", "Runtime", "StateChanged"]
+
+_START, _DONE, _FAILED, _BASIC, _CHILD = 0, 1, 2, 3, 4
+_FLAG_KIND = {"start": _START, "done": _DONE, "failed": _FAILED}
+
+
+@dataclass(frozen=True, slots=True)
+class StateChanged:
+    """An agent's HFA at ``level`` moved from state ``old`` to ``new`` at ``tick``."""
+
+    tick: int
+    agent: int
+    level: int
+    hfa: str
+    old: str
+    new: str
+
+
+@dataclass(frozen=True, slots=True)
+class FlagRaised:
+    """An agent's HFA at ``level`` entered a flag state, raising ``flag`` to the level above."""
+
+    tick: int
+    agent: int
+    level: int
+    hfa: str
+    flag: Flag
+
+
+Event = StateChanged | FlagRaised
+
+
+@dataclass
+class _Node:
+    """One HFA with its parameters resolved to targets (or a basic behaviour run at the root)."""
+
+    id: int
+    name: str
+    hfa: HFA | None
+    env: tuple[tuple[str, str], ...]
+    state_names: list[str]
+    kinds: np.ndarray
+    basic: list[Behaviour | None]
+    args: list[dict[str, str]]
+    child: list[int]
+    features: list[tuple[Feature, dict[str, str]]]
+    columns: list[str]
+    decide: list[Decide | None]
+    memory: list[dict[str, Any]] = field(default_factory=list)
+    depth: int = 1
+
+
+class Runtime:
+    """Runs ``world.n_agents`` agents, each executing a behaviour from ``library``.
+
+    ``assign(agents, name, bindings)`` gives agents their top-level
+    behaviour (an HFA or a basic behaviour) with its parameters bound to
+    targets; ``step(n)`` runs ticks; ``stack(agent)`` tells what each level
+    is doing. ``hold`` stops agents' top level from transitioning on its own
+    (training mode, or children driven by a coordinator) and ``request``
+    moves their top level to a state at the next tick.
+    """
+
+    def __init__(
+        self,
+        library: Library,
+        world: World,
+        *,
+        behaviour: str | None = None,
+        bindings: Mapping[str, str] | None = None,
+        seed: int = 0,
+    ) -> None:
+        self.library = library
+        self.world = world
+        self.n = world.n_agents
+        self.rng = np.random.default_rng(seed)
+        self._nodes: list[_Node] = []
+        self._cache: dict[tuple[str, tuple[tuple[str, str], ...]], int] = {}
+        self._levels = 1
+        self.node = np.full((1, self.n), -1, dtype=np.int64)
+        self.state = np.full((1, self.n), -1, dtype=np.int64)
+        self.raised = np.zeros((1, self.n), dtype=np.int8)
+        self.root_raised = np.zeros(self.n, dtype=np.int8)
+        """The flag each agent's top level raised at the last tick it raised one (cleared by ``assign``)."""
+        self.held = np.zeros(self.n, dtype=bool)
+        self.pending = np.full(self.n, -1, dtype=np.int64)
+        self._listeners: list[tuple[Callable[[Event], None], frozenset[int] | None]] = []
+        self.last_actions = world.idle_actions()
+        if behaviour is not None:
+            self.assign(np.arange(self.n), behaviour, bindings)
+
+    # ------------------------------------------------------------------ compiling
+
+    def _compile(self, name: str, env: Mapping[str, str], *, root: bool = False) -> int:
+        key = (name, tuple(sorted(env.items())))
+        if key in self._cache:
+            return self._cache[key]
+        b = self.library.get(name)
+        if isinstance(b, HFA):
+            node = self._compile_hfa(b, dict(env))
+        else:
+            if not root:  # pragma: no cover - states resolve basic behaviours themselves
+                raise DefinitionError(f"{name!r} is not an HFA")
+            args = self._resolve(b.parameters, {p: _target(t) for p, t in env.items()}, {}, name, None)
+            kind = _FLAG_KIND.get(name, _BASIC)
+            node = _Node(
+                id=len(self._nodes), name=name, hfa=None, env=key[1], state_names=[name],
+                kinds=np.array([kind]), basic=[b if kind == _BASIC else None], args=[args],
+                child=[-1], features=[], columns=[], decide=[None], memory=[{}], depth=1,
+            )
+        node.id = len(self._nodes)
+        self._nodes.append(node)
+        self._cache[key] = node.id
+        return node.id
+
+    def _resolve(
+        self,
+        wanted: Sequence[str],
+        bindings: Mapping[str, Binding],
+        env: Mapping[str, str],
+        hfa: str,
+        state: str | None,
+    ) -> dict[str, str]:
+        out: dict[str, str] = {}
+        for p in wanted:
+            if p not in bindings:
+                raise DefinitionError(f"parameter {p!r} is not bound", hfa=hfa, state=state)
+            b = bindings[p]
+            if isinstance(b, Param):
+                if b.name not in env:
+                    raise DefinitionError(f"parameter {b.name!r} of the HFA is not bound to a target", hfa=hfa, state=state)
+                t = env[b.name]
+            else:
+                t = b.name
+            try:
+                self.world.check_target(t)
+            except WorldError as e:
+                raise DefinitionError(str(e), hfa=hfa, state=state) from None
+            out[p] = t
+        return out
+
+    def _compile_hfa(self, h: HFA, env: dict[str, str]) -> _Node:
+        missing = [p for p in h.parameters if p not in env]
+        if missing:
+            raise DefinitionError(f"parameters {missing} must be bound to targets to run it", hfa=h.name)
+        n = len(h.states)
+        kinds = np.empty(n, dtype=np.int64)
+        basic: list[Behaviour | None] = [None] * n
+        args: list[dict[str, str]] = [{} for _ in range(n)]
+        child = [-1] * n
+        depth = 1
+        for i, s in enumerate(h.states):
+            b = self.library.get(s.behaviour)
+            a = self._resolve(b.parameters, s.bindings, env, h.name, s.name)
+            args[i] = a
+            if s.behaviour in FLAG_BEHAVIOURS:
+                kinds[i] = _FLAG_KIND[s.behaviour]
+            elif isinstance(b, HFA):
+                kinds[i] = _CHILD
+                child[i] = self._compile(b.name, a)
+                depth = max(depth, 1 + self._nodes[child[i]].depth)
+            else:
+                kinds[i] = _BASIC
+                basic[i] = b
+        feats: list[tuple[Feature, dict[str, str]]] = []
+        cols: list[str] = []
+        for fu in h.features:
+            f = self.library.feature(fu.feature)
+            feats.append((f, self._resolve(f.parameters, fu.bindings, env, h.name, None)))
+            cols.append(fu.column(f.parameters))
+        node = _Node(
+            id=-1, name=h.name, hfa=h, env=tuple(sorted(env.items())), state_names=list(h.state_names),
+            kinds=kinds, basic=basic, args=args, child=child, features=feats, columns=cols,
+            decide=[None] * n, memory=[{} for _ in range(n)], depth=depth,
+        )
+        self._compile_decide(node, h)
+        return node
+
+    def _compile_decide(self, node: _Node, h: HFA) -> None:
+        node.decide = [None] * len(h.states)
+        for s, fn in h.transitions.items():
+            i = h.state_names.index(s)
+            if node.kinds[i] in (_DONE, _FAILED):
+                continue
+            node.decide[i] = fn.compile(node.columns, node.state_names, hfa=h.name, state=s)
+
+    def refresh(self, names: Iterable[str] | None = None) -> None:
+        """Take up new transition functions of HFAs in the library (after learning).
+
+        The HFAs' states and features must be unchanged; agents keep their states.
+        """
+        wanted = None if names is None else set(names)
+        for node in self._nodes:
+            if node.hfa is None or (wanted is not None and node.name not in wanted):
+                continue
+            h = self.library.hfa(node.name)
+            if h.state_names != node.hfa.state_names or [
+                fu.column(self.library.feature(fu.feature).parameters) for fu in h.features
+            ] != node.columns:
+                raise DefinitionError(
+                    "its states or features changed while agents run it; assign it again", hfa=h.name
+                )
+            node.hfa = h
+            self._compile_decide(node, h)
+
+    def _grow(self, levels: int) -> None:
+        if levels <= self._levels:
+            return
+        extra = levels - self._levels
+        self.node = np.vstack([self.node, np.full((extra, self.n), -1, dtype=np.int64)])
+        self.state = np.vstack([self.state, np.full((extra, self.n), -1, dtype=np.int64)])
+        self.raised = np.vstack([self.raised, np.zeros((extra, self.n), dtype=np.int8)])
+        self._levels = levels
+
+    # ------------------------------------------------------------------ control
+
+    def assign(self, agents: Iterable[int] | np.ndarray, behaviour: str, bindings: Mapping[str, str] | None = None) -> None:
+        """Give ``agents`` a new top-level behaviour, stopping whatever they ran before."""
+        agents = _as_agents(agents, self.n)
+        nid = self._compile(behaviour, dict(bindings or {}), root=True)
+        node = self._nodes[nid]
+        self._grow(node.depth)
+        if agents.size == 0:
+            return
+        self._stop_below(0, agents)
+        self.root_raised[agents] = 0
+        self.pending[agents] = -1
+        self.node[0, agents] = nid
+        self.state[0, agents] = 0
+        self.raised[0, agents] = 0
+        if node.kinds[0] == _BASIC:
+            self._start_state(0, node, 0, agents)
+
+    def hold(self, agents: Iterable[int] | np.ndarray, on: bool = True) -> None:
+        """Stop (or let again) the top level of ``agents`` from transitioning by itself."""
+        self.held[_as_agents(agents, self.n)] = on
+
+    def request(self, agents: Iterable[int] | np.ndarray, state: str) -> None:
+        """Move the top level of ``agents`` to ``state`` at the next tick."""
+        agents = _as_agents(agents, self.n)
+        for a in agents:
+            node = self._nodes[self.node[0, a]]
+            if state not in node.state_names:
+                raise DefinitionError(f"no state {state!r}; states are {node.state_names}", hfa=node.name)
+            self.pending[a] = node.state_names.index(state)
+
+    def subscribe(self, listener: Callable[[Event], None], agents: Iterable[int] | None = None) -> Callable[[], None]:
+        """Call ``listener`` with every state change and flag (of ``agents`` only, if given)."""
+        entry = (listener, None if agents is None else frozenset(int(a) for a in agents))
+        self._listeners.append(entry)
+        return lambda: self._listeners.remove(entry) if entry in self._listeners else None
+
+    def reset(self, seed: int | None = None) -> None:
+        """Reset the world and restart every agent's top-level behaviour from its start."""
+        self.world.reset(seed)
+        if seed is not None:
+            self.rng = np.random.default_rng(seed)
+        roots = self.node[0].copy()
+        bindings = [dict(self._nodes[r].env) if r >= 0 else None for r in range(len(self._nodes))]
+        for nid in np.unique(roots[roots >= 0]):
+            agents = np.flatnonzero(roots == nid)
+            self.assign(agents, self._nodes[nid].name, bindings[nid])
+        self.last_actions = self.world.idle_actions()
+
+    # ------------------------------------------------------------------ inspection
+
+    @property
+    def tick(self) -> int:
+        return self.world.tick
+
+    def stack(self, agent: int) -> list[tuple[str, str]]:
+        """(behaviour, state) at each level for ``agent``, from the top level down."""
+        out = []
+        for level in range(self._levels):
+            nid = self.node[level, agent]
+            if nid < 0:
+                break
+            node = self._nodes[nid]
+            out.append((node.name, node.state_names[self.state[level, agent]]))
+        return out
+
+    def state_of(self, agent: int, level: int = 0) -> str | None:
+        """The name of the state ``agent``'s HFA at ``level`` is in (None past its stack)."""
+        if level >= self._levels or self.node[level, agent] < 0:
+            return None
+        return self._nodes[self.node[level, agent]].state_names[self.state[level, agent]]
+
+    def behaviour_of(self, agent: int, level: int = 0) -> str | None:
+        """The name of the behaviour running at ``level`` for ``agent``."""
+        if level >= self._levels or self.node[level, agent] < 0:
+            return None
+        return self._nodes[self.node[level, agent]].name
+
+    def states(self, level: int = 0) -> list[str | None]:
+        return [self.state_of(a, level) for a in range(self.n)]
+
+    def flag(self, agent: int, level: int = 0) -> Flag:
+        """The flag the behaviour at ``level`` has raised to that level (``done``/``failed`` feature)."""
+        return Flag(int(self.raised[level, agent]))
+
+    def features(self, agent: int, level: int = 0) -> dict[str, float]:
+        """The feature vector ``agent``'s HFA at ``level`` observes now, by column name."""
+        nid = self.node[level, agent]
+        if nid < 0:
+            return {}
+        node = self._nodes[nid]
+        x = self._features(node, level, np.array([agent]))
+        return {c: float(v) for c, v in zip(node.columns, x[0], strict=True)}
+
+    def columns(self, agent: int, level: int = 0) -> list[str]:
+        nid = self.node[level, agent]
+        return list(self._nodes[nid].columns) if nid >= 0 else []
+
+    # ------------------------------------------------------------------ the tick
+
+    def step(self, n: int = 1) -> None:
+        """Run ``n`` ticks."""
+        for _ in range(n):
+            self._tick()
+
+    def _tick(self) -> None:
+        actions = self.world.idle_actions()
+        for level in range(self._levels):
+            row = self.node[level]
+            active = np.flatnonzero(row >= 0)
+            if active.size == 0:
+                break
+            for nid, agents in _groups(row[active], active):
+                self._decide(level, self._nodes[nid], agents)
+            # Step 4 for this level: the basic behaviours of the states just settled.
+            row = self.node[level]
+            active = np.flatnonzero(row >= 0)
+            if active.size == 0:
+                break
+            for nid, agents in _groups(row[active], active):
+                node = self._nodes[nid]
+                st = self.state[level, agents]
+                for s, sub in _groups(st, agents):
+                    b = node.basic[s]
+                    if b is None:
+                        continue
+                    ctx = Context(self.world, node.args[s], self.rng, self.world.tick, node.memory[s])
+                    out = b.tick(ctx, sub)
+                    if out is not None:
+                        actions[sub] = np.asarray(out, dtype=float).reshape(len(sub), -1)
+                    for who, flag in ctx._raised:
+                        self._raise(level, who, flag, node)
+        self.last_actions = actions
+        self.world.apply(actions)
+
+    def _features(self, node: _Node, level: int, agents: np.ndarray) -> np.ndarray:
+        X = np.empty((len(agents), len(node.features)))
+        for j, (f, args) in enumerate(node.features):
+            if f.builtin:
+                X[:, j] = self.raised[level, agents] == (Flag.DONE if f.name == "done" else Flag.FAILED)
+            elif f.compute is not None:
+                X[:, j] = f.compute(self.world, agents, args)
+            else:
+                X[:, j] = self.world.compute(f.name, agents, args)
+        return X
+
+    def _decide(self, level: int, node: _Node, agents: np.ndarray) -> None:
+        cur = self.state[level, agents]
+        nxt = cur.copy()
+        if node.hfa is not None:
+            free = ~self.held[agents] if level == 0 else np.ones(len(agents), dtype=bool)
+            has_fn = np.array([d is not None for d in node.decide])[cur] & free
+            if has_fn.any():
+                who = np.flatnonzero(has_fn)
+                X = self._features(node, level, agents[who])
+                for s, rows in _groups(cur[who], np.arange(len(who))):
+                    fn = node.decide[s]
+                    assert fn is not None
+                    nxt[who[rows]] = fn(X[rows])
+        if level == 0:
+            p = self.pending[agents]
+            asked = p >= 0
+            if asked.any():
+                nxt[asked] = p[asked]
+                self.pending[agents[asked]] = -1
+        changed = nxt != cur
+        if changed.any():
+            self._change(level, node, agents[changed], cur[changed], nxt[changed])
+
+    def _change(self, level: int, node: _Node, agents: np.ndarray, old: np.ndarray, new: np.ndarray) -> None:
+        for s, sub in _groups(old, agents):
+            self._stop_state(level, node, s, sub)
+        self.raised[level, agents] = 0
+        self.state[level, agents] = new
+        if self._listeners:
+            t = self.world.tick
+            for a, o, n_ in zip(agents, old, new, strict=True):
+                self._emit(StateChanged(t, int(a), level, node.name, node.state_names[o], node.state_names[n_]))
+        kinds = node.kinds[new]
+        flagged = (kinds == _DONE) | (kinds == _FAILED)
+        if flagged.any():
+            fa = agents[flagged]
+            for k in (_DONE, _FAILED):
+                hit = fa[kinds[flagged] == k]
+                if hit.size:
+                    self._raise(level - 1, hit, Flag(k), None, from_node=node, from_level=level)
+            self.state[level, fa] = 0
+        rest = ~flagged
+        for s, sub in _groups(new[rest], agents[rest]):
+            self._start_state(level, node, s, sub)
+
+    def _raise(self, level: int, agents: np.ndarray, flag: Flag, node: _Node | None, *,
+               from_node: _Node | None = None, from_level: int | None = None) -> None:
+        """Raise ``flag`` to ``level`` (-1: the agent's owner, e.g. a coordinator)."""
+        if level >= 0:
+            self.raised[level, agents] = flag
+        else:
+            self.root_raised[agents] = flag
+        if self._listeners:
+            src = from_node or node
+            lvl = from_level if from_level is not None else level
+            assert src is not None
+            for a in agents:
+                self._emit(FlagRaised(self.world.tick, int(a), lvl, src.name, flag))
+
+    def _start_state(self, level: int, node: _Node, s: int, agents: np.ndarray) -> None:
+        kind = node.kinds[s]
+        if kind == _BASIC:
+            b = node.basic[s]
+            assert b is not None
+            ctx = Context(self.world, node.args[s], self.rng, self.world.tick, node.memory[s])
+            b.start(ctx, agents)
+            for who, flag in ctx._raised:
+                self._raise(level, who, flag, node)
+        elif kind == _CHILD:
+            child = self._nodes[node.child[s]]
+            self.node[level + 1, agents] = child.id
+            self.state[level + 1, agents] = 0
+            self.raised[level + 1, agents] = 0
+
+    def _stop_state(self, level: int, node: _Node, s: int, agents: np.ndarray) -> None:
+        kind = node.kinds[s]
+        if kind == _BASIC:
+            b = node.basic[s]
+            assert b is not None
+            b.stop(Context(self.world, node.args[s], self.rng, self.world.tick, node.memory[s]), agents)
+        elif kind == _CHILD:
+            self._stop_below(level + 1, agents)
+
+    def _stop_below(self, level: int, agents: np.ndarray) -> None:
+        """Stop every behaviour ``agents`` run at ``level`` and below, deepest first."""
+        for k in range(self._levels - 1, level - 1, -1):
+            row = self.node[k, agents]
+            on = row >= 0
+            if not on.any():
+                continue
+            for nid, sub in _groups(row[on], agents[on]):
+                node = self._nodes[nid]
+                for s, sub2 in _groups(self.state[k, sub], sub):
+                    if node.kinds[s] == _BASIC:
+                        self._stop_state(k, node, s, sub2)
+            self.node[k, agents] = -1
+            self.state[k, agents] = -1
+            self.raised[k, agents] = 0
+
+    def _emit(self, event: Event) -> None:
+        for fn, who in list(self._listeners):
+            if who is None or event.agent in who:
+                fn(event)
+
+
+def _target(t: str) -> Binding:
+    from hitab.model.params import Target
+
+    return Target(t)
+
+
+def _as_agents(agents: Iterable[int] | np.ndarray, n: int) -> np.ndarray:
+    a = np.asarray(list(agents) if not isinstance(agents, np.ndarray) else agents, dtype=np.int64).reshape(-1)
+    if a.size and (a.min() < 0 or a.max() >= n):
+        raise WorldError(f"agent indices must be in [0, {n}); got {a.tolist()[:10]}")
+    return a
+
+
+def _groups(keys: np.ndarray, items: np.ndarray) -> list[tuple[int, np.ndarray]]:
+    """Split ``items`` by ``keys`` (same length): [(key, items with that key)], keys ascending."""
+    if keys.size == 0:
+        return []
+    first = keys[0]
+    if (keys == first).all():  # the common case: one group, no sort
+        return [(int(first), items)]
+    order = np.argsort(keys, kind="stable")
+    k = keys[order]
+    cuts = np.flatnonzero(k[1:] != k[:-1]) + 1
+    return [(int(k[c0]), items[order[c0:c1]]) for c0, c1 in zip(np.r_[0, cuts], np.r_[cuts, len(k)], strict=True)]
