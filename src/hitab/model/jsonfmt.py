@@ -70,6 +70,11 @@ def hfa_to_json(h: HFA) -> dict[str, Any]:
     }
 
 
+def hfa_from_json(name: str, doc: Any, *, file: str | None = None) -> HFA:
+    """One HFA from JSON data (structure only; ``Library.add`` checks it against the rest)."""
+    return _Reader(file).hfa(name, doc, "$")
+
+
 def library_to_json(lib: Library) -> dict[str, Any]:
     """The library's HFAs (bottom-up) and the signatures of the basics they rest on."""
     return {

@@ -53,12 +53,12 @@ def to_text(lib: Library, name: str, *, recursive: bool = True) -> str:
         lines.append("  features: " + (", ".join(cols) if cols else "(none)"))
         lines.append("  transitions:")
         any_t = False
-        for s in h.state_names:
-            fn = h.transitions.get(s)
+        for sname in h.state_names:
+            fn = h.transitions.get(sname)
             if fn is None:
                 continue
             any_t = True
-            lines.append(f"    from {s}:")
+            lines.append(f"    from {sname}:")
             lines.extend(f"      {line}" for line in fn.describe().splitlines())
         if not any_t:
             lines.append("    (none learned yet: every state stays)")
@@ -82,9 +82,9 @@ def to_dot(lib: Library, name: str, *, recursive: bool = True) -> str:
             style = ", peripheries=2" if lib.is_hfa(s.behaviour) else ""
             label = s.name if s.name == s.behaviour else f"{s.name}\\n{_signature(lib, h, i)}"
             out.append(f"    {_q(h.name + '.' + s.name)} [label={_q(label)}{shape}{style}];")
-        for s, fn in h.transitions.items():
-            for t in sorted(fn.targets() - {s}):
-                out.append(f"    {_q(h.name + '.' + s)} -> {_q(h.name + '.' + t)};")
+        for src, fn in h.transitions.items():
+            for t in sorted(fn.targets() - {src}):
+                out.append(f"    {_q(h.name + '.' + src)} -> {_q(h.name + '.' + t)};")
         out.append("  }")
     out.append("}")
     return "\n".join(out) + "\n"
@@ -109,8 +109,8 @@ def to_mermaid(lib: Library, name: str, *, recursive: bool = True) -> str:
                 out.append(f'    {_mid(h.name, s.name)}[["{label}"]]')
             else:
                 out.append(f'    {_mid(h.name, s.name)}["{label}"]')
-        for s, fn in h.transitions.items():
-            for t in sorted(fn.targets() - {s}):
-                out.append(f"    {_mid(h.name, s)} --> {_mid(h.name, t)}")
+        for src, fn in h.transitions.items():
+            for t in sorted(fn.targets() - {src}):
+                out.append(f"    {_mid(h.name, src)} --> {_mid(h.name, t)}")
         out.append("  end")
     return "\n".join(out) + "\n"
