@@ -107,7 +107,10 @@ def _from_json_value(field: str, v: object) -> float:
 def check_features(features: object) -> dict[str, float]:
     """``features`` as a plain {column name: float} dict, or RowError."""
     if not isinstance(features, Mapping):
-        raise RowError("features", f"expected a mapping of feature names to numbers, got {type(features).__name__}")
+        raise RowError(
+            "features",
+            f"expected a mapping of feature names to numbers, got {type(features).__name__}",
+        )
     out: dict[str, float] = {}
     for name, value in features.items():
         if not isinstance(name, str) or not name:
@@ -296,7 +299,9 @@ def check_csv_header(header: Sequence[str]) -> None:
         if col in seen:
             raise RowError(col, "column appears twice in the header")
         seen.add(col)
-        if col not in CSV_COLUMNS and not (col.startswith(FEATURE_PREFIX) and len(col) > len(FEATURE_PREFIX)):
+        if col not in CSV_COLUMNS and not (
+            col.startswith(FEATURE_PREFIX) and len(col) > len(FEATURE_PREFIX)
+        ):
             raise RowError(
                 col,
                 f"unknown column; columns are {', '.join(CSV_COLUMNS)} "
