@@ -40,11 +40,13 @@ from hitab.model.params import binding_from_json, binding_to_json
 
 __all__ = [
     "FORMAT_VERSION",
+    "check_library",
     "hfa_from_json",
     "hfa_to_json",
     "library_from_json",
     "library_to_json",
     "load_library",
+    "read_json",
     "save_library",
 ]
 
@@ -180,7 +182,25 @@ def library_from_json(doc: Any, *, base: Library | None = None, file: str | None
     ``base`` supplies the basic behaviours and features; without it the
     registered basics the document names are used.
     """
+    lib, problems = _read_library(doc, base=base, file=file, collect=False)
+    assert lib is not None and not problems
+    return lib
+
+
+def check_library(doc: Any, *, base: Library | None = None, file: str | None = None) -> list[LibraryFormatError]:
+    """Every problem in a library document, each HFA checked as far as it can be (for ``hitab check``)."""
+    try:
+        _, problems = _read_library(doc, base=base, file=file, collect=True)
+    except LibraryFormatError as e:
+        return [e]
+    return problems
+
+
+def _read_library(
+    doc: Any, *, base: Library | None, file: str | None, collect: bool
+) -> tuple[Library | None, list[LibraryFormatError]]:
     r = _Reader(file)
+    problems: list[LibraryFormatError] = []
     d = r.obj(doc, "$", {"hitab", "version", "basics", "signatures", "behaviours"}, {"hitab", "version", "behaviours"})
     if d["hitab"] != "library":
         raise r.fail("$.hitab", f'expected "library", got {d["hitab"]!r}')
@@ -207,19 +227,41 @@ def library_from_json(doc: Any, *, base: Library | None = None, file: str | None
     if not isinstance(hfas, dict):
         raise r.fail("$.behaviours", f"expected an object of HFAs by name, got {_kind(hfas)}")
     parsed = {}
+    broken: set[str] = set()
     for n, h in hfas.items():
-        parsed[n] = r.hfa(n, h, f"$.behaviours.{n}")
+        try:
+            parsed[n] = r.hfa(n, h, f"$.behaviours.{n}")
+        except LibraryFormatError as e:
+            if not collect:
+                raise
+            problems.append(e)
+            broken.add(n)
     # Add bottom-up, whatever order the file lists them in.
     pending = dict(parsed)
     while pending:
         ready = [n for n, h in pending.items() if not any(s.behaviour in pending and s.behaviour != n for s in h.states)]
         if not ready:
-            n = next(iter(pending))
-            raise r.fail(f"$.behaviours.{n}", f"HFAs {sorted(pending)} run each other in a cycle")
+            n = sorted(pending)[0]
+            cycle = r.fail(f"$.behaviours.{n}", f"HFAs {sorted(pending)} run each other in a cycle")
+            if not collect:
+                raise cycle
+            problems.append(cycle)
+            break
         for n in ready:
             h = pending.pop(n)
-            r.guarded(f"$.behaviours.{n}", lambda h=h: lib.add(h))  # type: ignore[misc]
-    return lib
+            bad = sorted({s.behaviour for s in h.states} & broken)
+            if bad:
+                problems.append(r.fail(f"$.behaviours.{n}", f"runs {bad}, which have problems of their own"))
+                broken.add(n)
+                continue
+            try:
+                r.guarded(f"$.behaviours.{n}", lambda h=h: lib.add(h))  # type: ignore[misc]
+            except LibraryFormatError as e:
+                if not collect:
+                    raise
+                problems.append(e)
+                broken.add(n)
+    return lib, problems
 
 
 def _check_signatures(r: _Reader, sig: Any, lib: Library) -> None:
@@ -248,6 +290,11 @@ def save_library(lib: Library, path: str | os.PathLike[str]) -> None:
 
 def load_library(path: str | os.PathLike[str], *, base: Library | None = None) -> Library:
     """Read a library JSON file; every problem names the file and the place in it."""
+    return library_from_json(read_json(path), base=base, file=str(path))
+
+
+def read_json(path: str | os.PathLike[str]) -> Any:
+    """Parse a JSON file strictly (no NaN or Infinity); ``LibraryFormatError`` naming the file."""
     p = str(path)
     try:
         text = Path(path).read_text(encoding="utf-8")
@@ -261,7 +308,7 @@ def load_library(path: str | os.PathLike[str], *, base: Library | None = None) -
         raise LibraryFormatError(f"not valid JSON: {e.msg} at line {e.lineno} column {e.colno}", file=p) from None
     except ValueError as e:
         raise LibraryFormatError(str(e), file=p) from None
-    return library_from_json(doc, base=base, file=p)
+    return doc
 
 
 def _no_constant(name: str) -> float:

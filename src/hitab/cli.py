@@ -1,0 +1,113 @@
+"""The ``hitab`` command: a thin face over the library, the store and the teaching session."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Callable, Sequence
+from importlib import resources
+from pathlib import Path
+
+from hitab.errors import HitabError
+from hitab.model.jsonfmt import check_library, library_to_json, load_library, read_json
+from hitab.model.library import Library
+from hitab.model.render import to_dot, to_mermaid, to_text
+
+__all__ = ["main"]
+
+EXAMPLE = "line.json"
+
+
+def _example_path() -> Path:
+    return Path(str(resources.files("hitab") / "examples" / EXAMPLE))
+
+
+def _open_library(path: str | None) -> tuple[Library, str]:
+    """A library from a JSON file (or the built-in example when ``path`` is None)."""
+    p = Path(path) if path else _example_path()
+    return load_library(p), str(p)
+
+
+def _top(lib: Library) -> str:
+    order = lib.order()
+    if not order:
+        raise HitabError("the library has no HFAs to show")
+    used = set().union(*(lib.uses(n) for n in order))
+    tops = [n for n in order if n not in used]
+    return tops[-1] if tops else order[-1]
+
+
+def cmd_show(args: argparse.Namespace) -> int:
+    lib, where = _open_library(args.library)
+    name = args.behaviour or _top(lib)
+    if not lib.is_hfa(name):
+        raise HitabError(f"{where}: no HFA {name!r}; it has {sorted(lib.hfas)}")
+    if args.format == "json":
+        doc = library_to_json(lib)
+        wanted = {name} | lib.requires(name)
+        doc["behaviours"] = {k: v for k, v in doc["behaviours"].items() if k in wanted}
+        print(json.dumps(doc, indent=2))
+    else:
+        render = {"text": to_text, "dot": to_dot, "mermaid": to_mermaid}[args.format]
+        sys.stdout.write(render(lib, name))
+    return 0
+
+
+def cmd_check(args: argparse.Namespace) -> int:
+    problems = check_library(read_json(args.library), file=args.library)
+    for p in problems:
+        print(p)
+    if problems:
+        print(f"{len(problems)} problem{'s' if len(problems) != 1 else ''} in {args.library}", file=sys.stderr)
+        return 1
+    lib = load_library(args.library)
+    print(f"{args.library}: ok ({len(lib.hfas)} HFAs on basics {lib.basics!r})")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="hitab",
+        description="Train agent behaviours by demonstration: hierarchical finite-state automata, "
+        "learned one state at a time from a demonstrator's examples.",
+    )
+    sub = p.add_subparsers(dest="command", metavar="COMMAND")
+
+    s = sub.add_parser("show", help="show an HFA of a library as text, DOT, Mermaid or JSON")
+    s.add_argument("library", nargs="?", help="library JSON file (default: the built-in example)")
+    s.add_argument("behaviour", nargs="?", help="HFA to show (default: the library's top HFA)")
+    s.add_argument("--format", choices=["text", "dot", "mermaid", "json"], default="text")
+    s.set_defaults(fn=cmd_show)
+
+    c = sub.add_parser("check", help="validate a library file and list its problems")
+    c.add_argument("library", help="library JSON file")
+    c.set_defaults(fn=cmd_check)
+
+    for extra in _EXTRA:
+        extra(sub)
+    return p
+
+
+# Later faces (teaching, worlds, the web trainer) add their sub-commands here.
+_EXTRA: list[Callable[[argparse._SubParsersAction[argparse.ArgumentParser]], None]] = []
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if not getattr(args, "fn", None):
+        parser.print_help()
+        return 0
+    try:
+        code: int = args.fn(args)
+        return code
+    except HitabError as e:
+        print(f"hitab: error: {e}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    raise SystemExit(main())
