@@ -165,6 +165,12 @@ def _sniff(path: Path) -> None:
         raise _damaged(path, "it is shorter than an SQLite header")
 
 
+def _problems(rows: Sequence[tuple[str]]) -> list[str]:
+    """The problems an SQLite check reported, one per line; empty when it said "ok"."""
+    lines = [line for (text,) in rows for line in str(text).splitlines()]
+    return [] if lines == ["ok"] else [x for x in lines if x and not x.startswith("***")]
+
+
 def _fsync_dir(folder: Path) -> None:
     """Make a new directory entry durable; a no-op where folders cannot be opened (Windows)."""
     try:
@@ -404,9 +410,10 @@ class Project:
                     file=str(p),
                 )
             if check:
-                problems = [r[0] for r in db.execute("PRAGMA quick_check").fetchall()]
-                if problems != ["ok"]:
-                    raise _damaged(p, "SQLite's check found: " + "; ".join(problems[:3]))
+                problems = _problems(db.execute("PRAGMA quick_check(10)").fetchall())
+                if problems:
+                    more = " …" if len(problems) > 3 else ""
+                    raise _damaged(p, "SQLite's check found: " + "; ".join(problems[:3]) + more)
             # From here on the file is known to be ours, so writing is allowed.
             db.execute("PRAGMA foreign_keys = ON")
             if not readonly:
@@ -534,8 +541,7 @@ class Project:
     def integrity_check(self) -> list[str]:
         """SQLite's full ``integrity_check`` of the file: the problems found, empty if none."""
         with self._read("check the file") as db:
-            rows = [r[0] for r in db.execute("PRAGMA integrity_check").fetchall()]
-        return [] if rows == ["ok"] else rows
+            return _problems(db.execute("PRAGMA integrity_check").fetchall())
 
     # --- meta ---------------------------------------------------------------
 
