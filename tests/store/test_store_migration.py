@@ -1,0 +1,152 @@
+"""Older project files are migrated to the current schema in one transaction, losing nothing."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import sqlite3
+from pathlib import Path
+
+import pytest
+
+from hitab.errors import StoreError
+from hitab.model.examples import Example, ExampleKind, ExampleStatus
+from hitab.store import _schema
+from hitab.store.project import APPLICATION_ID, SCHEMA_VERSION, Project
+
+# Schema version 1 exactly as hitab wrote it, frozen here on purpose: the test
+# must not follow later edits of the migrations.
+V1 = """
+CREATE TABLE meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
+CREATE TABLE definitions (name TEXT PRIMARY KEY, doc TEXT NOT NULL, updated REAL NOT NULL);
+CREATE TABLE examples (
+    id INTEGER PRIMARY KEY AUTOINCREMENT,
+    hfa TEXT NOT NULL, from_state TEXT NOT NULL, to_state TEXT NOT NULL,
+    features TEXT NOT NULL, kind TEXT NOT NULL,
+    agent INTEGER NOT NULL, tick INTEGER NOT NULL, episode INTEGER NOT NULL,
+    pair INTEGER NOT NULL, created REAL NOT NULL, status TEXT NOT NULL
+);
+CREATE INDEX examples_by_state ON examples (hfa, from_state);
+"""
+
+
+def sha(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def make_v1(path: Path) -> None:
+    """A version-1 project with a scenario, two definitions and three pairs, one undone."""
+    db = sqlite3.connect(path, isolation_level=None)
+    db.execute("PRAGMA journal_mode = WAL")
+    db.execute(f"PRAGMA application_id = {APPLICATION_ID}")
+    db.executescript(V1)
+    db.execute("INSERT INTO meta VALUES ('scenario', 'line')")
+    db.execute("INSERT INTO definitions VALUES ('seek', ?, 100.0)", (json.dumps({"v": 1}),))
+    db.execute("INSERT INTO definitions VALUES ('flee', ?, 101.0)", (json.dumps({"v": 2}),))
+    rows = []
+    for p in range(1, 4):
+        status = "undone" if p == 3 else "active"
+        f = json.dumps({"x": float(p), "gap": None})
+        rows += [
+            ("h", "start", "go", f, "demonstration", 0, p, 0, p, 1000.0 + p, status),
+            ("h", "go", "go", f, "default", 0, p, 0, p, 1000.0 + p, status),
+        ]
+    db.executemany(
+        "INSERT INTO examples (hfa, from_state, to_state, features, kind, agent, tick, episode,"
+        " pair, created, status) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+        rows,
+    )
+    db.execute("PRAGMA user_version = 1")
+    db.close()
+
+
+def test_version_1_is_migrated_to_current(tmp_path: Path) -> None:
+    p = tmp_path / "old.hitab"
+    make_v1(p)
+    with Project.open(p) as project:
+        assert project.schema_version == SCHEMA_VERSION
+        assert project.meta("scenario") == "line"
+        assert project.definitions() == {"flee": {"v": 2}, "seek": {"v": 1}}
+        assert [v.version for v in project.definition_history("seek")] == [1]
+        every = project.examples(statuses=None)
+        assert [e.id for e in every] == [1, 2, 3, 4, 5, 6]
+        assert [e.pair for e in every] == [1, 1, 2, 2, 3, 3]
+        assert every[0].kind is ExampleKind.DEMONSTRATION and every[1].is_default
+        assert [e.status for e in every].count(ExampleStatus.UNDONE) == 2
+        assert every[0].created == 1001.0 and every[0].features["x"] == 1.0
+        assert project.count() == 4
+        # The old examples take part in undo/redo like new ones.
+        assert [e.id for e in project.last_pair("h")] == [3, 4]
+        assert [e.id for e in project.last_pair("h", status=ExampleStatus.UNDONE)] == [5, 6]
+        new = project.add_examples([Example("h", "start", "go", {"x": 9.0})])
+        assert new[0].id == 7 and new[0].pair == 4
+        assert project.integrity_check() == []
+    db = sqlite3.connect(p)
+    assert db.execute("PRAGMA user_version").fetchone()[0] == SCHEMA_VERSION
+    applied = db.execute("SELECT version, applied FROM migrations ORDER BY version").fetchall()
+    assert [v for v, _ in applied] == list(range(1, SCHEMA_VERSION + 1))
+    assert applied[0][1] == 0.0 and applied[-1][1] > 0  # version 1's time is unknown
+    # The new safeguards hold for migrated files too.
+    with pytest.raises(sqlite3.IntegrityError, match="never deletes examples"):
+        db.execute("DELETE FROM examples WHERE id = 1")
+    db.close()
+
+
+def test_migrated_and_new_files_have_the_same_schema(tmp_path: Path) -> None:
+    old, new = tmp_path / "old.hitab", tmp_path / "new.hitab"
+    make_v1(old)
+    Project.open(old).close()
+    Project.create(new).close()
+
+    def schema(path: Path) -> dict[str, object]:
+        """Tables' columns, indexes' columns and triggers: the structure, not the SQL's spacing."""
+        db = sqlite3.connect(path)
+        try:
+            out: dict[str, object] = {}
+            for kind, name in db.execute("SELECT type, name FROM sqlite_master ORDER BY name"):
+                if kind == "table":
+                    out[name] = db.execute(f"PRAGMA table_info({name})").fetchall()
+                elif kind == "index":
+                    out[name] = db.execute(f"PRAGMA index_info({name})").fetchall()
+                else:
+                    out[name] = kind
+            return out
+        finally:
+            db.close()
+
+    assert schema(old) == schema(new)
+
+
+def test_a_failing_migration_leaves_version_1_untouched(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    p = tmp_path / "old.hitab"
+    make_v1(p)
+    before = sha(p)
+    broken = [*_schema.MIGRATIONS[2], "INSERT INTO no_such_table VALUES (1)"]
+    monkeypatch.setitem(_schema.MIGRATIONS, 2, broken)
+    with pytest.raises(StoreError, match="cannot be opened"):
+        Project.open(p)
+    assert sha(p) == before
+    db = sqlite3.connect(p)
+    assert db.execute("PRAGMA user_version").fetchone()[0] == 1
+    tables = {r[0] for r in db.execute("SELECT name FROM sqlite_master WHERE type = 'table'")}
+    assert "status_history" not in tables  # the first statements were rolled back too
+    assert db.execute("SELECT count(*) FROM examples").fetchone()[0] == 6
+    db.close()
+    monkeypatch.undo()
+    with Project.open(p) as project:  # and the real migration still works afterwards
+        assert project.count(statuses=None) == 6
+
+
+def test_read_only_opening_does_not_migrate(tmp_path: Path) -> None:
+    p = tmp_path / "old.hitab"
+    make_v1(p)
+    before = sha(p)
+    with pytest.raises(StoreError, match="open it once without readonly=True to upgrade it"):
+        Project.open(p, readonly=True)
+    assert sha(p) == before
+
+
+def test_every_version_has_a_migration() -> None:
+    assert sorted(_schema.MIGRATIONS) == list(range(1, SCHEMA_VERSION + 1))
