@@ -222,7 +222,7 @@ def _read_library(
     else:
         lib = base.copy()
     if "signatures" in d:
-        _check_signatures(r, d["signatures"], lib)
+        _check_signatures(r, d["signatures"], lib, base)
     hfas = d["behaviours"]
     if not isinstance(hfas, dict):
         raise r.fail("$.behaviours", f"expected an object of HFAs by name, got {_kind(hfas)}")
@@ -264,12 +264,21 @@ def _read_library(
     return lib, problems
 
 
-def _check_signatures(r: _Reader, sig: Any, lib: Library) -> None:
+def _check_signatures(r: _Reader, sig: Any, lib: Library, base: Library | None) -> None:
     d = r.obj(sig, "$.signatures", {"behaviours", "features"})
     for kind, table in (("behaviours", lib.basic_behaviours), ("features", lib.features)):
         got = d.get(kind, {})
         if not isinstance(got, dict):
             raise r.fail(f"$.signatures.{kind}", f"expected an object, got {_kind(got)}")
+        absent = sorted(n for n in got if n not in table)
+        if absent and lib.basics is None and base is None:
+            raise r.fail("$.basics", f"expected the name of the basics that provide {kind} {absent}")
+        if absent:
+            raise r.fail(
+                f"$.signatures.{kind}.{absent[0]}",
+                f"the file needs basic {kind} {absent}, which the basics {lib.basics!r} do not provide "
+                f'(is "basics" right?)',
+            )
         for n, s in got.items():
             if n in table:
                 now = table[n].signature()

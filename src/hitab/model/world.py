@@ -69,7 +69,9 @@ class World(ABC):
 def world_api_test(world: World, *, seed: int = 0, behaviours: Sequence[Behaviour] = ()) -> None:
     """Check that ``world`` honours the ``World`` interface; raise AssertionError naming what fails.
 
-    It resets twice with one seed and compares what every feature reads for
+    A world's readings are fixed within a tick: sensor noise is drawn once
+    per tick, so computing a feature for a batch agrees with computing it
+    for all agents. It resets twice with one seed and compares what every feature reads for
     every target, applies idle and random actions, checks shapes, dtypes and
     tick counting, that unknown features and targets give ``WorldError``, and
     that each of ``behaviours`` (basic behaviours written for this world)
@@ -218,6 +220,11 @@ class LineWorld(World):
             self.pos = np.broadcast_to(self._start, (self.n_agents,)).astype(float).copy()
         else:
             self.pos = np.round(self.rng.uniform(0, self.length, self.n_agents))
+        self._draw_noise()
+
+    def _draw_noise(self) -> None:
+        # One sensor reading per agent per tick: asking twice in a tick gives the same answer.
+        self._jitter = self.rng.normal(0, self.noise, self.n_agents) if self.noise else np.zeros(self.n_agents)
 
     def targets(self) -> list[str]:
         kinds = sorted({k for k, _ in self.objects.values()})
@@ -251,7 +258,7 @@ class LineWorld(World):
             raise WorldError(f"feature {feature!r} needs {missing} bound")
         x = self.pos[agents]
         if self.noise:
-            x = x + self.rng.normal(0, self.noise, len(agents))
+            x = x + self._jitter[agents]
         if feature == "position":
             return x.astype(float)
         if feature == "clock":
@@ -274,6 +281,7 @@ class LineWorld(World):
         v = np.clip(np.nan_to_num(actions[:, 0]), -self.speed, self.speed)
         self.pos = np.clip(self.pos + v, 0.0, self.length)
         self.tick += 1
+        self._draw_noise()
 
 
 class _Move(Behaviour):
