@@ -1,0 +1,728 @@
+"""The C4.5 release 8 tree builder, pruner and compiled predictor behind :class:`hitab.learn.C45`.
+
+It works on already-validated arrays: ``X`` (float64, NaN = missing, toroidal
+columns reduced to ``[-P/2, P/2)``), integer class codes ``y`` and per-column
+kinds. The numbers follow Quinlan's C4.5 release 8 as Weka's J48 implements it
+with its defaults, including J48's tolerances (``1e-6`` comparisons, ``1e-5``
+between distinct values, ``1e-3`` for the average-gain rule and collapsing),
+so that trees, thresholds and printed counts come out the same.
+
+Toroidal columns are hitab's extension: the test is an arc ``[lo, hi)`` and its
+complement, two cut points on the circle chosen by the same gain/gain-ratio
+criterion. Cut points are restricted to class boundaries (Fayyad & Irani: the
+entropy-optimal cuts lie on them, and moving a cut inside a one-class run
+cannot beat its ends), and the MDL penalty counts every admissible pair of cuts,
+since the receiver of the tree does not know where the class boundaries are.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from scipy.special import ndtri
+
+__all__ = ["ARC", "CAT", "CATS", "CONT", "LEAF", "NUM", "TOR", "Builder", "Compiled", "Node", "compile_tree"]
+
+SMALL = 1e-6  # Weka's Utils.SMALL: every "greater"/"equal" between weights goes through it
+_LN2 = math.log(2.0)
+
+CONT, CAT, TOR = 0, 1, 2  # column kinds (booleans are two-valued categories)
+LEAF, NUM, CATS, ARC = 0, 1, 2, 3  # node kinds
+
+
+def _lnf(x: np.ndarray) -> np.ndarray:
+    """x·ln(x), 0 below 1e-6, elementwise (C4.5's entropy building block)."""
+    safe = np.where(x < 1e-6, 1.0, x)
+    return np.where(x < 1e-6, 0.0, safe * np.log(safe))
+
+
+def _lnf1(x: float) -> float:
+    return 0.0 if x < 1e-6 else x * math.log(x)
+
+
+def add_errs(n: float, e: float, cf: float) -> float:
+    """Extra errors predicted at confidence ``cf`` for a leaf with ``n`` cases, ``e`` wrong.
+
+    The upper limit of the binomial confidence interval (normal approximation
+    with continuity correction), with C4.5's special cases below one error and
+    near ``n``.
+    """
+    if e < 1:
+        base = n * (1 - math.pow(cf, 1 / n))
+        if e == 0:
+            return base
+        return base + e * (add_errs(n, 1, cf) - base)
+    if e + 0.5 >= n:
+        return max(n - e, 0.0)
+    z = float(ndtri(1 - cf))
+    f = (e + 0.5) / n
+    r = (f + (z * z) / (2 * n) + z * math.sqrt((f / n) - (f * f / n) + (z * z / (4 * n * n)))) / (
+        1 + (z * z) / n
+    )
+    return r * n - e
+
+
+def max_class(counts: np.ndarray) -> int:
+    """First class whose count beats every earlier one by more than 1e-6 (J48's maxClass)."""
+    best, idx = 0.0, 0
+    for i, c in enumerate(counts.tolist()):
+        if c - best > SMALL:
+            best, idx = c, i
+    return idx
+
+
+def _num_incorrect(counts: np.ndarray) -> float:
+    return float(counts.sum() - counts[max_class(counts)])
+
+
+def _first_record(g: np.ndarray) -> int:
+    """Index a sequential scan ``if g[i] > best + 1e-6: best = g[i]`` (best starting at 0) ends on.
+
+    -1 if no entry beats 0 by 1e-6. Vectorised for the usual case; falls back
+    to the scan itself only when near-ties (within 1e-6) make the shortcut
+    unsafe.
+    """
+    if g.size == 0:
+        return -1
+    m = float(g.max())
+    if not m > SMALL:
+        return -1
+    f0 = int(np.argmax(g >= m - SMALL))
+    if f0 == 0 or float(g[:f0].max()) + SMALL < float(g[f0]):
+        return f0
+    best, idx = 0.0, -1
+    for i, v in enumerate(g.tolist()):
+        if v > best + SMALL:
+            best, idx = v, i
+    return idx
+
+
+@dataclass(slots=True)
+class Node:
+    """One node of a C4.5 tree while it is built and pruned (and after loading from JSON).
+
+    ``dist`` is the class distribution per branch, unknown-valued cases
+    included (shape ``(n_branches, n_classes)``), for a split; the class
+    distribution of the leaf's cases (shape ``(1, n_classes)``) for a leaf.
+    """
+
+    kind: int
+    dist: np.ndarray
+    feature: int = -1
+    threshold: float = 0.0
+    lo: float = 0.0
+    hi: float = 0.0
+    period: float = 0.0
+    children: list[Node] = field(default_factory=list)
+    empty: bool = False
+    idx: np.ndarray | None = None
+    w: np.ndarray | None = None
+
+    @property
+    def n_branches(self) -> int:
+        return len(self.children)
+
+    def class_counts(self) -> np.ndarray:
+        return self.dist.sum(axis=0)
+
+
+@dataclass(slots=True)
+class _Candidate:
+    feature: int
+    kind: int
+    gain: float
+    ratio: float
+    threshold: float = 0.0  # NUM: midpoint, later the largest training value below it
+    cuts: tuple[int, int] = (0, 0)  # ARC: gap indices
+    mids: tuple[float, float] = (0.0, 0.0)
+
+
+class Builder:
+    """Grows, collapses and prunes one C4.5 tree on validated arrays."""
+
+    def __init__(
+        self,
+        X: np.ndarray,
+        y: np.ndarray,
+        n_classes: int,
+        kinds: Sequence[int],
+        periods: Sequence[float],
+        codes: np.ndarray,
+        n_values: Sequence[int],
+        *,
+        min_leaf: int,
+        confidence: float,
+        prune: bool,
+        subtree_raising: bool,
+    ) -> None:
+        self.X = X
+        self.y = y
+        self.C = n_classes
+        self.kinds = list(kinds)
+        self.periods = list(periods)
+        self.codes = codes  # (n, m) int64 category index per categorical column, -1 missing
+        self.n_values = list(n_values)
+        self.min_leaf = float(min_leaf)
+        # Weka keeps the confidence factor as a Java float.
+        self.cf = float(np.float32(confidence))
+        self.prune_tree = prune
+        self.subtree_raising = subtree_raising
+        n, m = X.shape
+        self.cont = [j for j in range(m) if self.kinds[j] == CONT]
+        self.cat = [j for j in range(m) if self.kinds[j] == CAT]
+        self.tor = [j for j in range(m) if self.kinds[j] == TOR]
+        # J48 leaves many-valued nominal attributes out of the average gain,
+        # unless every attribute is such a nominal one.
+        many = [self.n_values[j] >= 0.3 * n for j in self.cat]
+        all_many = bool(self.cat) and not self.cont and not self.tor and all(many)
+        self.in_average = [True] * m
+        for j, is_many in zip(self.cat, many, strict=True):
+            self.in_average[j] = all_many or not is_many
+        self.sorted_all = {}
+        for j in self.cont + self.tor:
+            col = X[:, j]
+            self.sorted_all[j] = np.sort(col[~np.isnan(col)])
+        if self.cat:
+            self.cat_offsets = np.concatenate([[0], np.cumsum([self.n_values[j] for j in self.cat])])
+        self.n_candidate_evals = 0
+
+    # ------------------------------------------------------------------ growing
+    def build(self) -> Node:
+        n = self.X.shape[0]
+        root = self._grow(np.arange(n), np.ones(n))
+        self._collapse(root)
+        if self.prune_tree:
+            self._prune(root)
+        self._drop_data(root)
+        return root
+
+    def _counts(self, idx: np.ndarray, w: np.ndarray) -> np.ndarray:
+        return np.bincount(self.y[idx], weights=w, minlength=self.C).astype(float)
+
+    def _grow(self, idx: np.ndarray, w: np.ndarray) -> Node:
+        counts = self._counts(idx, w)
+        total = float(w.sum())
+        cand = self._select(idx, w, counts, total)
+        if cand is None:
+            return Node(LEAF, counts[None, :], empty=abs(total) < SMALL, idx=idx, w=w)
+        node = self._make_split(cand)
+        parts, node.dist = self._route(node, idx, w)
+        node.idx, node.w = idx, w
+        node.children = [self._grow(i, ww) for i, ww in parts]
+        return node
+
+    def _make_split(self, cand: _Candidate) -> Node:
+        j = cand.feature
+        if cand.kind == NUM:
+            return Node(NUM, np.zeros((2, self.C)), feature=j, threshold=cand.threshold)
+        if cand.kind == CATS:
+            return Node(CATS, np.zeros((self.n_values[j], self.C)), feature=j)
+        period = self.periods[j]
+        z = self.sorted_all[j]
+        # Each bound is the first training value after its cut, so that
+        # [lo, hi) holds exactly the cases between the two cuts.
+        lo_, hi_ = (float(z[np.searchsorted(z, mid, "right") % z.size]) for mid in cand.mids)
+        width = (hi_ - lo_) % period
+        if width > period - width:  # branch 0 is the shorter arc
+            lo_, hi_ = hi_, lo_
+        return Node(ARC, np.zeros((2, self.C)), feature=j, lo=lo_, hi=hi_, period=period)
+
+    def _branch_of(self, node: Node, idx: np.ndarray) -> np.ndarray:
+        """Branch of each case at ``node``, -1 where the tested value is missing."""
+        j = node.feature
+        if node.kind == CATS:
+            return self.codes[idx, j]
+        x = self.X[idx, j]
+        miss = np.isnan(x)
+        if node.kind == NUM:
+            right = ~((x - node.threshold < SMALL) | (x <= node.threshold))
+        else:
+            right = ~(np.mod(x - node.lo, node.period) < np.mod(node.hi - node.lo, node.period))
+        b = right.astype(np.int64)
+        b[miss] = -1
+        return b
+
+    def _route(
+        self, node: Node, idx: np.ndarray, w: np.ndarray
+    ) -> tuple[list[tuple[np.ndarray, np.ndarray]], np.ndarray]:
+        """Cases of each branch (unknowns in every branch, weighted) and the branch distribution."""
+        nb = node.dist.shape[0]
+        b = self._branch_of(node, idx)
+        known = b >= 0
+        yk = self.y[idx[known]]
+        dist = np.bincount(b[known] * self.C + yk, weights=w[known], minlength=nb * self.C)
+        dist = dist.reshape(nb, self.C).astype(float)
+        per_bag = dist.sum(axis=1)
+        ktotal = float(per_bag.sum())
+        probs = per_bag / ktotal if abs(ktotal) >= SMALL else np.full(nb, 1.0 / nb)
+        miss = ~known
+        any_missing = bool(miss.any())
+        if any_missing:
+            mcounts = np.bincount(self.y[idx[miss]], weights=w[miss], minlength=self.C)
+            dist = dist + probs[:, None] * mcounts[None, :]
+        parts = []
+        for k in range(nb):
+            sel = b == k
+            if any_missing and probs[k] > SMALL:
+                parts.append(
+                    (np.concatenate([idx[sel], idx[miss]]), np.concatenate([w[sel], w[miss] * probs[k]]))
+                )
+            else:
+                parts.append((idx[sel], w[sel]))
+        return parts, dist
+
+    # -------------------------------------------------------------- selection
+    def _select(self, idx: np.ndarray, w: np.ndarray, counts: np.ndarray, total: float) -> _Candidate | None:
+        if total - 2 * self.min_leaf < -SMALL or abs(total - counts[max_class(counts)]) < SMALL:
+            return None
+        yn = self.y[idx]
+        found: list[_Candidate] = []
+        if self.cont:
+            found.extend(self._eval_continuous(idx, w, yn, total))
+        for j in self.cat:
+            c = self._eval_categorical(j, idx, w, yn, total)
+            if c is not None:
+                found.append(c)
+        for j in self.tor:
+            c = self._eval_toroidal(j, idx, w, yn, total)
+            if c is not None:
+                found.append(c)
+        if not found:
+            return None
+        found.sort(key=lambda c: c.feature)
+        counted = [c for c in found if self.in_average[c.feature]]
+        if not counted:
+            return None
+        avg = sum(c.gain for c in counted) / len(counted)
+        best: _Candidate | None = None
+        best_ratio = 0.0
+        for c in found:
+            if c.gain >= avg - 1e-3 and c.ratio - best_ratio > SMALL:
+                best, best_ratio = c, c.ratio
+        if best is None or abs(best_ratio) < SMALL:
+            return None
+        if best.kind == NUM:
+            # J48 moves the threshold to the largest training value not above it.
+            z = self.sorted_all[best.feature]
+            k = int(np.searchsorted(z, best.threshold + SMALL, "left")) - 1
+            best.threshold = float(z[k]) if k >= 0 else best.threshold
+        return best
+
+    def _split_ratio(self, gain: float, bags: np.ndarray, total: float) -> float:
+        known = float(bags.sum())
+        if not known > SMALL:
+            return 0.0
+        ent = _lnf1(total) - sum(_lnf1(float(v)) for v in bags) - _lnf1(total - known)
+        ent /= _LN2
+        if abs(ent) < SMALL:
+            return 0.0
+        return gain / (ent / total)
+
+    def _eval_continuous(self, idx: np.ndarray, w: np.ndarray, yn: np.ndarray, total: float) -> list[_Candidate]:
+        F = self.cont
+        C = self.C
+        n = idx.size
+        Xn = self.X[np.ix_(idx, F)] if len(F) < self.X.shape[1] else self.X[idx]
+        order = np.argsort(Xn, axis=0, kind="stable")
+        V = np.take_along_axis(Xn, order, axis=0)
+        known = ~np.isnan(V)
+        nk = known.sum(axis=0)
+        Ws = np.where(known, w[order], 0.0)
+        Ys = yn[order]
+        f = len(F)
+        E = np.zeros((n, f, C))
+        E[np.arange(n)[:, None], np.arange(f)[None, :], Ys] = Ws
+        cum = np.cumsum(E, axis=0)
+        Tk = cum[-1]  # (f, C) known class weights
+        kt = Tk.sum(axis=1)
+        ms = 0.1 * kt / C
+        ms = np.where(ms - self.min_leaf < SMALL, self.min_leaf, np.where(ms - 25 > SMALL, 25.0, ms))
+        enough = ~(2 * ms - nk > SMALL)
+        L = cum[:-1]
+        Lt = L.sum(axis=2)
+        Rt = kt[None, :] - Lt
+        with np.errstate(invalid="ignore"):
+            distinct = V[:-1] + 1e-5 < V[1:]
+        valid = distinct & (Lt > ms[None, :] - SMALL) & (Rt > ms[None, :] - SMALL) & enough[None, :]
+        n_index = valid.sum(axis=0)
+        out: list[_Candidate] = []
+        cols = np.nonzero(n_index > 0)[0]
+        if cols.size == 0:
+            return out
+        Lv = L[:, cols, :]
+        R = Tk[None, cols, :] - Lv
+        new_ent = -(
+            _lnf(Lv).sum(axis=2) - _lnf(Lt[:, cols]) + _lnf(R).sum(axis=2) - _lnf(Rt[:, cols])
+        ) / _LN2
+        old_ent = (_lnf(kt[cols]) - _lnf(Tk[cols]).sum(axis=1)) / _LN2
+        known_frac = kt[cols] / total  # 1 - unknown rate
+        num = known_frac[None, :] * (old_ent[None, :] - new_ent)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            gain = np.where(np.abs(num) < SMALL, 0.0, num / kt[cols][None, :])
+        gain = np.where(valid[:, cols], gain, -np.inf)
+        for c_i, col in enumerate(cols.tolist()):
+            i = _first_record(gain[:, c_i])
+            if i < 0:
+                continue
+            g = float(gain[i, c_i]) - math.log2(int(n_index[col])) / total
+            if g - 0 < SMALL:
+                continue
+            lo_v, hi_v = float(V[i, col]), float(V[i + 1, col])
+            thr = (lo_v + hi_v) / 2
+            if thr == hi_v:
+                thr = lo_v
+            bags = np.array([Lt[i, col], Rt[i, col]])
+            ratio = self._split_ratio(g, bags, total)
+            out.append(_Candidate(F[col], NUM, g, ratio, threshold=thr))
+        return out
+
+    def _eval_categorical(self, j: int, idx: np.ndarray, w: np.ndarray, yn: np.ndarray, total: float) -> _Candidate | None:
+        K = self.n_values[j]
+        if K == 0:
+            return None
+        code = self.codes[idx, j]
+        k = code >= 0
+        counts = np.bincount(code[k] * self.C + yn[k], weights=w[k], minlength=K * self.C)
+        counts = counts.reshape(K, self.C).astype(float)
+        per_bag = counts.sum(axis=1)
+        if int(((per_bag - self.min_leaf) > -SMALL).sum()) <= 1:
+            return None
+        kt = float(per_bag.sum())
+        old_ent = (_lnf1(kt) - float(_lnf(counts.sum(axis=0)).sum())) / _LN2
+        new_ent = -(float(_lnf(counts).sum()) - float(_lnf(per_bag).sum())) / _LN2
+        num = (kt / total) * (old_ent - new_ent)
+        gain = 0.0 if abs(num) < SMALL else num / kt
+        return _Candidate(j, CATS, gain, self._split_ratio(gain, per_bag, total))
+
+    def _eval_toroidal(self, j: int, idx: np.ndarray, w: np.ndarray, yn: np.ndarray, total: float) -> _Candidate | None:
+        x = self.X[idx, j]
+        k_mask = ~np.isnan(x)
+        nk = int(k_mask.sum())
+        if nk < 2:
+            return None
+        order = np.argsort(x[k_mask], kind="stable")
+        v = x[k_mask][order]
+        ww = w[k_mask][order]
+        yy = yn[k_mask][order]
+        C = self.C
+        P = self.periods[j]
+        # Groups of values closer than 1e-5 (J48's "distinct value" tolerance).
+        starts = np.concatenate([[True], v[:-1] + 1e-5 < v[1:]])
+        gid = np.cumsum(starts) - 1
+        k = int(gid[-1]) + 1
+        wrap_ok = v[0] + P > v[-1] + 1e-5
+        if k < 2 or (k == 2 and not wrap_ok):
+            return None
+        G = np.bincount(gid * C + yy, weights=ww, minlength=k * C).reshape(k, C)
+        kt_vec = G.sum(axis=0)
+        kt = float(kt_vec.sum())
+        ms = 0.1 * kt / C
+        ms = self.min_leaf if ms - self.min_leaf < SMALL else (25.0 if ms - 25 > SMALL else ms)
+        if 2 * ms - nk > SMALL:
+            return None
+        cum = np.cumsum(G, axis=0)  # class weights of groups 0..g, i.e. before gap g's cut
+        S = cum.sum(axis=1)
+        n_gaps = k if wrap_ok else k - 1  # gap g lies after group g; gap k-1 is the wrap-around
+        Sg = S[:n_gaps]
+        lo_b = np.searchsorted(Sg, Sg + ms - SMALL, "right")
+        hi_b = np.searchsorted(Sg, Sg + kt - ms + SMALL, "left")
+        lo_b = np.maximum(lo_b, np.arange(n_gaps) + 1)
+        n_index = int(np.maximum(hi_b - lo_b, 0).sum())
+        if n_index == 0:
+            return None
+        # Class boundaries: a gap between two groups that are both pure in the same class is not one.
+        nz = G > 0
+        pure = nz.sum(axis=1) == 1
+        cls = np.argmax(nz, axis=1)
+        nxt = (np.arange(n_gaps) + 1) % k
+        gaps = np.arange(n_gaps)
+        boundary = ~(pure[gaps] & pure[nxt] & (cls[gaps] == cls[nxt]))
+        bg = np.nonzero(boundary)[0]
+        if bg.size < 2:
+            return None
+        Cb = cum[bg]
+        Sb = S[bg]
+        ii, jj = np.triu_indices(bg.size, 1)
+        A = Sb[jj] - Sb[ii]
+        ok = (A > ms - SMALL) & (kt - A > ms - SMALL)
+        if not ok.any():
+            return None
+        old_ent = (_lnf1(kt) - float(_lnf(kt_vec).sum())) / _LN2
+        known_frac = kt / total
+        gain = np.full(ii.size, -np.inf)
+        sel = np.nonzero(ok)[0]
+        step = max(1, 400_000 // max(C, 1))
+        for s in range(0, sel.size, step):
+            part = sel[s : s + step]
+            Ain = Cb[jj[part]] - Cb[ii[part]]
+            Aout = kt_vec[None, :] - Ain
+            at, ot = A[part], kt - A[part]
+            new_ent = -(_lnf(Ain).sum(axis=1) - _lnf(at) + _lnf(Aout).sum(axis=1) - _lnf(ot)) / _LN2
+            num = known_frac * (old_ent - new_ent)
+            gain[part] = np.where(np.abs(num) < SMALL, 0.0, num / kt)
+        p = _first_record(gain)
+        if p < 0:
+            return None
+        g = float(gain[p]) - math.log2(n_index) / total
+        if g < SMALL:
+            return None
+        gi, gj = int(bg[ii[p]]), int(bg[jj[p]])
+        ends = np.nonzero(np.concatenate([starts[1:], [True]]))[0]  # last element of each group
+        firsts = np.nonzero(starts)[0]
+
+        def mid(gap: int) -> float:
+            a = float(v[ends[gap]])
+            b = float(v[firsts[(gap + 1) % k]]) + (P if gap == k - 1 else 0.0)
+            m_ = (a + b) / 2
+            return m_ - P if m_ >= P / 2 else m_
+
+        bags = np.array([float(A[p]), kt - float(A[p])])
+        ratio = self._split_ratio(g, bags, total)
+        return _Candidate(j, ARC, g, ratio, cuts=(gi, gj), mids=(mid(gi), mid(gj)))
+
+    # ---------------------------------------------------- collapsing, pruning
+    def _leaf_from(self, node: Node) -> None:
+        node.dist = node.class_counts()[None, :]
+        node.kind = LEAF
+        node.children = []
+        node.empty = False
+
+    def _training_errors(self, node: Node) -> float:
+        if node.kind == LEAF:
+            return _num_incorrect(node.dist[0])
+        return sum(self._training_errors(c) for c in node.children)
+
+    def _collapse(self, node: Node) -> None:
+        if node.kind == LEAF:
+            return
+        if self._training_errors(node) >= _num_incorrect(node.class_counts()) - 1e-3:
+            self._leaf_from(node)
+        else:
+            for c in node.children:
+                self._collapse(c)
+
+    def _errors_for(self, counts: np.ndarray) -> float:
+        total = float(counts.sum())
+        if abs(total) < SMALL:
+            return 0.0
+        e = _num_incorrect(counts)
+        return e + add_errs(total, e, self.cf)
+
+    def _estimated_errors(self, node: Node) -> float:
+        if node.kind == LEAF:
+            return self._errors_for(node.dist[0])
+        return sum(self._estimated_errors(c) for c in node.children)
+
+    def _errors_for_branch(self, node: Node, idx: np.ndarray, w: np.ndarray) -> float:
+        if node.kind == LEAF:
+            return self._errors_for(self._counts(idx, w))
+        parts, _ = self._route(node, idx, w)
+        return sum(self._errors_for_branch(c, i, ww) for c, (i, ww) in zip(node.children, parts, strict=True))
+
+    def _new_distribution(self, node: Node, idx: np.ndarray, w: np.ndarray) -> None:
+        node.idx, node.w = idx, w
+        if node.kind == LEAF:
+            node.dist = self._counts(idx, w)[None, :]
+            if abs(float(w.sum())) >= SMALL:
+                node.empty = False
+            return
+        parts, node.dist = self._route(node, idx, w)
+        for c, (i, ww) in zip(node.children, parts, strict=True):
+            self._new_distribution(c, i, ww)
+
+    def _prune(self, node: Node) -> None:
+        if node.kind == LEAF:
+            return
+        for c in node.children:
+            self._prune(c)
+        per_bag = node.dist.sum(axis=1)
+        largest, top = -1, 0.0
+        for i, v in enumerate(per_bag.tolist()):
+            if v - top > -SMALL:
+                largest, top = i, v
+        assert node.idx is not None and node.w is not None
+        if self.subtree_raising:
+            err_branch = self._errors_for_branch(node.children[largest], node.idx, node.w)
+        else:
+            err_branch = math.inf
+        err_leaf = self._errors_for(node.class_counts())
+        err_tree = self._estimated_errors(node)
+        if err_leaf - (err_tree + 0.1) < SMALL and err_leaf - (err_branch + 0.1) < SMALL:
+            self._leaf_from(node)
+            return
+        if err_branch - (err_tree + 0.1) < SMALL:
+            big = node.children[largest]
+            node.kind, node.feature, node.threshold = big.kind, big.feature, big.threshold
+            node.lo, node.hi, node.period = big.lo, big.hi, big.period
+            node.children, node.dist, node.empty = big.children, big.dist, False
+            self._new_distribution(node, node.idx, node.w)
+            self._prune(node)
+
+    def _drop_data(self, node: Node) -> None:
+        node.idx = node.w = None
+        for c in node.children:
+            self._drop_data(c)
+
+
+# ------------------------------------------------------------------ predicting
+@dataclass(slots=True)
+class Compiled:
+    """A tree as flat arrays, children of a node stored contiguously (breadth first)."""
+
+    kind: np.ndarray
+    feature: np.ndarray
+    threshold: np.ndarray
+    lo: np.ndarray
+    width: np.ndarray
+    period: np.ndarray
+    first_child: np.ndarray
+    n_children: np.ndarray
+    frac: np.ndarray  # share of the parent's cases in this branch (for unknown values)
+    proba: np.ndarray  # (n_nodes, n_classes), meaningful at leaves
+    depth: int
+    n_leaves: int
+
+    def predict_proba(self, X: np.ndarray, cat_index: dict[int, np.ndarray]) -> np.ndarray:
+        """Class probabilities for each row of ``X`` (toroidal columns reduced).
+
+        ``cat_index[j]`` holds each row's branch index for categorical column
+        ``j`` (-1 for missing or unseen). Rows move down the tree level by
+        level; a row whose tested value is unknown continues down every branch
+        with the branch's share of the training cases as its weight.
+        """
+        k = X.shape[0]
+        C = self.proba.shape[1]
+        out = np.zeros((k, C))
+        rows = np.arange(k)
+        nodes = np.zeros(k, dtype=np.int64)
+        wts = np.ones(k)
+        while rows.size:
+            kind = self.kind[nodes]
+            at_leaf = kind == LEAF
+            if at_leaf.any():
+                r, nd, ww = rows[at_leaf], nodes[at_leaf], wts[at_leaf]
+                contrib = self.proba[nd] * ww[:, None]
+                if r.size == np.unique(r).size:
+                    out[r] += contrib
+                else:
+                    np.add.at(out, r, contrib)
+                keep = ~at_leaf
+                rows, nodes, wts, kind = rows[keep], nodes[keep], wts[keep], kind[keep]
+                if not rows.size:
+                    break
+            b = np.full(rows.size, -1, dtype=np.int64)
+            feat = self.feature[nodes]
+            for kd in (NUM, CATS, ARC):
+                s = kind == kd
+                if not s.any():
+                    continue
+                rr, ff, nn = rows[s], feat[s], nodes[s]
+                if kd == CATS:
+                    bb = np.full(rr.size, -1, dtype=np.int64)
+                    for j in np.unique(ff).tolist():
+                        t = ff == j
+                        bb[t] = cat_index[j][rr[t]]
+                    b[s] = bb
+                    continue
+                x = X[rr, ff]
+                if kd == NUM:
+                    thr = self.threshold[nn]
+                    right = ~((x - thr < SMALL) | (x <= thr))
+                else:
+                    right = ~(np.mod(x - self.lo[nn], self.period[nn]) < self.width[nn])
+                bb = right.astype(np.int64)
+                bb[np.isnan(x)] = -1
+                b[s] = bb
+            known = b >= 0
+            new_nodes = self.first_child[nodes[known]] + b[known]
+            new_rows, new_w = rows[known], wts[known]
+            if not known.all():
+                mr, mn, mw = rows[~known], nodes[~known], wts[~known]
+                reps = self.n_children[mn]
+                er = np.repeat(mr, reps)
+                ew = np.repeat(mw, reps)
+                starts = np.repeat(self.first_child[mn], reps)
+                offs = np.arange(reps.sum()) - np.repeat(np.cumsum(reps) - reps, reps)
+                en = starts + offs
+                ew = ew * self.frac[en]
+                live = ew > 0
+                new_rows = np.concatenate([new_rows, er[live]])
+                new_nodes = np.concatenate([new_nodes, en[live]])
+                new_w = np.concatenate([new_w, ew[live]])
+            rows, nodes, wts = new_rows, new_nodes, new_w
+        return out
+
+
+def compile_tree(root: Node, n_classes: int) -> Compiled:
+    """Flatten a tree for vectorised prediction."""
+    order: list[Node] = [root]
+    parents: list[int] = [-1]
+    first = [0]
+    depth_of = [0]
+    i = 0
+    while i < len(order):
+        nd = order[i]
+        first[i] = len(order)
+        for c in nd.children:
+            order.append(c)
+            parents.append(i)
+            first.append(0)
+            depth_of.append(depth_of[i] + 1)
+        i += 1
+    n = len(order)
+    kind = np.array([nd.kind for nd in order], dtype=np.int64)
+    feature = np.array([max(nd.feature, 0) for nd in order], dtype=np.int64)
+    threshold = np.array([nd.threshold for nd in order])
+    lo = np.array([nd.lo for nd in order])
+    period = np.array([nd.period if nd.kind == ARC else 1.0 for nd in order])
+    width = np.array([((nd.hi - nd.lo) % nd.period) if nd.kind == ARC else 0.0 for nd in order])
+    n_children = np.array([len(nd.children) for nd in order], dtype=np.int64)
+    first_child = np.array(first, dtype=np.int64)
+    frac = np.zeros(n)
+    proba = np.zeros((n, n_classes))
+    for p, nd in enumerate(order):
+        if nd.kind != LEAF:
+            per_bag = nd.dist.sum(axis=1)
+            tot = float(per_bag.sum())
+            for k, _c in enumerate(nd.children):
+                frac[first[p] + k] = per_bag[k] / tot if tot > 0 else 0.0
+    for p, nd in enumerate(order):
+        if nd.kind == LEAF:
+            proba[p] = leaf_proba(nd, order[parents[p]] if parents[p] >= 0 else None)
+    return Compiled(
+        kind, feature, threshold, lo, width, period, first_child, n_children, frac, proba,
+        depth=int(max(depth_of)), n_leaves=int((kind == LEAF).sum()),
+    )
+
+
+def leaf_proba(leaf: Node, parent: Node | None) -> np.ndarray:
+    """A leaf's class probabilities; a leaf without cases answers as its parent would."""
+    counts = leaf.dist[0]
+    total = float(counts.sum())
+    if abs(total) >= SMALL:
+        return counts / total
+    if parent is not None:
+        pc = parent.class_counts()
+        pt = float(pc.sum())
+        if pt > 0:
+            return pc / pt
+    return np.zeros_like(counts)
+
+
+def node_to_dict(node: Node) -> dict[str, Any]:
+    """A node as plain JSON data (children referenced by the caller)."""
+    d: dict[str, Any] = {"kind": ["leaf", "numeric", "categorical", "arc"][node.kind]}
+    if node.kind != LEAF:
+        d["feature"] = node.feature
+    if node.kind == NUM:
+        d["threshold"] = node.threshold
+    if node.kind == ARC:
+        d["lo"], d["hi"], d["period"] = node.lo, node.hi, node.period
+    d["counts"] = node.dist.tolist()
+    if node.kind == LEAF and node.empty:
+        d["empty"] = True
+    return d

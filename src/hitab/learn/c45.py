@@ -1,0 +1,625 @@
+"""C4.5 (release 8, as Weka's J48 has it with its defaults): hitab's default transition learner.
+
+::
+
+    >>> import numpy as np
+    >>> from hitab.learn.c45 import C45
+    >>> X = np.array([[0.1], [0.2], [0.3], [0.7], [0.8], [0.9]])
+    >>> tree = C45().fit(X, ["stay", "stay", "stay", "go", "go", "go"])
+    >>> print(tree.to_text(["distance"]))
+    <BLANKLINE>
+    distance <= 0.3: stay (3.0)
+    distance > 0.3: go (3.0)
+
+``feature_kinds`` names each column's kind: ``"continuous"`` (a ``<=``
+threshold, moved to the largest training value below the cut, as J48 does),
+``"categorical"`` (integer codes, one branch per value seen in training),
+``"boolean"`` (0/1, a two-valued category) or ``"toroidal"`` (an angle with a
+period, default 2π: the test is an arc ``[lo, hi)`` against its complement).
+NaN is a missing value; a categorical value never seen in training is treated
+as missing too.
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+from sklearn.base import BaseEstimator, ClassifierMixin
+from sklearn.exceptions import NotFittedError as _SkNotFittedError
+from sklearn.utils.multiclass import check_classification_targets
+from sklearn.utils.validation import validate_data
+
+from hitab.errors import LibraryFormatError
+from hitab.errors import NotFittedError as _HitabNotFittedError
+from hitab.learn._c45tree import (
+    ARC,
+    CAT,
+    CATS,
+    CONT,
+    LEAF,
+    NUM,
+    TOR,
+    Builder,
+    Compiled,
+    Node,
+    compile_tree,
+    max_class,
+    node_to_dict,
+)
+
+__all__ = ["FEATURE_KINDS", "C45", "C45NotFittedError"]
+
+FEATURE_KINDS = ("continuous", "categorical", "boolean", "toroidal")
+_KIND_CODE = {"continuous": CONT, "categorical": CAT, "boolean": CAT, "toroidal": TOR}
+_FORMAT = "hitab.c45"
+_FORMAT_VERSION = 1
+
+
+class C45NotFittedError(_HitabNotFittedError, _SkNotFittedError):
+    """A C45 used before ``fit``: both hitab's and scikit-learn's "not fitted" error."""
+
+
+class C45(ClassifierMixin, BaseEstimator):
+    """C4.5 decision tree, the same trees and predictions as Weka's J48 with its defaults.
+
+    Parameters
+    ----------
+    confidence : float, default 0.25
+        Confidence factor of error-based pruning, in (0, 0.5]; smaller prunes more.
+    min_leaf : int, default 2
+        A split needs at least two branches with this many (weighted) cases.
+    feature_kinds : sequence of str, optional
+        One of ``FEATURE_KINDS`` per column; all continuous if omitted.
+    periods : sequence of float or None, optional
+        The period of each toroidal column (None elsewhere); 2π when omitted.
+    prune : bool, default True
+        Error-based pruning. The tree is "collapsed" (subtrees that do not
+        lower the training error removed) either way, as J48 does.
+    subtree_raising : bool, default True
+        Let pruning replace a node by its largest branch.
+
+    Attributes
+    ----------
+    classes_ : ndarray
+        The class labels, sorted.
+    tree_ : Node
+        The root of the learned tree.
+    node_count_ : int
+        Internal nodes plus leaves ("size of the tree" in J48).
+    feature_kinds_, periods_, categories_ :
+        The kinds, periods and (for categorical and boolean columns) the
+        values of each column as used by the fitted tree.
+    """
+
+    def __init__(
+        self,
+        *,
+        confidence: float = 0.25,
+        min_leaf: int = 2,
+        feature_kinds: Sequence[str] | None = None,
+        periods: Sequence[float | None] | None = None,
+        prune: bool = True,
+        subtree_raising: bool = True,
+    ) -> None:
+        self.confidence = confidence
+        self.min_leaf = min_leaf
+        self.feature_kinds = feature_kinds
+        self.periods = periods
+        self.prune = prune
+        self.subtree_raising = subtree_raising
+
+    def __sklearn_tags__(self) -> Any:
+        tags = super().__sklearn_tags__()
+        tags.input_tags.allow_nan = True
+        return tags
+
+    # ------------------------------------------------------------ parameters
+    def _bad(self, name: str, expected: str, got: Any) -> ValueError:
+        return ValueError(f"The {name!r} parameter of C45 must be {expected}. Got {got!r} instead.")
+
+    def _check_params(self, n_features: int) -> tuple[list[str], list[float]]:
+        c = self.confidence
+        if isinstance(c, bool) or not isinstance(c, numbers.Real) or not (0 < c <= 0.5):
+            raise self._bad("confidence", "in (0, 0.5]", c)
+        ml = self.min_leaf
+        if isinstance(ml, bool) or not isinstance(ml, numbers.Integral) or ml < 1:
+            raise self._bad("min_leaf", "an int >= 1", ml)
+        for name in ("prune", "subtree_raising"):
+            if not isinstance(getattr(self, name), bool | np.bool_):
+                raise self._bad(name, "a bool", getattr(self, name))
+        kinds: list[str]
+        if self.feature_kinds is None:
+            kinds = ["continuous"] * n_features
+        else:
+            if isinstance(self.feature_kinds, str):
+                raise self._bad("feature_kinds", f"a sequence of {n_features} kinds from {FEATURE_KINDS}", self.feature_kinds)
+            kinds = list(self.feature_kinds)
+            if len(kinds) != n_features or any(k not in FEATURE_KINDS for k in kinds):
+                raise self._bad(
+                    "feature_kinds",
+                    f"a sequence of {n_features} kinds (one per column of X) from {FEATURE_KINDS}",
+                    self.feature_kinds,
+                )
+        periods: list[float] = []
+        given = [None] * n_features if self.periods is None else list(self.periods)
+        if len(given) != n_features:
+            raise self._bad("periods", f"a sequence of {n_features} periods (None for non-toroidal columns)", self.periods)
+        for j, (k, p) in enumerate(zip(kinds, given, strict=True)):
+            if p is None:
+                periods.append(2 * math.pi if k == "toroidal" else 0.0)
+                continue
+            if k != "toroidal":
+                raise self._bad("periods", f"None for column {j}, which is {k}", self.periods)
+            if isinstance(p, bool) or not isinstance(p, numbers.Real) or not (0 < p < math.inf):
+                raise self._bad("periods", f"a positive finite number for toroidal column {j}", self.periods)
+            periods.append(float(p))
+        return kinds, periods
+
+    # ---------------------------------------------------------------- fitting
+    def fit(self, X: Any, y: Any) -> C45:
+        """Grow, collapse and (unless ``prune=False``) prune a tree on ``X``, ``y``."""
+        X, y = validate_data(self, X, y, dtype=np.float64, ensure_all_finite="allow-nan")
+        check_classification_targets(y)
+        kinds, periods = self._check_params(X.shape[1])
+        self.classes_, y_codes = np.unique(y, return_inverse=True)
+        X = np.array(X, dtype=np.float64, copy=True)
+        categories: list[np.ndarray | None] = []
+        for j, k in enumerate(kinds):
+            col = X[:, j]
+            known = col[~np.isnan(col)]
+            if k in ("categorical", "boolean"):
+                if known.size and np.any(known != np.round(known)):
+                    raise ValueError(
+                        f"Column {j} of X is {k} and must hold integer codes (or NaN); "
+                        f"got {known[known != np.round(known)][0]!r}."
+                    )
+                if k == "boolean":
+                    if known.size and not np.all((known == 0) | (known == 1)):
+                        raise ValueError(f"Column {j} of X is boolean and must hold 0, 1 or NaN.")
+                    categories.append(np.array([0.0, 1.0]))
+                else:
+                    categories.append(np.unique(known))
+            else:
+                categories.append(None)
+                if k == "toroidal":
+                    X[:, j] = _reduce(col, periods[j])
+        self.feature_kinds_ = tuple(kinds)
+        self.periods_ = tuple(p if k == "toroidal" else None for k, p in zip(kinds, periods, strict=True))
+        self.categories_ = tuple(categories)
+        codes = self._codes(X)
+        builder = Builder(
+            X,
+            y_codes.astype(np.int64),
+            len(self.classes_),
+            [_KIND_CODE[k] for k in kinds],
+            periods,
+            codes,
+            [0 if c is None else c.size for c in categories],
+            min_leaf=int(self.min_leaf),
+            confidence=float(self.confidence),
+            prune=bool(self.prune),
+            subtree_raising=bool(self.subtree_raising),
+        )
+        self.tree_ = builder.build()
+        self._finish()
+        return self
+
+    def _finish(self) -> None:
+        self._compiled: Compiled = compile_tree(self.tree_, len(self.classes_))
+        self.node_count_ = int(self._compiled.kind.size)
+
+    def _codes(self, X: np.ndarray) -> np.ndarray:
+        """Branch index of each categorical value (-1 for missing or unseen), 0 elsewhere."""
+        codes = np.zeros(X.shape, dtype=np.int64)
+        for j, cats in enumerate(self.categories_):
+            if cats is not None:
+                codes[:, j] = _category_index(X[:, j], cats)
+        return codes
+
+    # ------------------------------------------------------------- predicting
+    def _check_fitted(self) -> None:
+        if not hasattr(self, "tree_"):
+            raise C45NotFittedError(
+                "This C45 instance is not fitted yet. Call 'fit' with appropriate arguments "
+                "before using this estimator."
+            )
+
+    def predict_proba(self, X: Any) -> np.ndarray:
+        """Class probabilities, columns in the order of ``classes_``."""
+        self._check_fitted()
+        X = validate_data(self, X, dtype=np.float64, ensure_all_finite="allow-nan", reset=False)
+        return self._proba(np.asarray(X, dtype=np.float64))
+
+    def _proba(self, X: np.ndarray) -> np.ndarray:
+        if X.shape[0] == 0:
+            return np.zeros((0, len(self.classes_)))
+        tor = [j for j, k in enumerate(self.feature_kinds_) if k == "toroidal"]
+        if tor:
+            X = X.copy()
+            for j in tor:
+                p = self.periods_[j]
+                assert p is not None
+                X[:, j] = _reduce(X[:, j], p)
+        cat_index = {
+            j: _category_index(X[:, j], c) for j, c in enumerate(self.categories_) if c is not None
+        }
+        return self._compiled.predict_proba(X, cat_index)
+
+    def predict(self, X: Any) -> np.ndarray:
+        """The most probable class of each row (the first one on a tie)."""
+        proba = self.predict_proba(X)
+        return self.classes_[np.argmax(proba, axis=1)]
+
+    def get_depth(self) -> int:
+        """Length of the longest path from the root to a leaf (0 for a single leaf)."""
+        self._check_fitted()
+        return self._compiled.depth
+
+    def get_n_leaves(self) -> int:
+        """Number of leaves ("Number of Leaves" in J48)."""
+        self._check_fitted()
+        return self._compiled.n_leaves
+
+    # -------------------------------------------------------------- rendering
+    def to_text(self, feature_names: Sequence[str] | None = None, class_names: Sequence[str] | None = None) -> str:
+        """The tree as J48 prints it, one test per line, leaves with ``class (cases/errors)``."""
+        self._check_fitted()
+        m = self.n_features_in_
+        if feature_names is None:
+            names_in = getattr(self, "feature_names_in_", None)
+            feature_names = [str(s) for s in names_in] if names_in is not None else [f"x{j}" for j in range(m)]
+        if len(feature_names) != m:
+            raise ValueError(f"feature_names must name the {m} columns of X; got {len(feature_names)} names.")
+        if class_names is None:
+            class_names = [str(c) for c in self.classes_]
+        if len(class_names) != len(self.classes_):
+            raise ValueError(f"class_names must name the {len(self.classes_)} classes; got {len(class_names)} names.")
+        root = self.tree_
+        if root.kind == LEAF:
+            return ": " + _label(root.dist[0], root.dist[0], class_names)
+        lines: list[str] = []
+        self._dump(root, 0, feature_names, class_names, lines)
+        return "".join(lines)
+
+    def _dump(self, node: Node, depth: int, fnames: Sequence[str], cnames: Sequence[str], out: list[str]) -> None:
+        parent_counts = node.class_counts()
+        for b, child in enumerate(node.children):
+            out.append("\n" + "|   " * depth + fnames[node.feature] + self._test(node, b))
+            if child.kind == LEAF:
+                out.append(": " + _label(node.dist[b], parent_counts, cnames))
+            else:
+                self._dump(child, depth + 1, fnames, cnames, out)
+
+    def _test(self, node: Node, b: int) -> str:
+        if node.kind == NUM:
+            return (" <= " if b == 0 else " > ") + weka_number(node.threshold)
+        if node.kind == ARC:
+            return (" in [" if b == 0 else " not in [") + f"{weka_number(node.lo)}, {weka_number(node.hi)})"
+        cats = self.categories_[node.feature]
+        assert cats is not None
+        if self.feature_kinds_[node.feature] == "boolean":
+            return " = " + ("true" if cats[b] else "false")
+        return f" = {int(cats[b])}"
+
+    # ------------------------------------------------------------------- JSON
+    def to_json(self) -> dict[str, Any]:
+        """The fitted model as plain JSON data (no pickle); :meth:`from_json` reads it back."""
+        self._check_fitted()
+        nodes: list[dict[str, Any]] = []
+
+        def walk(node: Node) -> int:
+            k = len(nodes)
+            nodes.append(node_to_dict(node))
+            if node.kind != LEAF:
+                nodes[k]["children"] = [walk(c) for c in node.children]
+            return k
+
+        walk(self.tree_)
+        doc: dict[str, Any] = {
+            "format": _FORMAT,
+            "version": _FORMAT_VERSION,
+            "params": self._json_params(),
+            "classes": [_plain(c) for c in self.classes_],
+            "n_features": int(self.n_features_in_),
+            "feature_kinds": list(self.feature_kinds_),
+            "periods": list(self.periods_),
+            "categories": [None if c is None else [_plain(v) for v in c] for c in self.categories_],
+            "tree": nodes,
+        }
+        names_in = getattr(self, "feature_names_in_", None)
+        if names_in is not None:
+            doc["feature_names"] = [str(s) for s in names_in]
+        return doc
+
+    def _json_params(self) -> dict[str, Any]:
+        return {
+            "confidence": float(self.confidence),
+            "min_leaf": int(self.min_leaf),
+            "prune": bool(self.prune),
+            "subtree_raising": bool(self.subtree_raising),
+        }
+
+    @classmethod
+    def from_json(cls, doc: Any, *, path: str = "$") -> C45:
+        """A fitted C45 from :meth:`to_json` data; every field is checked (LibraryFormatError)."""
+        return _from_json(cls, doc, path)
+
+
+# ---------------------------------------------------------------------- helpers
+def _reduce(col: np.ndarray, period: float) -> np.ndarray:
+    """Angles into [-P/2, P/2)."""
+    half = period / 2
+    r = np.mod(col + half, period) - half
+    return np.where(r >= half, r - period, r)
+
+
+def _category_index(col: np.ndarray, cats: np.ndarray) -> np.ndarray:
+    out = np.full(col.shape, -1, dtype=np.int64)
+    if cats.size == 0:
+        return out
+    pos = np.searchsorted(cats, col)
+    pos_c = np.minimum(pos, cats.size - 1)
+    hit = (~np.isnan(col)) & (cats[pos_c] == col)
+    out[hit] = pos_c[hit]
+    return out
+
+
+def _plain(v: Any) -> Any:
+    return v.item() if isinstance(v, np.generic) else v
+
+
+def _java_double(x: float) -> str:
+    """Java's Double.toString for the values J48 prints (rounded counts)."""
+    if x == 0:
+        return "0.0"
+    if 1e-3 <= abs(x) < 1e7:
+        r = repr(float(x))
+        if "e" in r or "E" in r:
+            r = f"{x:.17f}".rstrip("0")
+        return r if "." in r else r + ".0"
+    mant, _, exp = f"{x:.16e}".partition("e")
+    digits = repr(float(x)).split("e")[0].replace("-", "").replace(".", "").lstrip("0")
+    sign = "-" if x < 0 else ""
+    head, tail = digits[0], digits[1:].rstrip("0") or "0"
+    return f"{sign}{head}.{tail}E{int(exp)}"
+
+
+def weka_number(value: float, digits: int = 6) -> str:
+    """A threshold as J48 prints it: rounded to 6 decimals, trailing zeros dropped."""
+    temp = value * 10.0**digits
+    if not abs(temp) < 2.0**63:
+        return _java_double(value)
+    pv = int(temp + 0.5) if temp > 0 else -int(abs(temp) + 0.5)
+    if pv == 0:
+        return "0"
+    s = str(abs(pv)).rjust(digits + 1, "0")
+    whole, frac = s[:-digits], s[-digits:].rstrip("0")
+    return ("-" if pv < 0 else "") + whole + ("." + frac if frac else "")
+
+
+def _round2(x: float) -> float:
+    return float(np.rint(x * 100.0) / 100.0)
+
+
+def _label(bag: np.ndarray, parent_counts: np.ndarray, cnames: Sequence[str]) -> str:
+    """``class (cases/errors)`` for one branch; an empty branch names the parent's majority."""
+    per_bag = float(bag.sum())
+    cls = max_class(bag) if per_bag > 1e-6 else max_class(parent_counts)
+    wrong = per_bag - float(bag[cls])
+    text = f"{cnames[cls]} ({_java_double(_round2(per_bag))}"
+    if wrong > 1e-6:
+        text += "/" + _java_double(_round2(wrong))
+    return text + ")"
+
+
+# --------------------------------------------------------------- JSON reading
+def _fail(path: str, msg: str) -> LibraryFormatError:
+    return LibraryFormatError(msg, path=path)
+
+
+def _get(d: dict[str, Any], key: str, path: str) -> Any:
+    if key not in d:
+        raise _fail(f"{path}.{key}", "is missing")
+    return d[key]
+
+
+def _real(v: Any, path: str, *, finite: bool = True, lo: float | None = None) -> float:
+    if isinstance(v, bool) or not isinstance(v, int | float):
+        raise _fail(path, f"expected a number, got {type(v).__name__} {v!r}")
+    f = float(v)
+    if finite and not math.isfinite(f):
+        raise _fail(path, f"expected a finite number, got {v!r}")
+    if lo is not None and f < lo:
+        raise _fail(path, f"expected a number >= {lo}, got {v!r}")
+    return f
+
+
+def _int(v: Any, path: str, lo: int, hi: int | None = None) -> int:
+    if isinstance(v, bool) or not isinstance(v, int):
+        raise _fail(path, f"expected an integer, got {type(v).__name__} {v!r}")
+    if v < lo or (hi is not None and v >= hi):
+        rng = f">= {lo}" if hi is None else f"in [{lo}, {hi})"
+        raise _fail(path, f"expected an integer {rng}, got {v}")
+    return v
+
+
+def _list(v: Any, path: str, n: int | None = None) -> list[Any]:
+    if not isinstance(v, list):
+        raise _fail(path, f"expected a list, got {type(v).__name__}")
+    if n is not None and len(v) != n:
+        raise _fail(path, f"expected a list of {n} items, got {len(v)}")
+    return v
+
+
+def _from_json(cls: type[C45], doc: Any, path: str) -> C45:
+    if not isinstance(doc, dict):
+        raise _fail(path, f"expected an object (a C45 model), got {type(doc).__name__}")
+    if doc.get("format") != _FORMAT:
+        raise _fail(f"{path}.format", f"expected {_FORMAT!r}, got {doc.get('format')!r}")
+    if doc.get("version") != _FORMAT_VERSION:
+        raise _fail(f"{path}.version", f"expected {_FORMAT_VERSION}, got {doc.get('version')!r}")
+    params = _get(doc, "params", path)
+    if not isinstance(params, dict):
+        raise _fail(f"{path}.params", "expected an object")
+    known = {"confidence", "min_leaf", "prune", "subtree_raising"}
+    for k in params:
+        if k not in known:
+            raise _fail(f"{path}.params.{k}", f"unknown parameter; expected one of {sorted(known)}")
+    conf = _real(params.get("confidence", 0.25), f"{path}.params.confidence")
+    if not 0 < conf <= 0.5:
+        raise _fail(f"{path}.params.confidence", f"expected a number in (0, 0.5], got {conf}")
+    min_leaf = _int(params.get("min_leaf", 2), f"{path}.params.min_leaf", 1)
+    flags = {}
+    for k in ("prune", "subtree_raising"):
+        v = params.get(k, True)
+        if not isinstance(v, bool):
+            raise _fail(f"{path}.params.{k}", f"expected true or false, got {v!r}")
+        flags[k] = v
+    classes = _list(_get(doc, "classes", path), f"{path}.classes")
+    if not classes:
+        raise _fail(f"{path}.classes", "expected at least one class")
+    for i, c in enumerate(classes):
+        if not isinstance(c, str | int | float) or isinstance(c, bool) and not all(isinstance(x, bool) for x in classes):
+            raise _fail(f"{path}.classes[{i}]", f"expected a string or number, got {c!r}")
+    kinds_of = {type(c) for c in classes}
+    if len(kinds_of) > 1 and not kinds_of <= {int, float}:
+        raise _fail(f"{path}.classes", "expected classes all of one type (all strings or all numbers)")
+    classes_arr = np.asarray(classes)
+    if len(np.unique(classes_arr)) != len(classes) or np.any(np.sort(classes_arr) != classes_arr):
+        raise _fail(f"{path}.classes", "expected distinct classes in sorted order")
+    n_classes = len(classes)
+    m = _int(_get(doc, "n_features", path), f"{path}.n_features", 1)
+    kinds = _list(_get(doc, "feature_kinds", path), f"{path}.feature_kinds", m)
+    for i, k in enumerate(kinds):
+        if k not in FEATURE_KINDS:
+            raise _fail(f"{path}.feature_kinds[{i}]", f"expected one of {list(FEATURE_KINDS)}, got {k!r}")
+    periods_in = _list(_get(doc, "periods", path), f"{path}.periods", m)
+    periods: list[float | None] = []
+    for i, (k, p) in enumerate(zip(kinds, periods_in, strict=True)):
+        if k == "toroidal":
+            pv = _real(p, f"{path}.periods[{i}]")
+            if pv <= 0:
+                raise _fail(f"{path}.periods[{i}]", f"expected a positive period, got {p!r}")
+            periods.append(pv)
+        elif p is not None:
+            raise _fail(f"{path}.periods[{i}]", f"expected null for a {k} column, got {p!r}")
+        else:
+            periods.append(None)
+    cats_in = _list(_get(doc, "categories", path), f"{path}.categories", m)
+    categories: list[np.ndarray | None] = []
+    for i, (k, c) in enumerate(zip(kinds, cats_in, strict=True)):
+        cp = f"{path}.categories[{i}]"
+        if k in ("categorical", "boolean"):
+            vals = [_real(v, f"{cp}[{t}]") for t, v in enumerate(_list(c, cp))]
+            arr = np.array(vals, dtype=np.float64)
+            if np.any(arr != np.round(arr)) or np.any(np.diff(arr) <= 0):
+                raise _fail(cp, "expected distinct integer codes in increasing order")
+            if k == "boolean" and vals != [0.0, 1.0]:
+                raise _fail(cp, f"expected [0, 1] for a boolean column, got {c!r}")
+            categories.append(arr)
+        elif c is not None:
+            raise _fail(cp, f"expected null for a {k} column, got {c!r}")
+        else:
+            categories.append(None)
+    names = doc.get("feature_names")
+    if names is not None:
+        names = _list(names, f"{path}.feature_names", m)
+        for i, s in enumerate(names):
+            if not isinstance(s, str):
+                raise _fail(f"{path}.feature_names[{i}]", f"expected a string, got {s!r}")
+    tree = _list(_get(doc, "tree", path), f"{path}.tree")
+    if not tree:
+        raise _fail(f"{path}.tree", "expected at least one node")
+    seen = [False] * len(tree)
+
+    def node_at(i: int, parent: int) -> Node:
+        np_ = f"{path}.tree[{i}]"
+        if seen[i]:
+            raise _fail(np_, "node is reached twice; each node must have exactly one parent")
+        seen[i] = True
+        d = tree[i]
+        if not isinstance(d, dict):
+            raise _fail(np_, "expected an object (a tree node)")
+        kind_name = _get(d, "kind", np_)
+        kinds_map = {"leaf": LEAF, "numeric": NUM, "categorical": CATS, "arc": ARC}
+        if kind_name not in kinds_map:
+            raise _fail(f"{np_}.kind", f"expected one of {list(kinds_map)}, got {kind_name!r}")
+        kind = kinds_map[kind_name]
+        nb = 1
+        node = Node(kind, np.zeros((1, n_classes)))
+        if kind != LEAF:
+            f = _int(_get(d, "feature", np_), f"{np_}.feature", 0, m)
+            fk = kinds[f]
+            want = {NUM: ("continuous",), CATS: ("categorical", "boolean"), ARC: ("toroidal",)}[kind]
+            if fk not in want:
+                raise _fail(f"{np_}.feature", f"a {kind_name} test needs a {' or '.join(want)} column; column {f} is {fk}")
+            node.feature = f
+            if kind == NUM:
+                node.threshold = _real(_get(d, "threshold", np_), f"{np_}.threshold")
+                nb = 2
+            elif kind == ARC:
+                p = periods[f]
+                assert p is not None
+                pv = _real(_get(d, "period", np_), f"{np_}.period")
+                if pv != p:
+                    raise _fail(f"{np_}.period", f"expected the column's period {p}, got {pv}")
+                for key in ("lo", "hi"):
+                    v = _real(_get(d, key, np_), f"{np_}.{key}")
+                    if not -p / 2 <= v < p / 2:
+                        raise _fail(f"{np_}.{key}", f"expected an angle in [{-p / 2}, {p / 2}), got {v}")
+                    setattr(node, key, v)
+                if node.lo == node.hi:
+                    raise _fail(f"{np_}.hi", "expected an arc end different from its start")
+                node.period = p
+                nb = 2
+            else:
+                cats = categories[f]
+                assert cats is not None
+                nb = int(cats.size)
+                if nb < 2:
+                    raise _fail(f"{np_}.feature", f"column {f} has {nb} categories; a test needs two or more")
+        counts = _list(_get(d, "counts", np_), f"{np_}.counts", nb)
+        rows = []
+        for b, row in enumerate(counts):
+            rp = f"{np_}.counts[{b}]"
+            rows.append([_real(v, f"{rp}[{c}]", lo=0.0) for c, v in enumerate(_list(row, rp, n_classes))])
+        node.dist = np.array(rows, dtype=np.float64).reshape(nb, n_classes)
+        empty = d.get("empty", False)
+        if not isinstance(empty, bool) or (empty and kind != LEAF):
+            raise _fail(f"{np_}.empty", "expected true (leaves only) or false")
+        node.empty = empty
+        if kind == LEAF:
+            if "children" in d:
+                raise _fail(f"{np_}.children", "a leaf has no children")
+            return node
+        ch = _list(_get(d, "children", np_), f"{np_}.children", nb)
+        for t, c in enumerate(ch):
+            ci = _int(c, f"{np_}.children[{t}]", i + 1, len(tree))
+            node.children.append(node_at(ci, i))
+        return node
+
+    root = node_at(0, -1)
+    if not all(seen):
+        raise _fail(f"{path}.tree[{seen.index(False)}]", "node is not reachable from the root")
+    est = cls(
+        confidence=conf,
+        min_leaf=min_leaf,
+        feature_kinds=list(kinds),
+        periods=[p for p in periods],
+        prune=flags["prune"],
+        subtree_raising=flags["subtree_raising"],
+    )
+    est.classes_ = classes_arr
+    est.n_features_in_ = m
+    if names is not None:
+        est.feature_names_in_ = np.asarray(names, dtype=object)
+    est.feature_kinds_ = tuple(kinds)
+    est.periods_ = tuple(periods)
+    est.categories_ = tuple(categories)
+    est.tree_ = root
+    est._finish()
+    return est
