@@ -159,7 +159,7 @@ BAD_JSONL = [
     (
         '{"hfa": "h", "from_state": "a", "to_state": "b"}\n\n{"hfa": \n',
         3,
-        "column 8: not valid JSON",
+        "column 9: not valid JSON",
     ),
 ]
 
