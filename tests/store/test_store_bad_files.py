@@ -261,6 +261,34 @@ def test_read_only_file(tmp_path: Path) -> None:
         assert sha(p) == before
 
 
+def test_read_only_folder(tmp_path: Path) -> None:
+    """SQLite needs its -wal and -shm files beside the project: a read-only folder is refused
+    for writing, and reading still works."""
+    folder = tmp_path / "ro"
+    folder.mkdir()
+    p = folder / "p.hitab"
+    make_project(p)
+    before = sha(p)
+    folder.chmod(0o555)
+    immutable = False
+    try:
+        if os.access(folder, os.W_OK):  # root ignores mode bits
+            r = subprocess.run(["chattr", "+i", str(folder)], capture_output=True)
+            if r.returncode != 0 or os.access(folder, os.W_OK):
+                pytest.skip("cannot make a folder read-only for this user")
+            immutable = True
+        err = refused(p, "is in a read-only folder")
+        assert "readonly=True" in str(err)
+        with Project.open(p, readonly=True) as project:
+            assert project.count() == 10
+        assert sha(p) == before
+        assert sorted(x.name for x in folder.iterdir()) == ["p.hitab"]
+    finally:
+        if immutable:
+            subprocess.run(["chattr", "-i", str(folder)], check=True)
+        folder.chmod(0o755)
+
+
 def test_read_only_project_refuses_every_write(tmp_path: Path) -> None:
     p = tmp_path / "p.hitab"
     make_project(p)

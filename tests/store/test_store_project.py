@@ -48,6 +48,12 @@ def test_a_new_file_is_a_wal_hitab_project(tmp_path: Path) -> None:
     path = tmp_path / "new.hitab"
     with Project.open(path) as p:
         assert p.path == path and p.schema_version == SCHEMA_VERSION and not p.readonly
+        db = p._db
+        assert db is not None
+        # Durability is the point: every commit is synced (FULL = 2), in WAL mode.
+        assert db.execute("PRAGMA synchronous").fetchone()[0] == 2
+        assert db.execute("PRAGMA foreign_keys").fetchone()[0] == 1
+        assert db.execute("PRAGMA busy_timeout").fetchone()[0] == 5000
     db = sqlite3.connect(path)
     assert db.execute("PRAGMA application_id").fetchone()[0] == APPLICATION_ID
     assert db.execute("PRAGMA user_version").fetchone()[0] == SCHEMA_VERSION

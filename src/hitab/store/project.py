@@ -376,6 +376,13 @@ class Project:
                 "readonly=True to read it",
                 file=str(p),
             )
+        if not readonly and not os.access(p.absolute().parent, os.W_OK):
+            raise StoreError(
+                f"is in a read-only folder, where SQLite cannot make the {p.name}-wal and "
+                f"{p.name}-shm files it writes through; make the folder writable, or open "
+                "the project with readonly=True to read it",
+                file=str(p),
+            )
         uri = p.absolute().as_uri() + ("?mode=ro" if readonly else "?mode=rw")
         try:
             db = sqlite3.connect(
