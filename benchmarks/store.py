@@ -100,7 +100,9 @@ def main() -> None:
     """Run the benchmark and print examples/s and ratios."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--pairs", type=int, default=2000)
-    parser.add_argument("--dir", type=Path, default=None, help="where to put the files (a real disk)")
+    parser.add_argument(
+        "--dir", type=Path, default=None, help="where to put the files (a real disk)"
+    )
     args = parser.parse_args()
     with tempfile.TemporaryDirectory(dir=args.dir) as tmp:
         d = Path(tmp)
@@ -112,8 +114,12 @@ def main() -> None:
         unchecked = open_time(d / "pairs.hitab", check=False)
         print(f"{n} examples in {args.pairs} pairs, each pair one durable commit:")
         print(f"  bare sqlite3 (baseline)   {n / base:10.0f} examples/s")
-        print(f"  Project.add_examples      {n / ours:10.0f} examples/s   ratio {base / ours:.2f} of baseline")
-        print(f"  one call with all of them {n / batch:10.0f} examples/s   ratio {base / batch:.2f} of baseline")
+        print(
+            f"  Project.add_examples      {n / ours:10.0f} examples/s   ratio {base / ours:.2f} of baseline"
+        )
+        print(
+            f"  one call with all of them {n / batch:10.0f} examples/s   ratio {base / batch:.2f} of baseline"
+        )
         print(
             f"opening that project: {checked * 1000:.1f} ms with quick_check, "
             f"{unchecked * 1000:.1f} ms without (ratio {checked / unchecked:.1f})"

@@ -125,7 +125,9 @@ def test_a_failing_migration_leaves_version_1_untouched(
     before = sha(p)
     broken = [*_schema.MIGRATIONS[2], "INSERT INTO no_such_table VALUES (1)"]
     monkeypatch.setitem(_schema.MIGRATIONS, 2, broken)
-    with pytest.raises(StoreError, match="cannot be opened"):
+    with pytest.raises(
+        StoreError, match=r"could not be upgraded from schema version 1 to 2 .* left at version 1"
+    ):
         Project.open(p)
     assert sha(p) == before
     db = sqlite3.connect(p)
@@ -137,6 +139,25 @@ def test_a_failing_migration_leaves_version_1_untouched(
     monkeypatch.undo()
     with Project.open(p) as project:  # and the real migration still works afterwards
         assert project.count(statuses=None) == 6
+
+
+def test_an_upgrade_that_finds_the_work_done_does_nothing(tmp_path: Path) -> None:
+    """Two processes may both read version 1; the one that gets the write lock second
+    reads the version again under the lock and finds the file already upgraded."""
+    p = tmp_path / "old.hitab"
+    make_v1(p)
+    first, second = Project.open(p, check=False), None
+    try:
+        # The second process, having read version 1 before the first upgraded:
+        db = sqlite3.connect(p, isolation_level=None)
+        Project._upgrade(p, db)
+        db.close()
+        second = Project.open(p)
+        assert second.count(statuses=None) == first.count(statuses=None) == 6
+    finally:
+        first.close()
+        if second is not None:
+            second.close()
 
 
 def test_read_only_opening_does_not_migrate(tmp_path: Path) -> None:

@@ -424,17 +424,12 @@ class Project:
             # From here on the file is known to be ours, so writing is allowed.
             db.execute("PRAGMA foreign_keys = ON")
             if not readonly:
+                # Where WAL is impossible (no shared memory, e.g. some network
+                # filesystems) SQLite keeps its rollback journal: still durable.
                 db.execute("PRAGMA journal_mode = WAL").fetchone()
                 db.execute("PRAGMA synchronous = FULL")
                 if version < SCHEMA_VERSION:
-                    db.execute("BEGIN IMMEDIATE")
-                    try:
-                        migrate(db, version)
-                        db.execute("COMMIT")
-                    except BaseException:
-                        if db.in_transaction:
-                            db.execute("ROLLBACK")
-                        raise
+                    cls._upgrade(p, db)
         except sqlite3.Error as e:
             db.close()
             name = e.sqlite_errorname or ""
@@ -445,6 +440,31 @@ class Project:
             db.close()
             raise
         return cls(p, db, readonly=readonly)
+
+    @staticmethod
+    def _upgrade(p: Path, db: sqlite3.Connection) -> None:
+        """Migrate an older file to the current schema in one transaction, or leave it as it was."""
+        db.execute("BEGIN IMMEDIATE")
+        try:
+            # Read again under the write lock: another process may have just
+            # upgraded the same file.
+            version = int(db.execute("PRAGMA user_version").fetchone()[0])
+            if version < SCHEMA_VERSION:
+                migrate(db, version)
+            db.execute("COMMIT")
+        except BaseException as exc:
+            if db.in_transaction:
+                with contextlib.suppress(sqlite3.Error):
+                    db.execute("ROLLBACK")
+            if isinstance(exc, sqlite3.Error) and not exc.sqlite_errorname.startswith(
+                ("SQLITE_BUSY", "SQLITE_LOCKED", "SQLITE_CORRUPT", "SQLITE_NOTADB")
+            ):
+                raise StoreError(
+                    f"could not be upgraded from schema version {version} to {SCHEMA_VERSION} "
+                    f"({_why(exc)}); it was left at version {version}, with every example",
+                    file=str(p),
+                ) from exc
+            raise
 
     @staticmethod
     def _recognise(p: Path, db: sqlite3.Connection) -> int:
