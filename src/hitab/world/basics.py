@@ -1,0 +1,274 @@
+"""The arena's basic behaviours and features, registered as the basics ``"arena"``.
+
+Behaviours turn the arena's readings into ``(v, w)`` actions for a batch of
+robots at once, within each robot's own limits:
+
+* ``forward``, ``backward`` (half speed), ``turn_left``, ``turn_right`` (in
+  place, full turn rate), ``stop``;
+* ``wander``: a seeded random walk at 80% speed that turns away from walls,
+  obstacles and robots its sonars see, committing to one side until clear;
+* ``goto(T)``: drive to T around obstacles, slowing near it; raises ``done``
+  when touching T, ``failed`` when T is absent;
+* ``face(T)``: turn in place toward T; ``done`` when within ``FACING`` of it,
+  ``failed`` when T is absent;
+* ``flee(T)``: run from T, choosing among 16 headings the one that keeps
+  farthest from T without running into walls or obstacles; stands still when
+  T is absent.
+
+Features are computed by the world by name (``Arena.compute``), so a real
+robot exposing the same sensors can use the same library.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from hitab.model.behaviours import Behaviour, Context, Flag
+from hitab.model.features import Feature, FeatureKind
+from hitab.model.library import Library, register_basics
+from hitab.world.arena import Arena, wrap_angle
+
+__all__ = [
+    "BEHAVIOURS",
+    "FACING",
+    "FEATURES",
+    "Backward",
+    "Face",
+    "Flee",
+    "Forward",
+    "Goto",
+    "Stop",
+    "TurnLeft",
+    "TurnRight",
+    "Wander",
+    "arena_basics",
+]
+
+FACING = 0.1
+"""``face(T)`` is done when T is within this many radians of the heading."""
+TURN_GAIN = 3.0
+"""Angular velocity per radian of heading error (1/s), before the turn limit."""
+
+
+def _arena(ctx: Context) -> Arena:
+    w = ctx.world
+    if not isinstance(w, Arena):
+        raise TypeError(f"the arena's behaviours need an Arena world. Got {type(w).__name__}.")
+    return w
+
+
+def _drive(w: Arena, agents: np.ndarray, rel: np.ndarray, speed: np.ndarray | float = 1.0) -> np.ndarray:
+    """Actions turning toward a heading ``rel`` radians from the current one, moving when roughly facing it."""
+    turn = np.clip(TURN_GAIN * rel, -w.max_turn[agents], w.max_turn[agents])
+    ahead = np.clip(np.cos(rel), 0.0, 1.0) ** 2
+    return np.stack([w.max_speed[agents] * speed * ahead, turn], axis=-1)
+
+
+class _Constant(Behaviour):
+    v = 0.0
+    w = 0.0
+
+    def tick(self, ctx: Context, agents: np.ndarray) -> np.ndarray:
+        a = _arena(ctx)
+        return np.stack([self.v * a.max_speed[agents], self.w * a.max_turn[agents]], axis=-1)
+
+
+class Forward(_Constant):
+    """Drive straight ahead at full speed."""
+
+    name = "forward"
+    doc = "Drive straight ahead at full speed."
+    v = 1.0
+
+
+class Backward(_Constant):
+    """Back up at half speed."""
+
+    name = "backward"
+    doc = "Back up at half speed."
+    v = -0.5
+
+
+class TurnLeft(_Constant):
+    """Turn left on the spot at the full turn rate."""
+
+    name = "turn_left"
+    doc = "Turn left on the spot."
+    w = 1.0
+
+
+class TurnRight(_Constant):
+    """Turn right on the spot at the full turn rate."""
+
+    name = "turn_right"
+    doc = "Turn right on the spot."
+    w = -1.0
+
+
+class Stop(_Constant):
+    """Stand still."""
+
+    name = "stop"
+    doc = "Stand still."
+
+
+class Wander(Behaviour):
+    """A random walk that avoids walls, obstacles and robots; randomness from the runtime's generator."""
+
+    name = "wander"
+    doc = "Wander at random, turning away from walls and obstacles."
+
+    def start(self, ctx: Context, agents: np.ndarray) -> None:
+        n = ctx.world.n_agents
+        m = ctx.memory
+        if "turn" not in m:
+            m["turn"] = np.zeros(n)
+            m["side"] = np.zeros(n)
+        m["turn"][agents] = 0.0
+        m["side"][agents] = 0.0
+
+    def tick(self, ctx: Context, agents: np.ndarray) -> np.ndarray:
+        w = _arena(ctx)
+        m = ctx.memory
+        if "turn" not in m:
+            self.start(ctx, agents)
+        s = w.sonar()[agents]
+        front, left, right = s[:, 0], s[:, 1], s[:, 2]
+        r = w.radius[agents]
+        blocked = (front < 0.6 + r) | (left < 0.3 + r) | (right < 0.3 + r)
+        side = m["side"][agents]
+        fresh = blocked & (side == 0)
+        side = np.where(fresh, np.where(left >= right, 1.0, -1.0), side)
+        side = np.where(blocked, side, 0.0)
+        m["side"][agents] = side
+        turn = 0.9 * m["turn"][agents] + ctx.rng.normal(0.0, 0.25, len(agents))
+        turn = np.clip(turn, -0.6, 0.6)
+        m["turn"][agents] = turn
+        mt = w.max_turn[agents]
+        wv = np.where(blocked, side * mt, turn * mt)
+        v = np.where(blocked, np.where(front < 0.3 + r, 0.0, 0.3), 0.8) * w.max_speed[agents]
+        return np.stack([v, wv], axis=-1)
+
+
+class Goto(Behaviour):
+    """Drive to T around obstacles; done when touching T, failed when T is absent."""
+
+    name = "goto"
+    parameters = ("T",)
+    doc = "Go to T around obstacles; done when touching it, failed if it is absent."
+
+    def tick(self, ctx: Context, agents: np.ndarray) -> np.ndarray:
+        w = _arena(ctx)
+        t = ctx.args["T"]
+        s = w.sight(t)
+        present = s.present[agents]
+        touching = w.touching(t)[agents]
+        if (~present).any():
+            ctx.raise_flag(agents[~present], Flag.FAILED)
+        if touching.any():
+            ctx.raise_flag(agents[touching], Flag.DONE)
+        dist = s.distance[agents]
+        ang = w.heading[agents] + s.bearing[agents]
+        goal = np.stack([np.cos(ang), np.sin(ang)], axis=-1)
+        gap = dist - w.contact_distance(t)[agents]
+        heading = w.steer(agents, goal, dist)
+        rel = wrap_angle(heading - w.heading[agents])
+        speed = np.clip(gap / 0.5 + 0.2, 0.2, 1.0)
+        out = _drive(w, agents, rel, speed)
+        out[~present | touching] = 0.0
+        return out
+
+
+class Face(Behaviour):
+    """Turn in place toward T; done when facing it, failed when T is absent."""
+
+    name = "face"
+    parameters = ("T",)
+    doc = "Turn toward T; done when facing it, failed if it is absent."
+
+    def tick(self, ctx: Context, agents: np.ndarray) -> np.ndarray:
+        w = _arena(ctx)
+        s = w.sight(ctx.args["T"])
+        present = s.present[agents]
+        b = s.bearing[agents]
+        facing = present & (np.abs(b) <= FACING)
+        if (~present).any():
+            ctx.raise_flag(agents[~present], Flag.FAILED)
+        if facing.any():
+            ctx.raise_flag(agents[facing], Flag.DONE)
+        mt = w.max_turn[agents]
+        turn = np.where(present & ~facing, np.clip(TURN_GAIN * b, -mt, mt), 0.0)
+        return np.stack([np.zeros(len(agents)), turn], axis=-1)
+
+
+_FLEE_HEADINGS = np.linspace(-math.pi, math.pi, 16, endpoint=False)
+
+
+class Flee(Behaviour):
+    """Run from T, keeping clear of walls and obstacles; stand still when T is absent."""
+
+    name = "flee"
+    parameters = ("T",)
+    doc = "Run away from T, along walls if need be."
+
+    def tick(self, ctx: Context, agents: np.ndarray) -> np.ndarray:
+        w = _arena(ctx)
+        s = w.sight(ctx.args["T"])
+        present = s.present[agents]
+        h = w.heading[agents]
+        ang = h + s.bearing[agents]
+        x, y = w.x[agents], w.y[agents]
+        tx = x + s.distance[agents] * np.cos(ang)
+        ty = y + s.distance[agents] * np.sin(ang)
+        look = 1.5
+        cand = _FLEE_HEADINGS[None, :]
+        qx = x[:, None] + look * np.cos(cand)
+        qy = y[:, None] + look * np.sin(cand)
+        score = np.hypot(qx - tx[:, None], qy - ty[:, None])
+        m = w.radius[agents][:, None] + 0.3
+        out_x = np.maximum(m - qx, 0) + np.maximum(qx - (w.width - m), 0)
+        out_y = np.maximum(m - qy, 0) + np.maximum(qy - (w.height - m), 0)
+        score = score - 4.0 * (out_x + out_y)
+        ob = w.obstacles[w.copy_of[agents]]
+        if ob.shape[1]:
+            d = np.hypot(qx[..., None] - ob[:, None, :, 0], qy[..., None] - ob[:, None, :, 1])
+            inside = np.maximum(ob[:, None, :, 2] + m[..., None] - d, 0.0).sum(axis=2)
+            score = score - 4.0 * inside
+        # Prefer what is already ahead, so the robot does not dither between equal choices.
+        score = score + 0.3 * np.cos(cand - h[:, None])
+        best = _FLEE_HEADINGS[score.argmax(axis=1)]
+        out = _drive(w, agents, wrap_angle(best - h))
+        out[~present] = 0.0
+        return out
+
+
+BEHAVIOURS: tuple[type[Behaviour], ...] = (Forward, Backward, TurnLeft, TurnRight, Stop, Wander, Goto, Face, Flee)
+
+FEATURES: tuple[Feature, ...] = (
+    Feature("present", FeatureKind.BOOLEAN, ("T",), doc="T is in the arena."),
+    Feature("visible", FeatureKind.BOOLEAN, ("T",), doc="The camera sees T: in range, in the field of view, not hidden."),
+    Feature("distance_to", FeatureKind.CONTINUOUS, ("T",), doc="Metres to T; the arena's diagonal when T is absent."),
+    Feature(
+        "bearing_to", FeatureKind.TOROIDAL, ("T",), period=2 * math.pi,
+        doc="Where T is relative to the heading, in (-pi, pi], positive to the left; 0 when T is absent.",
+    ),
+    Feature("near", FeatureKind.BOOLEAN, ("T",), doc="T is within the robot's near radius."),
+    Feature("touching", FeatureKind.BOOLEAN, ("T",), doc="The robot touches T."),
+    Feature("sonar_front", FeatureKind.CONTINUOUS, doc="Free metres straight ahead (capped at the sonar range)."),
+    Feature("sonar_left", FeatureKind.CONTINUOUS, doc="Free metres 45 degrees to the left."),
+    Feature("sonar_right", FeatureKind.CONTINUOUS, doc="Free metres 45 degrees to the right."),
+    Feature("sonar_back", FeatureKind.CONTINUOUS, doc="Free metres behind."),
+    Feature("obstacle_ahead", FeatureKind.BOOLEAN, doc="Something is less than half a metre ahead."),
+    Feature("carrying", FeatureKind.BOOLEAN, doc="The robot has captured something not yet brought to a base."),
+    Feature("bumped", FeatureKind.BOOLEAN, doc="The robot hit a wall, obstacle or robot in the last tick."),
+)
+
+
+def arena_basics() -> Library:
+    """A library of the arena's basic behaviours and features."""
+    return Library(BEHAVIOURS, FEATURES, basics="arena")
+
+
+register_basics("arena", arena_basics)
