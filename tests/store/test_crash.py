@@ -58,6 +58,7 @@ def test_sigkill_at_random_moments_loses_nothing_reported(tmp_path: Path) -> Non
     all_reported: set[int] = set()
     all_undone: set[int] = set()
     mid_recording = 0
+    wal_left = 0
     for kill in range(KILLS):
         out = tmp_path / f"out{kill}.txt"
         with open(out, "w") as stdout:
@@ -87,7 +88,14 @@ def test_sigkill_at_random_moments_loses_nothing_reported(tmp_path: Path) -> Non
             assert not ready and not all_reported, "reported examples but no file"
             continue
 
-        # An independent connection: what SQLite itself sees after the crash.
+        # First as a reader would, with the killed writer's -wal and -shm
+        # still there (unless it died before it first opened the new file).
+        wal_left += project.with_name(project.name + "-wal").exists()
+        with Project.open(project, readonly=True) as p:
+            seen = {e.id for e in p.examples(statuses=None)}
+            assert all_reported <= seen, f"kill {kill}: reader misses {sorted(all_reported - seen)}"
+
+        # Then an independent connection: what SQLite itself sees after the crash.
         raw = sqlite3.connect(project)
         try:
             assert raw.execute("PRAGMA integrity_check").fetchall() == [("ok",)]
@@ -102,14 +110,15 @@ def test_sigkill_at_random_moments_loses_nothing_reported(tmp_path: Path) -> Non
         # A pair is one transaction: it is in the file whole or not at all.
         sizes = Counter(p for _, p, _ in rows)
         assert set(sizes.values()) <= {2}, f"kill {kill}: half-recorded pairs {sizes}"
-        with Project.open(project, readonly=True) as p:
+        with Project.open(project) as p:
             assert p.count(statuses=None) == len(rows)
             assert p.integrity_check() == []
 
     elapsed = time.monotonic() - started
     print(
         f"{KILLS} SIGKILLs in {elapsed:.1f} s, {mid_recording} while recording; "
-        f"{len(all_reported)} reported examples, all in the file"
+        f"{len(all_reported)} reported examples, all in the file; "
+        f"{wal_left} times a reader opened it with the writer's -wal left behind"
     )
     assert mid_recording >= KILLS // 2, "too few kills landed while examples were being recorded"
     assert len(all_reported) > 0
