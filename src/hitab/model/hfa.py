@@ -75,6 +75,10 @@ class TransitionFunction(ABC):
         """Human-readable rules."""
         return self.kind
 
+    def renamed(self, columns: Mapping[str, str]) -> TransitionFunction:
+        """The same function reading renamed feature columns (when targets become parameters)."""
+        raise DefinitionError(f"a {self.kind!r} transition function cannot have its columns renamed")
+
 
 _KINDS: dict[str, Callable[[dict[str, Any]], TransitionFunction]] = {}
 
@@ -273,6 +277,17 @@ class Rules(TransitionFunction):
         if other is not None and not isinstance(other, str):
             raise DefinitionError(f'"otherwise" must be a state name or null. Got {other!r}.')
         return cls(items, otherwise=other)
+
+    def renamed(self, columns: Mapping[str, str]) -> Rules:
+        def walk(c: dict[str, Any]) -> dict[str, Any]:
+            if "all" in c or "any" in c:
+                key = "all" if "all" in c else "any"
+                return {key: [walk(x) for x in c[key]]}
+            if "not" in c:
+                return {"not": walk(c["not"])}
+            return {**c, "feature": columns.get(c["feature"], c["feature"])}
+
+        return Rules([(walk(c), t) for c, t in self.rules], otherwise=self.otherwise)
 
     def describe(self) -> str:
         lines = [f"if {_cond_text(c)} then {t}" for c, t in self.rules]

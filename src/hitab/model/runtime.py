@@ -279,6 +279,22 @@ class Runtime:
                 raise DefinitionError(f"no state {state!r}; states are {node.state_names}", hfa=node.name)
             self.pending[a] = node.state_names.index(state)
 
+    def switch(self, agents: Iterable[int] | np.ndarray, state: str) -> None:
+        """Move the top level of ``agents`` to ``state`` now, as a transition would (steps 2-3)."""
+        agents = _as_agents(agents, self.n)
+        for nid, sub in _groups(self.node[0, agents], agents):
+            if nid < 0:
+                raise DefinitionError(f"agents {sub.tolist()} run nothing; assign them a behaviour first")
+            node = self._nodes[nid]
+            if state not in node.state_names:
+                raise DefinitionError(f"no state {state!r}; states are {node.state_names}", hfa=node.name)
+            new = np.full(len(sub), node.state_names.index(state), dtype=np.int64)
+            old = self.state[0, sub]
+            self.pending[sub] = -1
+            moving = old != new
+            if moving.any():
+                self._change(0, node, sub[moving], old[moving], new[moving])
+
     def subscribe(self, listener: Callable[[Event], None], agents: Iterable[int] | None = None) -> Callable[[], None]:
         """Call ``listener`` with every state change and flag (of ``agents`` only, if given)."""
         entry = (listener, None if agents is None else frozenset(int(a) for a in agents))
@@ -341,6 +357,19 @@ class Runtime:
         node = self._nodes[nid]
         x = self._features(node, level, np.array([agent]))
         return {c: float(v) for c, v in zip(node.columns, x[0], strict=True)}
+
+    def peek(self, agent: int, level: int = 0) -> str | None:
+        """The state ``agent``'s HFA at ``level`` would move to if it decided now (held or not)."""
+        nid = self.node[level, agent]
+        if nid < 0:
+            return None
+        node = self._nodes[nid]
+        s = int(self.state[level, agent])
+        fn = node.decide[s]
+        if fn is None:
+            return node.state_names[s]
+        x = self._features(node, level, np.array([agent]))
+        return node.state_names[int(fn(x)[0])]
 
     def columns(self, agent: int, level: int = 0) -> list[str]:
         nid = self.node[level, agent]

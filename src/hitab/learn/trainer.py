@@ -1,0 +1,163 @@
+"""The trainer: turns a state's examples into its learned transition function T_s."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from hitab.errors import DefinitionError
+from hitab.model.examples import Example
+from hitab.model.features import FeatureKind
+from hitab.model.hfa import HFA, Decide, TransitionFunction, register_transition_kind
+from hitab.model.library import Library
+
+if TYPE_CHECKING:
+    from hitab.learn.classifiers import TransitionClassifier
+
+__all__ = ["LearnReport", "LearnedTransition", "column_kinds", "learn_state"]
+
+
+class LearnedTransition(TransitionFunction):
+    """T_s learned by a classifier: its columns and the states its classes stand for travel with it."""
+
+    kind = "learned"
+
+    def __init__(self, classifier: TransitionClassifier, columns: Sequence[str], states: Sequence[str]) -> None:
+        self.classifier = classifier
+        self.feature_columns = tuple(columns)
+        self.class_states = tuple(states)
+        """``class_states[i]`` is the state of the classifier's label ``i``."""
+
+    def compile(self, columns: Sequence[str], states: Sequence[str], *, hfa: str, state: str) -> Decide:
+        pos = {c: i for i, c in enumerate(columns)}
+        missing = [c for c in self.feature_columns if c not in pos]
+        if missing:
+            raise DefinitionError(f"the learned function reads features {missing} the HFA lacks", hfa=hfa, state=state)
+        unknown = [s for s in self.class_states if s not in states]
+        if unknown:
+            raise DefinitionError(f"the learned function leads to unknown states {unknown}", hfa=hfa, state=state)
+        take = np.array([pos[c] for c in self.feature_columns], dtype=np.int64)
+        to_state = np.array([states.index(s) for s in self.class_states], dtype=np.int64)
+        same = list(self.feature_columns) == list(columns)
+        clf = self.classifier
+
+        def decide(X: np.ndarray) -> np.ndarray:
+            if len(X) == 0:
+                return np.zeros(0, dtype=np.int64)
+            labels = clf.predict(X if same else X[:, take])
+            return to_state[np.asarray(labels, dtype=np.int64)]
+
+        return decide
+
+    def targets(self) -> set[str]:
+        return set(self.class_states)
+
+    def columns(self) -> set[str]:
+        return set(self.feature_columns)
+
+    def describe(self) -> str:
+        return self.classifier.describe(list(self.feature_columns), list(self.class_states))
+
+    def renamed(self, columns: Mapping[str, str]) -> LearnedTransition:
+        """The same function reading renamed columns (when targets become parameters)."""
+        return LearnedTransition(self.classifier, [columns.get(c, c) for c in self.feature_columns], self.class_states)
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            "kind": "learned",
+            "columns": list(self.feature_columns),
+            "states": list(self.class_states),
+            "classifier": self.classifier.to_json(),
+        }
+
+    @classmethod
+    def from_json(cls, doc: dict[str, Any]) -> LearnedTransition:
+        from hitab.learn.classifiers import classifier_from_json
+
+        if set(doc) != {"kind", "columns", "states", "classifier"}:
+            raise DefinitionError(
+                f'a learned transition has exactly "kind", "columns", "states" and "classifier"; got {sorted(doc)}'
+            )
+        cols, sts = doc["columns"], doc["states"]
+        if not isinstance(cols, list) or not all(isinstance(c, str) for c in cols):
+            raise DefinitionError(f'"columns" must be a list of feature names; got {cols!r}')
+        if not isinstance(sts, list) or not sts or not all(isinstance(s, str) for s in sts):
+            raise DefinitionError(f'"states" must be a non-empty list of state names; got {sts!r}')
+        clf = classifier_from_json(doc["classifier"])
+        n_classes = len(np.asarray(clf.classes_))
+        if n_classes > len(sts):
+            raise DefinitionError(f"the classifier has {n_classes} classes but only {len(sts)} states are named")
+        return cls(clf, cols, sts)
+
+
+register_transition_kind("learned", LearnedTransition.from_json)
+
+
+def column_kinds(lib: Library, hfa: HFA) -> tuple[list[str], list[str], list[float | None]]:
+    """The HFA's feature columns with each one's kind and period, as a classifier needs them."""
+    cols: list[str] = []
+    kinds: list[str] = []
+    periods: list[float | None] = []
+    for fu in hfa.features:
+        f = lib.feature(fu.feature)
+        cols.append(fu.column(f.parameters))
+        kinds.append(f.kind.value)
+        periods.append(f.period if f.kind is FeatureKind.TOROIDAL else None)
+    return cols, kinds, periods
+
+
+@dataclass
+class LearnReport:
+    """What one round of learning did."""
+
+    hfa: str
+    learned: list[str] = field(default_factory=list)
+    """States whose transition function was (re)built."""
+    unchanged: list[str] = field(default_factory=list)
+    """States whose examples had not changed since they were last learned."""
+    staying: list[str] = field(default_factory=list)
+    """States with no examples, or whose examples all say stay: they stay."""
+    seconds: float = 0.0
+    examples: int = 0
+
+    def summary(self) -> str:
+        n = len(self.learned)
+        ms = self.seconds * 1000
+        return f"learned {n} state{'s' if n != 1 else ''} of {self.hfa} in {ms:.0f} ms"
+
+
+def learn_state(
+    lib: Library,
+    hfa: HFA,
+    state: str,
+    examples: Sequence[Example],
+    make: Callable[[], TransitionClassifier],
+    *,
+    seed: int = 0,
+) -> LearnedTransition | None:
+    """T_s from the examples whose from-state is ``state``; None when the state should just stay."""
+    mine = [e for e in examples if e.from_state == state and e.hfa == hfa.name]
+    if not mine or all(e.to_state == state for e in mine):
+        return None
+    cols, kinds, periods = column_kinds(lib, hfa)
+    names = hfa.state_names
+    bad = sorted({e.to_state for e in mine} - set(names))
+    if bad:
+        raise DefinitionError(f"examples lead to states {bad} the HFA does not have", hfa=hfa.name, state=state)
+    # Classes in the HFA's state order, so labels and trees do not depend on example order.
+    present = [s for s in names if any(e.to_state == s for e in mine)]
+    label = {s: i for i, s in enumerate(present)}
+    X = np.array([e.vector(cols) for e in mine], dtype=float).reshape(len(mine), len(cols))
+    y = np.array([label[e.to_state] for e in mine], dtype=np.int64)
+    clf = make().fit(X, y, kinds=kinds, periods=periods, seed=seed)
+    return LearnedTransition(clf, cols, present)
+
+
+def timed(fn: Callable[[], Any]) -> tuple[Any, float]:
+    t0 = time.perf_counter()
+    out = fn()
+    return out, time.perf_counter() - t0

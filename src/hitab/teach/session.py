@@ -1,0 +1,585 @@
+"""The teaching session: the one API the web trainer, the CLI and scripted demonstrators all use.
+
+A session ties a project (every example, the library), a world and a
+runtime together. The demonstrator picks an HFA to train and an agent to
+train it on; in training mode ``choose(state)`` moves that agent and records
+⟨s, f, s'⟩ with its default example ⟨s', f, s'⟩; switching to testing
+relearns the states whose examples changed and lets the agent run; a
+``correct(state)`` while testing goes back to training and records the
+correction. ``undo``/``redo`` take back or restore the last pair. ``save``
+puts the trained HFA into the library under a name, its targets turned into
+parameters, ready to be a state of the next HFA.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from dataclasses import dataclass, field
+from enum import Enum
+from typing import Any
+
+import numpy as np
+
+from hitab.errors import DefinitionError, SessionError
+from hitab.learn.trainer import LearnedTransition, LearnReport, learn_state
+from hitab.model.examples import Example, ExampleKind, ExampleStatus
+from hitab.model.features import FeatureUse
+from hitab.model.hfa import HFA, State, TransitionFunction
+from hitab.model.jsonfmt import hfa_from_json, hfa_to_json
+from hitab.model.library import Library, basics
+from hitab.model.params import Param, Target
+from hitab.model.runtime import Event as RuntimeEvent
+from hitab.model.runtime import Runtime
+from hitab.model.world import World
+from hitab.store.project import Project
+
+__all__ = [
+    "EpisodeReset",
+    "ExamplesChanged",
+    "ExamplesRecorded",
+    "Learned",
+    "Mode",
+    "ModeChanged",
+    "Saved",
+    "Session",
+    "SessionEvent",
+]
+
+_FLAG_STATES = ("done", "failed")
+
+
+class Mode(str, Enum):
+    """Who drives the trained agent's top level."""
+
+    TRAINING = "training"
+    """The demonstrator chooses its states; every choice is an example."""
+    TESTING = "testing"
+    """The learned HFA runs on its own."""
+
+
+@dataclass(frozen=True)
+class ExamplesRecorded:
+    examples: tuple[Example, ...]
+
+    def describe(self) -> str:
+        e = self.examples[0]
+        return f"recorded {e.from_state} → {e.to_state}" + (" (correction)" if e.kind is ExampleKind.CORRECTION else "")
+
+
+@dataclass(frozen=True)
+class ExamplesChanged:
+    """Examples undone, redone or deleted."""
+
+    ids: tuple[int, ...]
+    status: ExampleStatus
+    why: str
+
+
+@dataclass(frozen=True)
+class ModeChanged:
+    mode: Mode
+
+
+@dataclass(frozen=True)
+class Learned:
+    report: LearnReport
+
+
+@dataclass(frozen=True)
+class EpisodeReset:
+    episode: int
+    seed: int | None
+
+
+@dataclass(frozen=True)
+class Saved:
+    name: str
+    parameters: tuple[str, ...]
+
+
+SessionEvent = ExamplesRecorded | ExamplesChanged | ModeChanged | Learned | EpisodeReset | Saved | RuntimeEvent
+
+
+@dataclass
+class _Training:
+    hfa: str
+    bindings: dict[str, str] = field(default_factory=dict)
+
+
+def load_project_library(project: Project, base: Library) -> Library:
+    """The project's library: ``base`` (the basics) plus every HFA the project defines, bottom-up."""
+    lib = base.copy()
+    docs = project.definitions()
+    parsed = {n: hfa_from_json(n, d, file=f"{project.path}#{n}") for n, d in docs.items()}
+    pending = dict(parsed)
+    while pending:
+        ready = [n for n, h in pending.items() if not any(s.behaviour in pending and s.behaviour != n for s in h.states)]
+        if not ready:
+            raise DefinitionError(f"the project's HFAs {sorted(pending)} run each other in a cycle")
+        for n in ready:
+            lib.add(pending.pop(n))
+    return lib
+
+
+class Session:
+    """A teaching session over one project and one world.
+
+    ``basics`` names the registered basic behaviours and features (or is a
+    ``Library`` of them); a new project remembers it, an existing one
+    supplies its own. Every call is thread-safe.
+    """
+
+    def __init__(
+        self,
+        project: Project,
+        world: World,
+        *,
+        basics: str | Library | None = None,
+        seed: int = 0,
+        agent: int = 0,
+        classifier: str = "c45",
+    ) -> None:
+        self.project = project
+        self.world = world
+        self._lock = threading.RLock()
+        self._listeners: list[Callable[[SessionEvent], None]] = []
+        stored = project.meta("basics")
+        if isinstance(basics, Library):
+            base = basics
+            if basics.basics and stored is None:
+                project.set_meta("basics", basics.basics)
+        else:
+            name = basics or stored
+            if name is None:
+                raise SessionError(
+                    f"{project.path}: the project does not say which basic behaviours it uses; pass basics='NAME'"
+                )
+            if stored is not None and basics is not None and stored != basics:
+                raise SessionError(f"{project.path}: the project uses basics {stored!r}, not {basics!r}")
+            base = _basics(name)
+            if stored is None:
+                project.set_meta("basics", name)
+        self.library = load_project_library(project, base)
+        self.default_classifier = classifier
+        self.seed = seed
+        self.episode = int(project.meta("episodes") or 0)
+        world.reset(seed)
+        self.runtime = Runtime(self.library, world, behaviour="idle", seed=seed)
+        self.runtime.subscribe(self._forward)
+        self.agent = agent
+        self.mode = Mode.TRAINING
+        self.paused = False
+        self._training: _Training | None = None
+        self._redo: list[list[int]] = []
+        self._correcting = False
+
+    # ------------------------------------------------------------------ events
+
+    def subscribe(self, listener: Callable[[SessionEvent], None]) -> Callable[[], None]:
+        """Call ``listener`` with every session event (examples, modes, learning, the trained agent's states)."""
+        with self._lock:
+            self._listeners.append(listener)
+
+        def unsubscribe() -> None:
+            with self._lock:
+                if listener in self._listeners:
+                    self._listeners.remove(listener)
+
+        return unsubscribe
+
+    def _emit(self, event: SessionEvent) -> None:
+        for fn in list(self._listeners):
+            fn(event)
+
+    def _forward(self, event: RuntimeEvent) -> None:
+        if event.agent == self.agent and self._listeners:
+            self._emit(event)
+
+    # ------------------------------------------------------------------ what is being trained
+
+    @property
+    def hfa(self) -> str | None:
+        """The name of the HFA being trained (None before ``new_hfa`` or ``train``)."""
+        return self._training.hfa if self._training else None
+
+    @property
+    def bindings(self) -> dict[str, str]:
+        return dict(self._training.bindings) if self._training else {}
+
+    def _need_hfa(self) -> _Training:
+        if self._training is None:
+            raise SessionError("no HFA is being trained: call new_hfa(...) or train(name) first")
+        return self._training
+
+    def new_hfa(
+        self,
+        name: str,
+        states: Sequence[State | tuple[Any, ...] | str],
+        features: Sequence[FeatureUse | str] = (),
+        *,
+        parameters: Sequence[str] = (),
+        bindings: Mapping[str, str] | None = None,
+        classifier: str | None = None,
+        doc: str = "",
+    ) -> HFA:
+        """Define a new HFA from library behaviours and features, and start training it."""
+        with self._lock:
+            if name in self.library:
+                raise SessionError(f"{name!r} is already in the library; train({name!r}) continues training it")
+            sts = [s if isinstance(s, State) else State(s) if isinstance(s, str) else State(*s) for s in states]
+            feats = tuple(f if isinstance(f, FeatureUse) else FeatureUse(f) for f in features)
+            h = HFA(name, tuple(sts), feats, tuple(parameters), {}, doc)
+            self.library.add(h)
+            self.project.put_definition(name, hfa_to_json(h))
+            if classifier is not None:
+                self.project.set_meta(f"classifier:{name}", classifier)
+            self.train(name, bindings)
+            return h
+
+    def train(self, name: str, bindings: Mapping[str, str] | None = None) -> None:
+        """Train (or go on training) HFA ``name`` on the selected agent, in training mode."""
+        with self._lock:
+            self.library.hfa(name)
+            self._training = _Training(name, dict(bindings or {}))
+            self._redo.clear()
+            self.runtime.assign([self.agent], name, bindings)
+            self._set_mode(Mode.TRAINING)
+
+    def select_agent(self, agent: int) -> None:
+        """Train on ``agent`` from now on; the agent trained before goes on with what it runs."""
+        with self._lock:
+            if not 0 <= agent < self.world.n_agents:
+                raise SessionError(f"there is no agent {agent}; agents are 0..{self.world.n_agents - 1}")
+            self.runtime.hold([self.agent], False)
+            self.agent = agent
+            t = self._training
+            if t is not None and self.runtime.behaviour_of(agent) != t.hfa:
+                self.runtime.assign([agent], t.hfa, t.bindings)
+            self.runtime.hold([agent], self.mode is Mode.TRAINING)
+
+    def assign(self, agents: Iterable[int], behaviour: str, bindings: Mapping[str, str] | None = None) -> None:
+        """Give other agents a behaviour to run (they are not trained)."""
+        with self._lock:
+            agents = list(agents)
+            if self.agent in agents and self._training is not None:
+                raise SessionError(f"agent {self.agent} is being trained on {self._training.hfa!r}; select another agent first")
+            self.runtime.assign(agents, behaviour, bindings)
+            self.runtime.hold(agents, False)
+
+    def classifier_for(self, hfa: str) -> str:
+        return self.project.meta(f"classifier:{hfa}") or self.default_classifier
+
+    def set_classifier(self, name: str, hfa: str | None = None) -> None:
+        """Learn ``hfa`` (default: the trained one) with classifier ``name`` from now on."""
+        from hitab.learn.classifiers import make_classifier
+
+        make_classifier(name)  # unknown names fail here, not at the next switch to testing
+        with self._lock:
+            target = hfa or self._need_hfa().hfa
+            self.project.set_meta(f"classifier:{target}", name)
+
+    # ------------------------------------------------------------------ modes
+
+    def _set_mode(self, mode: Mode) -> None:
+        changed = mode is not self.mode
+        self.mode = mode
+        self.runtime.hold([self.agent], mode is Mode.TRAINING)
+        if changed:
+            self._emit(ModeChanged(mode))
+
+    def training(self) -> None:
+        """Switch to training mode: the demonstrator drives the trained agent's top level."""
+        with self._lock:
+            self._need_hfa()
+            self._set_mode(Mode.TRAINING)
+
+    def testing(self) -> LearnReport:
+        """Relearn what changed and switch to testing mode: the learned HFA runs on its own."""
+        with self._lock:
+            t = self._need_hfa()
+            report = self.learn(t.hfa)
+            self._correcting = False
+            self._set_mode(Mode.TESTING)
+            return report
+
+    def set_mode(self, mode: Mode | str) -> LearnReport | None:
+        mode = Mode(mode)
+        if mode is Mode.TESTING:
+            return self.testing()
+        self.training()
+        return None
+
+    def toggle(self) -> LearnReport | None:
+        return self.set_mode(Mode.TESTING if self.mode is Mode.TRAINING else Mode.TRAINING)
+
+    # ------------------------------------------------------------------ demonstrating
+
+    def state(self) -> str:
+        """The trained agent's current top-level state."""
+        s = self.runtime.state_of(self.agent)
+        assert s is not None
+        return s
+
+    def next_state(self) -> str:
+        """The state the trained HFA's learned function would move the agent to now."""
+        with self._lock:
+            nxt = self.runtime.peek(self.agent)
+            assert nxt is not None
+            return nxt
+
+    def choose(self, state: str) -> list[Example]:
+        """In training mode: move the trained agent to ``state`` now and record the example pair."""
+        with self._lock:
+            t = self._need_hfa()
+            if self.mode is not Mode.TRAINING:
+                raise SessionError("choose() works in training mode; correct() switches to it while testing")
+            h = self.library.hfa(t.hfa)
+            h.state(state)  # unknown state: DefinitionError naming the HFA
+            cur = self.state()
+            f = self.runtime.features(self.agent)
+            kind = ExampleKind.CORRECTION if self._correcting else ExampleKind.DEMONSTRATION
+            base = {"hfa": t.hfa, "features": f, "agent": self.agent, "tick": self.runtime.tick, "episode": self.episode}
+            rows = [Example(from_state=cur, to_state=state, kind=kind, **base)]  # type: ignore[arg-type]
+            if state != cur and h.state(state).behaviour not in _FLAG_STATES:
+                # The default describes the moment after the change: the world as it is, but the new
+                # state has raised no flag yet (flags are cleared on every change of state).
+                after = {**f, **dict.fromkeys(self._flag_columns(h), 0.0)}
+                base_after = {**base, "features": after}
+                rows.append(Example(from_state=state, to_state=state, kind=ExampleKind.DEFAULT, **base_after))  # type: ignore[arg-type]
+            recorded = self.project.add_examples(rows)  # durably committed before we report it
+            self._redo.clear()
+            self.runtime.switch([self.agent], state)
+            self._emit(ExamplesRecorded(tuple(recorded)))
+            return recorded
+
+    def _flag_columns(self, h: HFA) -> list[str]:
+        return [fu.column(()) for fu in h.features if self.library.feature(fu.feature).builtin]
+
+    def correct(self, state: str) -> list[Example]:
+        """While testing: switch to training at this tick and record ``state`` as a correction."""
+        with self._lock:
+            self._need_hfa()
+            self._correcting = True
+            self._set_mode(Mode.TRAINING)
+            return self.choose(state)
+
+    def undo(self) -> list[Example]:
+        """Take back the last example pair of the trained HFA (the agent goes back where it was)."""
+        with self._lock:
+            t = self._need_hfa()
+            pair = self.project.last_pair(t.hfa, status=ExampleStatus.ACTIVE)
+            if not pair:
+                raise SessionError(f"nothing to undo: {t.hfa!r} has no active examples")
+            ids = [e.id for e in pair if e.id is not None]
+            self.project.set_status(ids, ExampleStatus.UNDONE, reason="undo")
+            self._redo.append(ids)
+            main = next((e for e in pair if e.kind is not ExampleKind.DEFAULT), pair[0])
+            if self.mode is Mode.TRAINING and self.state() == main.to_state and main.from_state != main.to_state:
+                self.runtime.switch([self.agent], main.from_state)
+            self._emit(ExamplesChanged(tuple(ids), ExampleStatus.UNDONE, "undo"))
+            return [e.with_status(ExampleStatus.UNDONE) for e in pair]
+
+    def redo(self) -> list[Example]:
+        """Restore the pair the last ``undo`` took back (until a new example is recorded)."""
+        with self._lock:
+            self._need_hfa()
+            if not self._redo:
+                raise SessionError("nothing to redo")
+            ids = self._redo.pop()
+            self.project.set_status(ids, ExampleStatus.ACTIVE, reason="redo")
+            rows = [self.project.example(i) for i in ids]
+            main = next((e for e in rows if e.kind is not ExampleKind.DEFAULT), rows[0])
+            if self.mode is Mode.TRAINING and self.state() == main.from_state and main.from_state != main.to_state:
+                self.runtime.switch([self.agent], main.to_state)
+            self._emit(ExamplesChanged(tuple(ids), ExampleStatus.ACTIVE, "redo"))
+            return rows
+
+    def examples(self, state: str | None = None, *, hfa: str | None = None, all_statuses: bool = False) -> list[Example]:
+        """The examples of the trained HFA (or ``hfa``), optionally only those from ``state``."""
+        name = hfa or self._need_hfa().hfa
+        return self.project.examples(name, state=state, statuses=None if all_statuses else (ExampleStatus.ACTIVE,))
+
+    def delete_example(self, id: int, *, reason: str = "deleted by the demonstrator") -> Example:
+        """Take one example out of learning (it stays in the file, marked deleted)."""
+        with self._lock:
+            e = self.project.example(id)
+            self.project.set_status([id], ExampleStatus.DELETED, reason=reason)
+            self._emit(ExamplesChanged((id,), ExampleStatus.DELETED, reason))
+            return e.with_status(ExampleStatus.DELETED)
+
+    # ------------------------------------------------------------------ learning
+
+    def learn(self, hfa: str | None = None, *, classifier: str | None = None, force: bool = False) -> LearnReport:
+        """Rebuild the transition functions of the states of ``hfa`` whose examples changed."""
+        from hitab.learn.classifiers import make_classifier
+
+        with self._lock:
+            name = hfa or self._need_hfa().hfa
+            if classifier is not None:
+                self.set_classifier(classifier, name)
+            clf_name = self.classifier_for(name)
+            t0 = time.perf_counter()
+            h = self.library.hfa(name)
+            report = LearnReport(name)
+            stored = self.project.learned(name)
+            trans: dict[str, TransitionFunction] = dict(h.transitions)
+            for s in h.state_names:
+                if h.state(s).behaviour in _FLAG_STATES:
+                    continue
+                digest = f"{clf_name}:{self.project.digest(name, s)}"
+                if not force and s in stored and stored[s][1] == digest:
+                    report.unchanged.append(s)
+                    continue
+                exs = self.project.examples(name, state=s)
+                report.examples += len(exs)
+                fn = learn_state(self.library, h, s, exs, lambda: make_classifier(clf_name), seed=self.seed)
+                if fn is None:
+                    if isinstance(trans.get(s), LearnedTransition):
+                        del trans[s]
+                    report.staying.append(s)
+                    self.project.put_learned(name, s, {"kind": "stay"}, examples_digest=digest)
+                else:
+                    trans[s] = fn
+                    report.learned.append(s)
+                    self.project.put_learned(name, s, fn.to_json(), examples_digest=digest)
+            if report.learned or report.staying:
+                new = h.with_transitions(trans)
+                self.library.add(new)
+                self.project.put_definition(name, hfa_to_json(new))
+                self.runtime.refresh([name])
+            report.seconds = time.perf_counter() - t0
+            self._emit(Learned(report))
+            return report
+
+    def describe(self, state: str, hfa: str | None = None) -> str:
+        """The transition function of ``state`` as readable rules."""
+        h = self.library.hfa(hfa or self._need_hfa().hfa)
+        fn = h.transitions.get(h.state(state).name)
+        return fn.describe() if fn is not None else "stays (no examples that leave it)"
+
+    # ------------------------------------------------------------------ saving
+
+    def save(self, name: str | None = None, parameters: Mapping[str, str] | None = None) -> HFA:
+        """Put the trained HFA into the library as ``name``, its targets turned into parameters.
+
+        ``parameters`` maps targets the HFA's states and features are bound
+        to (``"ball"``) to names of new parameters of the HFA (``"T"``). The
+        examples are carried over with their feature columns renamed; the
+        originals stay in the project.
+        """
+        with self._lock:
+            t = self._need_hfa()
+            self.learn(t.hfa)
+            old = self.library.hfa(t.hfa)
+            name = name or t.hfa
+            params = dict(parameters or {})
+            if name != t.hfa and name in self.library:
+                raise SessionError(f"{name!r} is already in the library; choose another name")
+            if not params and name == t.hfa:
+                self.project.put_definition(name, hfa_to_json(old))
+                self._emit(Saved(name, old.parameters))
+                return old
+            for target, p in params.items():
+                if p in old.parameters:
+                    raise SessionError(f"{name!r} already has a parameter {p!r}")
+                Target(target)
+                Param(p)
+            new, rename = _parameterise(self.library, old, name, params)
+            new_params = tuple(new.parameters)
+            self.library.add(new)  # under the same name, users must still bind the same parameters
+            copies = [
+                Example(
+                    hfa=name, from_state=e.from_state, to_state=e.to_state,
+                    features={rename.get(k, k): v for k, v in e.features.items()},
+                    kind=e.kind, agent=e.agent, tick=e.tick, episode=e.episode, pair=e.pair, created=e.created,
+                )
+                for e in self.project.examples(t.hfa)
+            ]
+            # The originals stay in the file, out of learning: their copies carry on under the new name.
+            self.project.set_status(
+                [e.id for e in self.project.examples(t.hfa) if e.id is not None],
+                ExampleStatus.DELETED, reason=f"carried over to {name!r} when saved with parameters {list(params.values())}",
+            )
+            if copies:
+                self.project.add_examples(copies)
+            self.project.put_definition(name, hfa_to_json(new))
+            self.project.clear_learned(name)
+            if name != t.hfa and not self.library.used_by(t.hfa):
+                self.library.remove(t.hfa)
+                self.project.delete_definition(t.hfa)
+                self.project.clear_learned(t.hfa)
+            bindings = {**t.bindings, **{p: target for target, p in params.items()}}
+            self._training = _Training(name, bindings)
+            self._redo.clear()
+            self.runtime.assign([self.agent], name, bindings)
+            self.runtime.hold([self.agent], self.mode is Mode.TRAINING)
+            self.learn(name)
+            self._emit(Saved(name, new_params))
+            return self.library.hfa(name)
+
+    # ------------------------------------------------------------------ the world
+
+    def step(self, n: int = 1, *, force: bool = False) -> int:
+        """Advance ``n`` ticks (none while paused, unless ``force``); returns the ticks run."""
+        with self._lock:
+            if self.paused and not force:
+                return 0
+            self.runtime.step(n)
+            return n
+
+    def pause(self) -> None:
+        self.paused = True
+
+    def resume(self) -> None:
+        self.paused = False
+
+    def reset(self, seed: int | None = None) -> None:
+        """Start a new episode: the world from ``seed``, every agent back at its start."""
+        with self._lock:
+            self.episode += 1
+            self.project.set_meta("episodes", str(self.episode))
+            self.runtime.reset(seed)
+            self.runtime.hold([self.agent], self.mode is Mode.TRAINING)
+            self._emit(EpisodeReset(self.episode, seed))
+
+    def close(self) -> None:
+        self.project.close()
+
+    def __enter__(self) -> Session:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+def _basics(name: str) -> Library:
+    return basics(name)
+
+
+def _parameterise(lib: Library, h: HFA, name: str, params: Mapping[str, str]) -> tuple[HFA, dict[str, str]]:
+    """``h`` as ``name`` with the targets in ``params`` replaced by parameters; and the column renames."""
+
+    def rebind(b: Mapping[str, Param | Target]) -> dict[str, Param | Target]:
+        return {k: Param(params[v.name]) if isinstance(v, Target) and v.name in params else v for k, v in b.items()}
+
+    used = {v.name for s in h.states for v in s.bindings.values() if isinstance(v, Target)}
+    used |= {v.name for f in h.features for v in f.bindings.values() if isinstance(v, Target)}
+    unknown = sorted(set(params) - used)
+    if unknown:
+        raise SessionError(f"{h.name!r} binds nothing to {unknown}; it binds {sorted(used)}")
+    states = tuple(State(s.name, s.behaviour, rebind(s.bindings)) for s in h.states)
+    feats = tuple(FeatureUse(f.feature, rebind(f.bindings)) for f in h.features)
+    rename: dict[str, str] = {}
+    for old_f, new_f in zip(h.features, feats, strict=True):
+        ps = lib.feature(old_f.feature).parameters
+        rename[old_f.column(ps)] = new_f.column(ps)
+    trans = {s: fn.renamed(rename) for s, fn in h.transitions.items()}
+    new_params = (*h.parameters, *dict.fromkeys(params.values()))
+    return HFA(name, states, feats, new_params, trans, h.doc), rename
+
+
+def examples_matrix(examples: Sequence[Example], columns: Sequence[str]) -> np.ndarray:
+    """The feature values of ``examples`` as a matrix in ``columns`` order (NaN where missing)."""
+    return np.array([e.vector(columns) for e in examples], dtype=float).reshape(len(examples), len(columns))
