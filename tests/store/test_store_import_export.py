@@ -4,9 +4,12 @@ from __future__ import annotations
 
 import json
 import math
+import struct
 from pathlib import Path
 
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from hitab.errors import LibraryFormatError, StoreError
 from hitab.model.examples import Example, ExampleKind, ExampleStatus
@@ -271,3 +274,33 @@ def test_bad_library_envelopes(tmp_path: Path, text: str, where: str, problem: s
         assert problem in str(info.value)
         with pytest.raises(StoreError, match="does not exist"):
             p.import_library(tmp_path / "missing.json")
+
+
+# --- any feature values survive every route ---------------------------------------
+
+_names = st.text(min_size=1, max_size=12)
+_values = st.floats(allow_nan=True, allow_infinity=True, width=64)
+
+
+@settings(
+    max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
+@given(features=st.dictionaries(_names, _values, max_size=6), state=_names)
+def test_any_features_round_trip_through_store_csv_and_jsonl(
+    tmp_path_factory: pytest.TempPathFactory, features: dict[str, float], state: str
+) -> None:
+    d = tmp_path_factory.mktemp("rt")
+
+    def key(fs: dict[str, float]) -> dict[str, object]:
+        # NaN != NaN, and -0.0 == 0.0: compare the exact bits instead.
+        return {k: struct.pack("<d", v) if not math.isnan(v) else "nan" for k, v in fs.items()}
+
+    with Project.open(d / "a.hitab") as a, Project.open(d / "b.hitab") as b:
+        a.add_examples([Example("h", state, "go", features)])
+        [stored] = a.examples()
+        assert key(dict(stored.features)) == key(features) and stored.from_state == state
+        for fmt in ("csv", "jsonl"):
+            a.export_examples(d / f"e.{fmt}", format=fmt)  # type: ignore[arg-type]
+            b.import_examples(d / f"e.{fmt}")
+        for back in b.examples():
+            assert key(dict(back.features)) == key(features) and back.from_state == state

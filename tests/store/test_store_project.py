@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 import sqlite3
 import threading
+from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
@@ -27,9 +28,9 @@ def pair(hfa: str, s: str, t: str, x: float, **kw: object) -> list[Example]:
 
 
 @pytest.fixture
-def project(tmp_path: Path) -> Project:
+def project(tmp_path: Path) -> Iterator[Project]:
     with Project.open(tmp_path / "p.hitab") as p:
-        yield p  # type: ignore[misc]
+        yield p
 
 
 def test_public_names() -> None:

@@ -1001,7 +1001,9 @@ class Project:
         def write(f: TextIO) -> None:
             if format == "csv":
                 names = _codec.feature_order(rows)
-                w = csv.writer(f, lineterminator="\n")
+                # The default "\r\n" ending also makes the writer quote a lone "\r"
+                # in a name, which a "\n" ending would leave bare (and break the row).
+                w = csv.writer(f)
                 w.writerow(_codec.csv_header(names))
                 w.writerows(_codec.csv_row(ex, names) for ex in rows)
             else:
