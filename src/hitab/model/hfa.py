@@ -27,21 +27,44 @@ Decide = Callable[[np.ndarray], np.ndarray]
 
 @dataclass(frozen=True)
 class State:
-    """A state of an HFA: a name, the library behaviour it runs, and that behaviour's bindings."""
+    """A state of an HFA: a name, the library behaviour it runs, and that behaviour's bindings.
+
+    In a coordinator's HFA a state is a behaviour for the coordinator's
+    children. ``roles`` gives a heterogeneous team one behaviour per role:
+    ``{"scout": ("search", {}), "pusher": ("wait", {})}``; children whose
+    role is not listed run ``behaviour``.
+    """
 
     name: str
     behaviour: str
     bindings: Mapping[str, Binding] = field(default_factory=dict)
+    roles: Mapping[str, tuple[str, Mapping[str, Binding]]] = field(default_factory=dict)
 
     def __init__(
-        self, name: str, behaviour: str | None = None, bindings: Mapping[str, Binding | str] | None = None
+        self,
+        name: str,
+        behaviour: str | None = None,
+        bindings: Mapping[str, Binding | str] | None = None,
+        roles: Mapping[str, str | tuple[str, Mapping[str, Binding | str]]] | None = None,
     ) -> None:
         object.__setattr__(self, "name", name)
         object.__setattr__(self, "behaviour", name if behaviour is None else behaviour)
         object.__setattr__(self, "bindings", {k: as_binding(v) for k, v in (bindings or {}).items()})
+        rs: dict[str, tuple[str, Mapping[str, Binding]]] = {}
+        for role, use in (roles or {}).items():
+            b, bind = (use, {}) if isinstance(use, str) else use
+            if not isinstance(b, str):
+                raise DefinitionError(f"state {name!r}: role {role!r} needs a behaviour name, got {b!r}")
+            rs[role] = (b, {k: as_binding(v) for k, v in bind.items()})
+        object.__setattr__(self, "roles", rs)
+
+    def uses(self) -> list[tuple[str, Mapping[str, Binding]]]:
+        """Every (behaviour, bindings) this state runs: its own and its roles'."""
+        return [(self.behaviour, self.bindings), *self.roles.values()]
 
     def __hash__(self) -> int:
-        return hash((self.name, self.behaviour, tuple(sorted((k, str(v)) for k, v in self.bindings.items()))))
+        return hash((self.name, self.behaviour, tuple(sorted((k, str(v)) for k, v in self.bindings.items())),
+                     tuple(sorted(self.roles))))
 
 
 class TransitionFunction(ABC):

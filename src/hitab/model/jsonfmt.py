@@ -61,6 +61,16 @@ def hfa_to_json(h: HFA) -> dict[str, Any]:
         "states": [
             {"name": s.name, "behaviour": s.behaviour}
             | ({"bind": {k: binding_to_json(v) for k, v in s.bindings.items()}} if s.bindings else {})
+            | (
+                {
+                    "roles": {
+                        r: {"behaviour": b} | ({"bind": {k: binding_to_json(v) for k, v in bb.items()}} if bb else {})
+                        for r, (b, bb) in s.roles.items()
+                    }
+                }
+                if s.roles
+                else {}
+            )
             for s in h.states
         ],
         "features": [
@@ -149,11 +159,19 @@ class _Reader:
         states = []
         for i, s in enumerate(raw_states):
             sp = f"{path}.states[{i}]"
-            sd = self.obj(s, sp, {"name", "behaviour", "bind"}, {"name", "behaviour"})
+            sd = self.obj(s, sp, {"name", "behaviour", "bind", "roles"}, {"name", "behaviour"})
             sn = self.string(sd["name"], f"{sp}.name")
             sb = self.string(sd["behaviour"], f"{sp}.behaviour")
             binds = self.bindings(sd.get("bind"), f"{sp}.bind")
-            states.append(self.guarded(sp, lambda sn=sn, sb=sb, binds=binds: State(sn, sb, binds)))  # type: ignore[misc]
+            roles: dict[str, Any] = {}
+            raw_roles = sd.get("roles", {})
+            if not isinstance(raw_roles, dict):
+                raise self.fail(f"{sp}.roles", f"expected an object of roles, got {_kind(raw_roles)}")
+            for role, use in raw_roles.items():
+                rp = f"{sp}.roles.{role}"
+                ud = self.obj(use, rp, {"behaviour", "bind"}, {"behaviour"})
+                roles[role] = (self.string(ud["behaviour"], f"{rp}.behaviour"), self.bindings(ud.get("bind"), f"{rp}.bind"))
+            states.append(self.guarded(sp, lambda sn=sn, sb=sb, binds=binds, roles=roles: State(sn, sb, binds, roles)))  # type: ignore[misc]
         raw_f = d.get("features", [])
         if not isinstance(raw_f, list):
             raise self.fail(f"{path}.features", f"expected a list, got {_kind(raw_f)}")
@@ -239,7 +257,7 @@ def _read_library(
     # Add bottom-up, whatever order the file lists them in.
     pending = dict(parsed)
     while pending:
-        ready = [n for n, h in pending.items() if not any(s.behaviour in pending and s.behaviour != n for s in h.states)]
+        ready = [n for n, h in pending.items() if not any(b in pending and b != n for s in h.states for b, _ in s.uses())]
         if not ready:
             n = sorted(pending)[0]
             cycle = r.fail(f"$.behaviours.{n}", f"HFAs {sorted(pending)} run each other in a cycle")
@@ -249,7 +267,7 @@ def _read_library(
             break
         for n in ready:
             h = pending.pop(n)
-            bad = sorted({s.behaviour for s in h.states} & broken)
+            bad = sorted({b for s in h.states for b, _ in s.uses()} & broken)
             if bad:
                 problems.append(r.fail(f"$.behaviours.{n}", f"runs {bad}, which have problems of their own"))
                 broken.add(n)

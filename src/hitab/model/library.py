@@ -138,7 +138,7 @@ class Library:
         if name not in self._hfas:
             return set()
         h = self._hfas[name]
-        return {s.behaviour for s in h.states} | {f.feature for f in h.features}
+        return {b for s in h.states for b, _ in s.uses()} | {f.feature for f in h.features}
 
     def used_by(self, name: str) -> set[str]:
         """The HFAs that use ``name`` directly, as a state's behaviour or as a feature."""
@@ -208,10 +208,10 @@ class Library:
         for user in sorted(self.used_by(name)):
             h = self._hfas[user]
             for s in h.states:
-                if s.behaviour == name and set(s.bindings) != set(parameters):
+                if any(b == name and set(binds) != set(parameters) for b, binds in s.uses()):
                     raise DefinitionError(
                         f"changing {name!r} to take parameters {list(parameters)} would break this state, "
-                        f"which binds {sorted(s.bindings)}",
+                        "which binds other parameters",
                         hfa=user,
                         state=s.name,
                     )
@@ -240,23 +240,21 @@ class Library:
             if s.name in names:
                 raise DefinitionError("duplicate state name", hfa=name, state=s.name)
             names.add(s.name)
-            if s.behaviour == name:
-                raise DefinitionError("an HFA cannot run itself", hfa=name, state=s.name)
-            if s.behaviour not in self:
-                raise DefinitionError(
-                    f"unknown behaviour {s.behaviour!r}; the library has {sorted(self.names())}",
-                    hfa=name,
-                    state=s.name,
-                )
-            if s.behaviour in self._hfas and name in self.requires(s.behaviour) | {s.behaviour}:
-                raise DefinitionError(
-                    f"running {s.behaviour!r} here would make {name!r} run itself through {s.behaviour!r}",
-                    hfa=name,
-                    state=s.name,
-                )
-            self._check_bindings(
-                hfa, self.parameters_of(s.behaviour), s.bindings, f"behaviour {s.behaviour!r}", s.name
-            )
+            for role, (b, binds) in [(None, (s.behaviour, s.bindings)), *s.roles.items()]:
+                what = f"behaviour {b!r}" + (f" (role {role!r})" if role is not None else "")
+                if b == name:
+                    raise DefinitionError("an HFA cannot run itself", hfa=name, state=s.name)
+                if b not in self:
+                    raise DefinitionError(
+                        f"unknown {what}; the library has {sorted(self.names())}", hfa=name, state=s.name
+                    )
+                if b in self._hfas and name in self.requires(b) | {b}:
+                    raise DefinitionError(
+                        f"running {b!r} here would make {name!r} run itself through {b!r}", hfa=name, state=s.name
+                    )
+                if role is not None and b in FLAG_BEHAVIOURS:
+                    raise DefinitionError(f"role {role!r} cannot run the flag behaviour {b!r}", hfa=name, state=s.name)
+                self._check_bindings(hfa, self.parameters_of(b), binds, what, s.name)
         if hfa.states[0].name != "start" or hfa.states[0].behaviour != "start":
             raise DefinitionError("the first state must be 'start' running 'start'", hfa=name)
         columns: set[str] = set()

@@ -115,7 +115,7 @@ def load_project_library(project: Project, base: Library) -> Library:
     parsed = {n: hfa_from_json(n, d, file=f"{project.path}#{n}") for n, d in docs.items()}
     pending = dict(parsed)
     while pending:
-        ready = [n for n, h in pending.items() if not any(s.behaviour in pending and s.behaviour != n for s in h.states)]
+        ready = [n for n, h in pending.items() if not any(b in pending and b != n for s in h.states for b, _ in s.uses())]
         if not ready:
             raise DefinitionError(f"the project's HFAs {sorted(pending)} run each other in a cycle")
         for n in ready:
