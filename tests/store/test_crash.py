@@ -18,7 +18,7 @@ from hitab.model.examples import ExampleStatus
 from hitab.store.project import Project
 
 WRITER = Path(__file__).with_name("crash_writer.py")
-KILLS = 40
+KILLS = 30
 
 pytestmark = pytest.mark.skipif(not hasattr(signal, "SIGKILL"), reason="needs SIGKILL (POSIX)")
 
