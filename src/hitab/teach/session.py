@@ -18,7 +18,7 @@ import time
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from enum import Enum
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -102,6 +102,21 @@ class Saved:
 SessionEvent = ExamplesRecorded | ExamplesChanged | ModeChanged | Learned | EpisodeReset | Saved | RuntimeEvent
 
 
+class TeamLike(Protocol):
+    """What a session needs of an agent hierarchy (``hitab.team.Team`` is one)."""
+
+    def layer(self, level: int) -> Runtime:
+        """The runtime of one level: 0 is the world's agents, 1 their coordinators, and so on."""
+        ...
+
+    @property
+    def levels(self) -> int: ...
+
+    def step(self, n: int = 1) -> None: ...
+
+    def reset(self, seed: int | None = None) -> None: ...
+
+
 @dataclass
 class _Training:
     hfa: str
@@ -167,7 +182,11 @@ class Session:
         self.episode = int(project.meta("episodes") or 0)
         world.reset(seed)
         self.runtime = Runtime(self.library, world, behaviour="idle", seed=seed)
-        self.runtime.subscribe(self._forward)
+        """The runtime of the level being trained (the world's agents, or a layer of coordinators)."""
+        self.agents_runtime = self.runtime
+        self.runtime.subscribe(self._forwarder(self.runtime))
+        self.team: TeamLike | None = None
+        self.level = 0
         self.agent = agent
         self.mode = Mode.TRAINING
         self.paused = False
@@ -193,9 +212,40 @@ class Session:
         for fn in list(self._listeners):
             fn(event)
 
-    def _forward(self, event: RuntimeEvent) -> None:
-        if event.agent == self.agent and self._listeners:
-            self._emit(event)
+    def _forwarder(self, runtime: Runtime) -> Callable[[RuntimeEvent], None]:
+        def forward(event: RuntimeEvent) -> None:
+            if runtime is self.runtime and event.agent == self.agent and self._listeners:
+                self._emit(event)
+
+        return forward
+
+    # ------------------------------------------------------------------ teams
+
+    def attach_team(self, team: TeamLike) -> None:
+        """Run an agent hierarchy over this session's agents; coordinators can then be trained."""
+        with self._lock:
+            if team.layer(0) is not self.agents_runtime:
+                raise SessionError("the team must be built on this session's runtime (session.agents_runtime)")
+            self.team = team
+            for level in range(1, team.levels):
+                team.layer(level).subscribe(self._forwarder(team.layer(level)))
+
+    def select(self, level: int, index: int) -> None:
+        """Train agent ``index`` of ``level``: 0 for the world's agents, 1 and up for coordinators."""
+        with self._lock:
+            if level and self.team is None:
+                raise SessionError("there are no coordinators: attach a team first")
+            if self.team is not None and not 0 <= level < self.team.levels:
+                raise SessionError(f"there is no level {level}; levels are 0..{self.team.levels - 1}")
+            rt = self.team.layer(level) if self.team is not None else self.runtime
+            if not 0 <= index < rt.n:
+                raise SessionError(f"there is no agent {index} at level {level}; it has 0..{rt.n - 1}")
+            self.runtime.hold([self.agent], False)
+            self.runtime, self.level, self.agent = rt, level, index
+            t = self._training
+            if t is not None and self.runtime.behaviour_of(index) != t.hfa:
+                self._training = None
+            self.runtime.hold([index], self._training is not None and self.mode is Mode.TRAINING)
 
     # ------------------------------------------------------------------ what is being trained
 
@@ -248,10 +298,10 @@ class Session:
             self._set_mode(Mode.TRAINING)
 
     def select_agent(self, agent: int) -> None:
-        """Train on ``agent`` from now on; the agent trained before goes on with what it runs."""
+        """Train on ``agent`` (of the current level) from now on; the one trained before goes on with what it runs."""
         with self._lock:
-            if not 0 <= agent < self.world.n_agents:
-                raise SessionError(f"there is no agent {agent}; agents are 0..{self.world.n_agents - 1}")
+            if not 0 <= agent < self.runtime.n:
+                raise SessionError(f"there is no agent {agent}; agents are 0..{self.runtime.n - 1}")
             self.runtime.hold([self.agent], False)
             self.agent = agent
             t = self._training
@@ -526,7 +576,10 @@ class Session:
         with self._lock:
             if self.paused and not force:
                 return 0
-            self.runtime.step(n)
+            if self.team is not None:
+                self.team.step(n)
+            else:
+                self.runtime.step(n)
             return n
 
     def pause(self) -> None:
@@ -540,8 +593,11 @@ class Session:
         with self._lock:
             self.episode += 1
             self.project.set_meta("episodes", str(self.episode))
-            self.runtime.reset(seed)
-            self.runtime.hold([self.agent], self.mode is Mode.TRAINING)
+            if self.team is not None:
+                self.team.reset(seed)
+            else:
+                self.runtime.reset(seed)
+            self.runtime.hold([self.agent], self._training is not None and self.mode is Mode.TRAINING)
             self._emit(EpisodeReset(self.episode, seed))
 
     def close(self) -> None:
