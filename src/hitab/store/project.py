@@ -5,7 +5,8 @@ ever lost:
 
 * each call that records examples is one transaction, committed with
   ``synchronous=FULL`` in WAL mode before the call returns, so an example a
-  session has reported recorded survives a crash of the process or machine;
+  session has reported recorded survives the process being killed (tested),
+  and a power cut as far as the disk honours fsync;
 * nothing is destroyed: examples change only their status (triggers refuse
   ``DELETE`` and rewrites), every status change is logged with its time and
   reason, and every version of a library definition is kept;
