@@ -107,12 +107,16 @@ def main() -> None:
     with tempfile.TemporaryDirectory(dir=args.dir) as tmp:
         d = Path(tmp)
         n = 2 * args.pairs
-        base = baseline(d / "base.db", args.pairs)
-        ours = project_pairs(d / "pairs.hitab", args.pairs)
-        batch = project_batch(d / "batch.hitab", args.pairs)
-        checked = open_time(d / "pairs.hitab", check=True)
-        unchecked = open_time(d / "pairs.hitab", check=False)
-        print(f"{n} examples in {args.pairs} pairs, each pair one durable commit:")
+        # fsync times wander with whatever else uses the disk: alternate the
+        # runs and keep each one's best of three, so the ratio compares like with like.
+        base = ours = batch = math.inf
+        for r in range(3):
+            base = min(base, baseline(d / f"base{r}.db", args.pairs))
+            ours = min(ours, project_pairs(d / f"pairs{r}.hitab", args.pairs))
+            batch = min(batch, project_batch(d / f"batch{r}.hitab", args.pairs))
+        checked = open_time(d / "pairs0.hitab", check=True)
+        unchecked = open_time(d / "pairs0.hitab", check=False)
+        print(f"{n} examples in {args.pairs} pairs, each pair one durable commit (best of 3):")
         print(f"  bare sqlite3 (baseline)   {n / base:10.0f} examples/s")
         print(
             f"  Project.add_examples      {n / ours:10.0f} examples/s   ratio {base / ours:.2f} of baseline"
