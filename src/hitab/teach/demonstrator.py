@@ -129,6 +129,10 @@ class Demonstrator:
         t0 = time.perf_counter()
         h = lesson.hfa
         result = LessonResult(h.name)
+        # A lesson for coordinators says which level of the team it trains (0: the world's agents).
+        level = int(getattr(lesson, "level", 0))
+        if level or session.level:
+            session.select(level, int(getattr(lesson, "agent", 0)))
         if h.name in session.library:
             session.train(h.name, lesson.bindings)
         else:
