@@ -75,6 +75,17 @@ def max_class(counts: np.ndarray) -> int:
     return idx
 
 
+def _max_class_rows(counts: np.ndarray) -> np.ndarray:
+    """max_class for each row of a (rows, classes) array."""
+    best = np.zeros(counts.shape[0])
+    idx = np.zeros(counts.shape[0], dtype=np.int64)
+    for c in range(counts.shape[1]):
+        up = counts[:, c] - best > SMALL
+        best = np.where(up, counts[:, c], best)
+        idx[up] = c
+    return idx
+
+
 def _num_incorrect(counts: np.ndarray) -> float:
     return float(counts.sum() - counts[max_class(counts)])
 
@@ -186,14 +197,22 @@ class Builder:
         for j in self.cont + self.tor:
             col = X[:, j]
             self.sorted_all[j] = np.sort(col[~np.isnan(col)])
-        if self.cat:
-            self.cat_offsets = np.concatenate([[0], np.cumsum([self.n_values[j] for j in self.cat])])
-        self.n_candidate_evals = 0
+        self.xlnx = _lnf(np.arange(n + 2, dtype=float))  # x·ln(x) of whole case counts
+        self.in_average = np.array(self.in_average, dtype=bool)
+        if self.cont:
+            self.Xc = np.ascontiguousarray(X[:, self.cont])
+            # Rank of each case in each continuous column (missing last), for one
+            # sort per level that orders every node's block by value.
+            o = np.argsort(self.Xc, axis=0, kind="stable")
+            self.ranks = np.empty_like(o)
+            np.put_along_axis(self.ranks, o, np.arange(n)[:, None], axis=0)
+        self.cat_eval = [j for j in self.cat if self.n_values[j] > 0]
+        self.cat_k = np.array([self.n_values[j] for j in self.cat_eval], dtype=np.int64)
+        self.cat_off = np.concatenate([[0], np.cumsum(self.cat_k)[:-1]]).astype(np.int64)
 
     # ------------------------------------------------------------------ growing
     def build(self) -> Node:
-        n = self.X.shape[0]
-        root = self._grow(np.arange(n), np.ones(n))
+        root = self._grow_levels()
         self._collapse(root)
         if self.prune_tree:
             self._prune(root)
@@ -203,17 +222,365 @@ class Builder:
     def _counts(self, idx: np.ndarray, w: np.ndarray) -> np.ndarray:
         return np.bincount(self.y[idx], weights=w, minlength=self.C).astype(float)
 
-    def _grow(self, idx: np.ndarray, w: np.ndarray) -> Node:
-        counts = self._counts(idx, w)
-        total = float(w.sum())
-        cand = self._select(idx, w, counts, total)
-        if cand is None:
-            return Node(LEAF, counts[None, :], empty=abs(total) < SMALL, idx=idx, w=w)
-        node = self._make_split(cand)
-        parts, node.dist = self._route(node, idx, w)
-        node.idx, node.w = idx, w
-        node.children = [self._grow(i, ww) for i, ww in parts]
-        return node
+    def _grow_levels(self) -> Node:
+        """Grow the tree breadth first, evaluating every open node of a level in one pass.
+
+        A level is a list of nodes and the cases reaching each, stored as
+        contiguous blocks of (case, weight) entries; a case with an unknown
+        tested value appears in every branch below with a fractional weight.
+        Doing a level at once keeps the number of NumPy calls proportional to
+        the depth of the tree rather than to its number of nodes.
+        """
+        n = self.X.shape[0]
+        root = Node(LEAF, np.zeros((1, self.C)))
+        nodes = [root]
+        e_idx = np.arange(n)
+        e_w = np.ones(n)
+        e_q = np.zeros(n, dtype=np.int64)
+        while nodes:
+            nodes, e_idx, e_w, e_q = self._grow_level(nodes, e_idx, e_w, e_q)
+        return root
+
+    def _grow_level(
+        self, nodes: list[Node], e_idx: np.ndarray, e_w: np.ndarray, e_q: np.ndarray
+    ) -> tuple[list[Node], np.ndarray, np.ndarray, np.ndarray]:
+        C = self.C
+        Q = len(nodes)
+        bounds = np.searchsorted(e_q, np.arange(Q + 1))
+        for q, nd in enumerate(nodes):
+            nd.idx, nd.w = e_idx[bounds[q] : bounds[q + 1]], e_w[bounds[q] : bounds[q + 1]]
+        ey = self.y[e_idx]
+        counts = np.bincount(e_q * C + ey, weights=e_w, minlength=Q * C).reshape(Q, C)
+        totals = counts.sum(axis=1)
+        top = _max_class_rows(counts)
+        open_ = ~((totals - 2 * self.min_leaf < -SMALL) | (np.abs(totals - counts[np.arange(Q), top]) < SMALL))
+        for q, nd in enumerate(nodes):
+            nd.dist = counts[q][None, :].copy()
+            nd.empty = abs(float(totals[q])) < SMALL
+        if not open_.any():
+            return [], e_idx[:0], e_w[:0], e_q[:0]
+        # Entries of the open nodes only, renumbered 0..A-1.
+        act = np.nonzero(open_)[0]
+        renum = np.full(Q, -1, dtype=np.int64)
+        renum[act] = np.arange(act.size)
+        keep = open_[e_q]
+        a_idx, a_w, a_q = e_idx[keep], e_w[keep], renum[e_q[keep]]
+        a_tot = totals[act]
+        A = act.size
+        m = self.X.shape[1]
+        G = np.full((A, m), -np.inf)
+        R = np.zeros((A, m))
+        OK = np.zeros((A, m), dtype=bool)
+        thr = np.zeros((A, m))
+        arcs: dict[tuple[int, int], _Candidate] = {}
+        if self.cont:
+            self._level_continuous(a_idx, a_w, a_q, A, a_tot, G, R, OK, thr)
+        if self.cat_eval:
+            self._level_categorical(a_idx, a_w, a_q, A, a_tot, G, R, OK)
+        if self.tor:
+            a_bounds = np.searchsorted(a_q, np.arange(A + 1))
+            for q in range(A):
+                s, t = a_bounds[q], a_bounds[q + 1]
+                ii, ww = a_idx[s:t], a_w[s:t]
+                for j in self.tor:
+                    c = self._eval_toroidal(j, ii, ww, self.y[ii], float(a_tot[q]))
+                    if c is not None:
+                        G[q, j], R[q, j], OK[q, j] = c.gain, c.ratio, True
+                        arcs[(q, j)] = c
+        counted = OK & self.in_average[None, :]
+        n_counted = counted.sum(axis=1)
+        with np.errstate(invalid="ignore"):
+            avg = np.where(counted, G, 0.0).sum(axis=1) / np.maximum(n_counted, 1)
+        best_f = np.full(A, -1, dtype=np.int64)
+        best_r = np.zeros(A)
+        for j in range(m):
+            up = OK[:, j] & (G[:, j] >= avg - 1e-3) & (R[:, j] - best_r > SMALL)
+            best_f[up] = j
+            best_r[up] = R[up, j]
+        splits = (n_counted > 0) & (best_f >= 0) & ~(np.abs(best_r) < SMALL)
+        # Make the split nodes and route their entries to the children.
+        split_q = np.nonzero(splits)[0]
+        if split_q.size == 0:
+            return [], e_idx[:0], e_w[:0], e_q[:0]
+        children: list[Node] = []
+        child_start = np.zeros(A, dtype=np.int64)
+        n_branch = np.zeros(A, dtype=np.int64)
+        kind_q = np.zeros(A, dtype=np.int64)
+        feat_q = np.zeros(A, dtype=np.int64)
+        par = np.zeros((A, 3))  # threshold | lo, width, period
+        period_q = np.ones(A)
+        for q in split_q.tolist():
+            j = int(best_f[q])
+            nd = nodes[int(act[q])]
+            kind = self.kinds[j]
+            if kind == CONT:
+                cand = _Candidate(j, NUM, 0.0, 0.0, threshold=self._actual_value(j, float(thr[q, j])))
+            elif kind == CAT:
+                cand = _Candidate(j, CATS, 0.0, 0.0)
+            else:
+                cand = arcs[(q, j)]
+            split = self._make_split(cand)
+            nd.kind, nd.feature, nd.threshold = split.kind, split.feature, split.threshold
+            nd.lo, nd.hi, nd.period = split.lo, split.hi, split.period
+            nd.empty = False
+            nb = split.dist.shape[0]
+            child_start[q], n_branch[q] = len(children), nb
+            kind_q[q], feat_q[q] = split.kind, j
+            if split.kind == NUM:
+                par[q, 0] = split.threshold
+            elif split.kind == ARC:
+                par[q, 0], par[q, 1] = split.lo, (split.hi - split.lo) % split.period
+                period_q[q] = split.period
+            nd.children = [Node(LEAF, np.zeros((1, C))) for _ in range(nb)]
+            children.extend(nd.children)
+        sel = splits[a_q]
+        s_idx, s_w, s_q = a_idx[sel], a_w[sel], a_q[sel]
+        b = np.full(s_idx.size, -1, dtype=np.int64)
+        kq = kind_q[s_q]
+        fq = feat_q[s_q]
+        for kd in (NUM, CATS, ARC):
+            t = kq == kd
+            if not t.any():
+                continue
+            if kd == CATS:
+                b[t] = self.codes[s_idx[t], fq[t]]
+                continue
+            x = self.X[s_idx[t], fq[t]]
+            pq = par[s_q[t]]
+            if kd == NUM:
+                right = ~((x - pq[:, 0] < SMALL) | (x <= pq[:, 0]))
+            else:
+                right = ~(np.mod(x - pq[:, 0], period_q[s_q[t]]) < pq[:, 1])
+            bb = right.astype(np.int64)
+            bb[np.isnan(x)] = -1
+            b[t] = bb
+        n_child = len(children)
+        known = b >= 0
+        ch = child_start[s_q] + np.where(known, b, 0)
+        sy = self.y[s_idx]
+        kdist = np.bincount(ch[known] * C + sy[known], weights=s_w[known], minlength=n_child * C)
+        kdist = kdist.reshape(n_child, C)
+        per_bag = kdist.sum(axis=1)
+        ktot = np.zeros(A)
+        np.add.at(ktot, np.repeat(np.arange(A), n_branch), per_bag)
+        child_parent = np.repeat(np.arange(A), n_branch)
+        kt_c = ktot[child_parent]
+        with np.errstate(invalid="ignore", divide="ignore"):
+            probs = np.where(np.abs(kt_c) >= SMALL, per_bag / kt_c, 1.0 / n_branch[child_parent])
+        dist = kdist
+        nxt_idx, nxt_w, nxt_c = s_idx[known], s_w[known], ch[known]
+        if not known.all():
+            mq, mi, mw = s_q[~known], s_idx[~known], s_w[~known]
+            mcounts = np.bincount(mq * C + self.y[mi], weights=mw, minlength=A * C).reshape(A, C)
+            dist = kdist + probs[:, None] * mcounts[child_parent]
+            reps = n_branch[mq]
+            ri = np.repeat(mi, reps)
+            rw = np.repeat(mw, reps)
+            rc = np.repeat(child_start[mq], reps) + (np.arange(reps.sum()) - np.repeat(np.cumsum(reps) - reps, reps))
+            rw = rw * probs[rc]
+            live = probs[rc] > SMALL
+            nxt_idx = np.concatenate([nxt_idx, ri[live]])
+            nxt_w = np.concatenate([nxt_w, rw[live]])
+            nxt_c = np.concatenate([nxt_c, rc[live]])
+        for q in split_q.tolist():
+            s = int(child_start[q])
+            nodes[int(act[q])].dist = dist[s : s + int(n_branch[q])].copy()
+        order = np.argsort(nxt_c, kind="stable")
+        nxt_idx, nxt_w, nxt_c = nxt_idx[order], nxt_w[order], nxt_c[order]
+        # Children that receive no case are empty leaves now; the rest form the next level.
+        has = np.bincount(nxt_c, minlength=n_child) > 0
+        for c_i in np.nonzero(~has)[0].tolist():
+            ch_node = children[c_i]
+            ch_node.empty = True
+            ch_node.idx, ch_node.w = e_idx[:0], e_w[:0]
+        live_children = np.nonzero(has)[0]
+        remap = np.full(n_child, -1, dtype=np.int64)
+        remap[live_children] = np.arange(live_children.size)
+        return [children[c] for c in live_children.tolist()], nxt_idx, nxt_w, remap[nxt_c]
+
+    def _actual_value(self, j: int, mid: float) -> float:
+        """J48 moves a threshold to the largest training value not above it."""
+        z = self.sorted_all[j]
+        k = int(np.searchsorted(z, mid + SMALL, "left")) - 1
+        return float(z[k]) if k >= 0 else mid
+
+    def _split_ratio(self, gain: float, bags: np.ndarray, total: float) -> float:
+        known = float(bags.sum())
+        if not known > SMALL:
+            return 0.0
+        ent = _lnf1(total) - sum(_lnf1(float(v)) for v in bags) - _lnf1(total - known)
+        ent /= _LN2
+        if abs(ent) < SMALL:
+            return 0.0
+        return gain / (ent / total)
+
+    def _level_continuous(
+        self,
+        e_idx: np.ndarray,
+        e_w: np.ndarray,
+        e_q: np.ndarray,
+        Q: int,
+        totals: np.ndarray,
+        G: np.ndarray,
+        R: np.ndarray,
+        OK: np.ndarray,
+        THR: np.ndarray,
+    ) -> None:
+        """Best threshold of every continuous column at every open node of a level."""
+        F = np.asarray(self.cont)
+        C = self.C
+        f = F.size
+        e = e_idx.size
+        N1 = self.X.shape[0] + 1
+        starts = np.searchsorted(e_q, np.arange(Q))
+        ends = np.append(starts[1:], e)
+        # Sorting by (node, rank of value) lays every node out as the same block of rows in every column.
+        key = e_q[:, None] * N1 + self.ranks[e_idx]
+        order = np.argsort(key, axis=0)
+        rows_case = e_idx[order]
+        V = self.Xc[rows_case, np.arange(f)[None, :]]
+        known = ~np.isnan(V)
+        Ys = self.y[rows_case]
+        unit = bool(np.all(e_w == 1.0))
+        Ws = known.astype(float) if unit else np.where(known, e_w[order], 0.0)
+        rq = e_q  # block layout: row r belongs to node e_q[r] in every column
+        cum = np.cumsum((Ys[:, :, None] == np.arange(C)) * Ws[:, :, None], axis=0)
+        base = np.zeros((Q, f, C))
+        base[1:] = cum[starts[1:] - 1]
+        last = cum[ends - 1] - base
+        Tk = last  # (Q, f, C) known class weights per node and column
+        kt = Tk.sum(axis=2)  # (Q, f)
+        cum_own = np.take_along_axis(cum, Ys[:, :, None], axis=2)[:, :, 0]
+        base_own = np.take_along_axis(base[rq], Ys[:, :, None], axis=2)[:, :, 0]
+        own = cum_own - base_own
+        own_total = np.take_along_axis(Tk[rq], Ys[:, :, None], axis=2)[:, :, 0]
+        cw = np.cumsum(Ws, axis=0)
+        base_w = np.zeros((Q, f))
+        base_w[1:] = cw[starts[1:] - 1]
+        Lt = cw - base_w[rq]
+        ktr = kt[rq]
+        if unit:
+            lt = self.xlnx
+            oi = own.astype(np.int64)
+            ri = (own_total - own).astype(np.int64)
+            ki = known.astype(np.int64)
+            dL = lt[oi] - lt[oi - ki]
+            dR = lt[ri] - lt[ri + ki]
+            lnLt = lt[Lt.astype(np.int64)]
+            lnRt = lt[(ktr - Lt).astype(np.int64)]
+        else:
+            dL = _lnf(own) - _lnf(own - Ws)
+            dR = _lnf(own_total - own) - _lnf(own_total - own + Ws)
+            lnLt = _lnf(Lt)
+            lnRt = _lnf(ktr - Lt)
+        sum_total = _lnf(Tk).sum(axis=2)  # (Q, f)
+        cL = np.cumsum(dL, axis=0)
+        cR = np.cumsum(dR, axis=0)
+        bL = np.zeros((Q, f))
+        bR = np.zeros((Q, f))
+        bL[1:] = cL[starts[1:] - 1]
+        bR[1:] = cR[starts[1:] - 1]
+        SL = cL - bL[rq]
+        SR = sum_total[rq] + cR - bR[rq]
+        Rt = ktr - Lt
+        ms = 0.1 * kt / C
+        ms = np.where(ms - self.min_leaf < SMALL, self.min_leaf, np.where(ms - 25 > SMALL, 25.0, ms))
+        nk = np.add.reduceat(known, starts, axis=0) if e else np.zeros((Q, f))
+        enough = ~(2 * ms - nk > SMALL)
+        same_next = np.zeros(e, dtype=bool)
+        same_next[:-1] = rq[:-1] == rq[1:]
+        distinct = np.zeros((e, f), dtype=bool)
+        with np.errstate(invalid="ignore"):
+            distinct[:-1] = V[:-1] + 1e-5 < V[1:]
+        msr = ms[rq]
+        valid = distinct & same_next[:, None] & (Lt > msr - SMALL) & (Rt > msr - SMALL) & enough[rq]
+        n_index = np.add.reduceat(valid, starts, axis=0)
+        new_ent = -(SL - lnLt + SR - lnRt) / _LN2
+        old_ent = (_lnf(kt) - sum_total) / _LN2
+        tot_r = totals[rq][:, None]
+        num = (ktr / tot_r) * (old_ent[rq] - new_ent)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            gain = np.where(np.abs(num) < SMALL, 0.0, num / ktr)
+        g = np.where(valid, gain, -1.0)
+        segmax = np.maximum.reduceat(g, starts, axis=0)
+        has = segmax > SMALL
+        if not has.any():
+            return
+        rowi = np.arange(e)[:, None]
+        cand = g >= segmax[rq] - SMALL
+        first = np.minimum.reduceat(np.where(cand, rowi, e), starts, axis=0)  # (Q, f)
+        # The first near-maximal row is where J48's sequential scan ends unless an
+        # earlier row lies within 1e-6 below it; check that with a per-node running max.
+        off = 100.0
+        pm = np.maximum.accumulate(g + rq[:, None] * off, axis=0)
+        qq, ff = np.nonzero(has)
+        fi = first[qq, ff]
+        gf = g[fi, ff]
+        at_start = fi == starts[qq]
+        before = pm[np.maximum(fi - 1, 0), ff] - qq * off
+        unsafe = ~at_start & ~(before + SMALL < gf)
+        for k in np.nonzero(unsafe)[0].tolist():
+            q, c = int(qq[k]), int(ff[k])
+            fi[k] = starts[q] + _first_record(g[starts[q] : ends[q], c])
+        gf = g[fi, ff]
+        tq = totals[qq]
+        gc = gf - np.log2(np.maximum(n_index[qq, ff], 1)) / tq
+        good = ~(gc < SMALL)
+        qq, ff, fi, gc, tq = qq[good], ff[good], fi[good], gc[good], tq[good]
+        lo_v, hi_v = V[fi, ff], V[fi + 1, ff]
+        mid = (lo_v + hi_v) / 2
+        mid = np.where(mid == hi_v, lo_v, mid)
+        L, Rr = Lt[fi, ff], Rt[fi, ff]
+        kk = L + Rr
+        ent = (_lnf(tq) - _lnf(L) - _lnf(Rr) - _lnf(tq - kk)) / _LN2
+        with np.errstate(invalid="ignore", divide="ignore"):
+            ratio = np.where((kk > SMALL) & ~(np.abs(ent) < SMALL), gc / (ent / tq), 0.0)
+        cols = F[ff]
+        G[qq, cols] = gc
+        R[qq, cols] = ratio
+        OK[qq, cols] = True
+        THR[qq, cols] = mid
+
+    def _level_categorical(
+        self,
+        e_idx: np.ndarray,
+        e_w: np.ndarray,
+        e_q: np.ndarray,
+        Q: int,
+        totals: np.ndarray,
+        G: np.ndarray,
+        R: np.ndarray,
+        OK: np.ndarray,
+    ) -> None:
+        """Gain and gain ratio of every categorical column at every open node of a level."""
+        F = np.asarray(self.cat_eval)
+        C = self.C
+        K = self.cat_k
+        offs = self.cat_off  # start of each column's values among all categorical values
+        Kt = int(K.sum())
+        codes = self.codes[e_idx][:, F]  # (e, fc)
+        known = codes >= 0
+        ey = self.y[e_idx]
+        flat = ((e_q[:, None] * Kt + offs[None, :] + codes) * C + ey[:, None])[known]
+        wts = np.broadcast_to(e_w[:, None], codes.shape)[known]
+        counts = np.bincount(flat, weights=wts, minlength=Q * Kt * C).reshape(Q, Kt, C)
+        per_bag = counts.sum(axis=2)  # (Q, Kt)
+        kt = np.add.reduceat(per_bag, offs, axis=1)  # (Q, fc)
+        n_ok = np.add.reduceat((per_bag - self.min_leaf > -SMALL).astype(np.int64), offs, axis=1)
+        ok = n_ok > 1
+        cls_tot = np.add.reduceat(counts, offs, axis=1)  # (Q, fc, C)
+        old_ent = (_lnf(kt) - _lnf(cls_tot).sum(axis=2)) / _LN2
+        inner = _lnf(counts).sum(axis=2) - _lnf(per_bag)
+        new_ent = -np.add.reduceat(inner, offs, axis=1) / _LN2
+        tq = totals[:, None]
+        num = (kt / tq) * (old_ent - new_ent)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            gain = np.where(np.abs(num) < SMALL, 0.0, num / kt)
+            split_ent = (_lnf(tq) - np.add.reduceat(_lnf(per_bag), offs, axis=1) - _lnf(tq - kt)) / _LN2
+            ratio = np.where((kt > SMALL) & ~(np.abs(split_ent) < SMALL), gain / (split_ent / tq), 0.0)
+        G[:, F] = np.where(ok, gain, G[:, F])
+        R[:, F] = np.where(ok, ratio, R[:, F])
+        OK[:, F] = ok
 
     def _make_split(self, cand: _Candidate) -> Node:
         j = cand.feature
@@ -276,128 +643,6 @@ class Builder:
         return parts, dist
 
     # -------------------------------------------------------------- selection
-    def _select(self, idx: np.ndarray, w: np.ndarray, counts: np.ndarray, total: float) -> _Candidate | None:
-        if total - 2 * self.min_leaf < -SMALL or abs(total - counts[max_class(counts)]) < SMALL:
-            return None
-        yn = self.y[idx]
-        found: list[_Candidate] = []
-        if self.cont:
-            found.extend(self._eval_continuous(idx, w, yn, total))
-        for j in self.cat:
-            c = self._eval_categorical(j, idx, w, yn, total)
-            if c is not None:
-                found.append(c)
-        for j in self.tor:
-            c = self._eval_toroidal(j, idx, w, yn, total)
-            if c is not None:
-                found.append(c)
-        if not found:
-            return None
-        found.sort(key=lambda c: c.feature)
-        counted = [c for c in found if self.in_average[c.feature]]
-        if not counted:
-            return None
-        avg = sum(c.gain for c in counted) / len(counted)
-        best: _Candidate | None = None
-        best_ratio = 0.0
-        for c in found:
-            if c.gain >= avg - 1e-3 and c.ratio - best_ratio > SMALL:
-                best, best_ratio = c, c.ratio
-        if best is None or abs(best_ratio) < SMALL:
-            return None
-        if best.kind == NUM:
-            # J48 moves the threshold to the largest training value not above it.
-            z = self.sorted_all[best.feature]
-            k = int(np.searchsorted(z, best.threshold + SMALL, "left")) - 1
-            best.threshold = float(z[k]) if k >= 0 else best.threshold
-        return best
-
-    def _split_ratio(self, gain: float, bags: np.ndarray, total: float) -> float:
-        known = float(bags.sum())
-        if not known > SMALL:
-            return 0.0
-        ent = _lnf1(total) - sum(_lnf1(float(v)) for v in bags) - _lnf1(total - known)
-        ent /= _LN2
-        if abs(ent) < SMALL:
-            return 0.0
-        return gain / (ent / total)
-
-    def _eval_continuous(self, idx: np.ndarray, w: np.ndarray, yn: np.ndarray, total: float) -> list[_Candidate]:
-        F = self.cont
-        C = self.C
-        n = idx.size
-        Xn = self.X[np.ix_(idx, F)] if len(F) < self.X.shape[1] else self.X[idx]
-        order = np.argsort(Xn, axis=0, kind="stable")
-        V = np.take_along_axis(Xn, order, axis=0)
-        known = ~np.isnan(V)
-        nk = known.sum(axis=0)
-        Ws = np.where(known, w[order], 0.0)
-        Ys = yn[order]
-        f = len(F)
-        E = np.zeros((n, f, C))
-        E[np.arange(n)[:, None], np.arange(f)[None, :], Ys] = Ws
-        cum = np.cumsum(E, axis=0)
-        Tk = cum[-1]  # (f, C) known class weights
-        kt = Tk.sum(axis=1)
-        ms = 0.1 * kt / C
-        ms = np.where(ms - self.min_leaf < SMALL, self.min_leaf, np.where(ms - 25 > SMALL, 25.0, ms))
-        enough = ~(2 * ms - nk > SMALL)
-        L = cum[:-1]
-        Lt = L.sum(axis=2)
-        Rt = kt[None, :] - Lt
-        with np.errstate(invalid="ignore"):
-            distinct = V[:-1] + 1e-5 < V[1:]
-        valid = distinct & (Lt > ms[None, :] - SMALL) & (Rt > ms[None, :] - SMALL) & enough[None, :]
-        n_index = valid.sum(axis=0)
-        out: list[_Candidate] = []
-        cols = np.nonzero(n_index > 0)[0]
-        if cols.size == 0:
-            return out
-        Lv = L[:, cols, :]
-        R = Tk[None, cols, :] - Lv
-        new_ent = -(
-            _lnf(Lv).sum(axis=2) - _lnf(Lt[:, cols]) + _lnf(R).sum(axis=2) - _lnf(Rt[:, cols])
-        ) / _LN2
-        old_ent = (_lnf(kt[cols]) - _lnf(Tk[cols]).sum(axis=1)) / _LN2
-        known_frac = kt[cols] / total  # 1 - unknown rate
-        num = known_frac[None, :] * (old_ent[None, :] - new_ent)
-        with np.errstate(invalid="ignore", divide="ignore"):
-            gain = np.where(np.abs(num) < SMALL, 0.0, num / kt[cols][None, :])
-        gain = np.where(valid[:, cols], gain, -np.inf)
-        for c_i, col in enumerate(cols.tolist()):
-            i = _first_record(gain[:, c_i])
-            if i < 0:
-                continue
-            g = float(gain[i, c_i]) - math.log2(int(n_index[col])) / total
-            if g - 0 < SMALL:
-                continue
-            lo_v, hi_v = float(V[i, col]), float(V[i + 1, col])
-            thr = (lo_v + hi_v) / 2
-            if thr == hi_v:
-                thr = lo_v
-            bags = np.array([Lt[i, col], Rt[i, col]])
-            ratio = self._split_ratio(g, bags, total)
-            out.append(_Candidate(F[col], NUM, g, ratio, threshold=thr))
-        return out
-
-    def _eval_categorical(self, j: int, idx: np.ndarray, w: np.ndarray, yn: np.ndarray, total: float) -> _Candidate | None:
-        K = self.n_values[j]
-        if K == 0:
-            return None
-        code = self.codes[idx, j]
-        k = code >= 0
-        counts = np.bincount(code[k] * self.C + yn[k], weights=w[k], minlength=K * self.C)
-        counts = counts.reshape(K, self.C).astype(float)
-        per_bag = counts.sum(axis=1)
-        if int(((per_bag - self.min_leaf) > -SMALL).sum()) <= 1:
-            return None
-        kt = float(per_bag.sum())
-        old_ent = (_lnf1(kt) - float(_lnf(counts.sum(axis=0)).sum())) / _LN2
-        new_ent = -(float(_lnf(counts).sum()) - float(_lnf(per_bag).sum())) / _LN2
-        num = (kt / total) * (old_ent - new_ent)
-        gain = 0.0 if abs(num) < SMALL else num / kt
-        return _Candidate(j, CATS, gain, self._split_ratio(gain, per_bag, total))
-
     def _eval_toroidal(self, j: int, idx: np.ndarray, w: np.ndarray, yn: np.ndarray, total: float) -> _Candidate | None:
         x = self.X[idx, j]
         k_mask = ~np.isnan(x)
