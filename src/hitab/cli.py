@@ -24,8 +24,15 @@ def _example_path() -> Path:
 
 
 def _open_library(path: str | None) -> tuple[Library, str]:
-    """A library from a JSON file (or the built-in example when ``path`` is None)."""
+    """A library from a JSON file or a project file (or the built-in example when ``path`` is None)."""
+    from hitab.teach.cli import is_project, project_library
+
     p = Path(path) if path else _example_path()
+    if is_project(p):
+        from hitab.store.project import Project
+
+        with Project.open(p, create=False, readonly=True) as project:
+            return project_library(project), str(p)
     return load_library(p), str(p)
 
 
@@ -89,8 +96,14 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
-# Later faces (teaching, worlds, the web trainer) add their sub-commands here.
-_EXTRA: list[Callable[[argparse._SubParsersAction[argparse.ArgumentParser]], None]] = []
+def _teach_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    from hitab.teach.cli import add_commands
+
+    add_commands(sub)
+
+
+# The faces over the other concerns (teaching, worlds, the web trainer) add their sub-commands here.
+_EXTRA: list[Callable[[argparse._SubParsersAction[argparse.ArgumentParser]], None]] = [_teach_commands]
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -463,43 +463,14 @@ class Session:
 
     def learn(self, hfa: str | None = None, *, classifier: str | None = None, force: bool = False) -> LearnReport:
         """Rebuild the transition functions of the states of ``hfa`` whose examples changed."""
-        from hitab.learn.classifiers import make_classifier
-
         with self._lock:
             name = hfa or self._need_hfa().hfa
             if classifier is not None:
                 self.set_classifier(classifier, name)
-            clf_name = self.classifier_for(name)
-            t0 = time.perf_counter()
-            h = self.library.hfa(name)
-            report = LearnReport(name)
-            stored = self.project.learned(name)
-            trans: dict[str, TransitionFunction] = dict(h.transitions)
-            for s in h.state_names:
-                if h.state(s).behaviour in _FLAG_STATES:
-                    continue
-                digest = f"{clf_name}:{self.project.digest(name, s)}"
-                if not force and s in stored and stored[s][1] == digest:
-                    report.unchanged.append(s)
-                    continue
-                exs = self.project.examples(name, state=s)
-                report.examples += len(exs)
-                fn = learn_state(self.library, h, s, exs, lambda: make_classifier(clf_name), seed=self.seed)
-                if fn is None:
-                    if isinstance(trans.get(s), LearnedTransition):
-                        del trans[s]
-                    report.staying.append(s)
-                    self.project.put_learned(name, s, {"kind": "stay"}, examples_digest=digest)
-                else:
-                    trans[s] = fn
-                    report.learned.append(s)
-                    self.project.put_learned(name, s, fn.to_json(), examples_digest=digest)
+            report = relearn(self.project, self.library, name, classifier=self.classifier_for(name),
+                             seed=self.seed, force=force)
             if report.learned or report.staying:
-                new = h.with_transitions(trans)
-                self.library.add(new)
-                self.project.put_definition(name, hfa_to_json(new))
                 self.runtime.refresh([name])
-            report.seconds = time.perf_counter() - t0
             self._emit(Learned(report))
             return report
 
@@ -608,6 +579,50 @@ class Session:
 
     def __exit__(self, *exc: object) -> None:
         self.close()
+
+
+def relearn(
+    project: Project, library: Library, name: str, *, classifier: str = "c45", seed: int = 0, force: bool = False
+) -> LearnReport:
+    """Rebuild, in ``library`` and ``project``, the transition functions of ``name``'s changed states.
+
+    A state's examples are summarised by the store's digest (with the
+    classifier's name); a state whose digest is the one it was last learned
+    from is left alone, so one correction relearns one state.
+    """
+    from hitab.learn.classifiers import make_classifier
+
+    make_classifier(classifier)  # an unknown name fails before anything changes
+    t0 = time.perf_counter()
+    h = library.hfa(name)
+    report = LearnReport(name)
+    stored = project.learned(name)
+    trans: dict[str, TransitionFunction] = dict(h.transitions)
+    for s in h.state_names:
+        if h.state(s).behaviour in _FLAG_STATES:
+            continue
+        digest = f"{classifier}:{project.digest(name, s)}"
+        if not force and s in stored and stored[s][1] == digest:
+            report.unchanged.append(s)
+            continue
+        exs = project.examples(name, state=s)
+        report.examples += len(exs)
+        fn = learn_state(library, h, s, exs, lambda: make_classifier(classifier), seed=seed)
+        if fn is None:
+            if isinstance(trans.get(s), LearnedTransition):
+                del trans[s]
+            report.staying.append(s)
+            project.put_learned(name, s, {"kind": "stay"}, examples_digest=digest)
+        else:
+            trans[s] = fn
+            report.learned.append(s)
+            project.put_learned(name, s, fn.to_json(), examples_digest=digest)
+    if report.learned or report.staying:
+        new = h.with_transitions(trans)
+        library.add(new)
+        project.put_definition(name, hfa_to_json(new))
+    report.seconds = time.perf_counter() - t0
+    return report
 
 
 def _basics(name: str) -> Library:

@@ -1,0 +1,169 @@
+"""``hitab examples``, ``learn``, ``export`` and ``import``: projects from the command line."""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import io
+import json
+import math
+import sys
+from pathlib import Path
+from typing import Any
+
+from hitab.errors import HitabError, StoreError
+from hitab.model.examples import ExampleStatus
+from hitab.model.jsonfmt import (
+    check_library,
+    hfa_to_json,
+    library_from_json,
+    library_to_json,
+    read_json,
+)
+from hitab.model.library import Library, basics
+from hitab.store.project import Project
+from hitab.teach.session import load_project_library, relearn
+
+__all__ = ["add_commands", "is_project", "project_library"]
+
+_SQLITE_MAGIC = b"SQLite format 3\x00"
+
+
+def is_project(path: str | Path) -> bool:
+    """Whether ``path`` is a SQLite file (a hitab project) rather than a library JSON file."""
+    try:
+        with open(path, "rb") as f:
+            return f.read(16) == _SQLITE_MAGIC
+    except OSError:
+        return False
+
+
+def project_library(project: Project) -> Library:
+    """The library a project holds, on the basics it names."""
+    name = project.meta("basics")
+    if name is None:
+        raise StoreError("the project names no basic behaviours (meta 'basics'); it holds no library yet",
+                         file=str(project.path))
+    return load_project_library(project, basics(name))
+
+
+def _open(path: str, *, readonly: bool) -> Project:
+    if not Path(path).exists():
+        raise StoreError("does not exist", file=path)
+    return Project.open(path, create=False, readonly=readonly)
+
+
+def cmd_examples(args: argparse.Namespace) -> int:
+    with _open(args.project, readonly=True) as p:
+        statuses = None if args.all else (ExampleStatus.ACTIVE,)
+        rows = p.examples(args.hfa, statuses=statuses)
+        if args.format == "jsonl":
+            for e in rows:
+                print(json.dumps(_row(e), allow_nan=False))
+            return 0
+        names = sorted({k for e in rows for k in e.features})
+        head = ["id", "hfa", "from", "to", "kind", "status", "agent", "tick", "episode", *names]
+        table = [[e.id, e.hfa, e.from_state, e.to_state, e.kind.value, e.status.value, e.agent, e.tick, e.episode,
+                  *(_num(e.features.get(n)) for n in names)] for e in rows]
+        if args.format == "csv":
+            out = io.StringIO()
+            w = csv.writer(out, lineterminator="\n")
+            w.writerow(head)
+            w.writerows(table)
+            sys.stdout.write(out.getvalue())
+            return 0
+        widths = [max(len(str(x)) for x in col) for col in zip(head, *table, strict=True)] if rows else [len(h) for h in head]
+        print("  ".join(h.ljust(w) for h, w in zip(head, widths, strict=True)))
+        for r in table:
+            print("  ".join(str(x).ljust(w) for x, w in zip(r, widths, strict=True)))
+        print(f"{len(rows)} example{'s' if len(rows) != 1 else ''}", file=sys.stderr)
+    return 0
+
+
+def _num(v: float | None) -> str:
+    if v is None:
+        return ""
+    return "nan" if math.isnan(v) else f"{v:g}"
+
+
+def _row(e: Any) -> dict[str, Any]:
+    return {
+        "id": e.id, "hfa": e.hfa, "from": e.from_state, "to": e.to_state, "kind": e.kind.value,
+        "status": e.status.value, "agent": e.agent, "tick": e.tick, "episode": e.episode, "pair": e.pair,
+        "created": e.created, "features": {k: (None if math.isnan(v) else v) for k, v in e.features.items()},
+    }
+
+
+def cmd_learn(args: argparse.Namespace) -> int:
+    with _open(args.project, readonly=False) as p:
+        lib = project_library(p)
+        names = [args.hfa] if args.hfa else lib.order()
+        for n in names:
+            lib.hfa(n)
+            clf = args.classifier or p.meta(f"classifier:{n}") or "c45"
+            if args.classifier:
+                p.set_meta(f"classifier:{n}", args.classifier)
+            r = relearn(p, lib, n, classifier=clf, force=args.force)
+            print(f"{r.summary()} ({clf}; {len(r.unchanged)} unchanged, {len(r.staying)} staying, "
+                  f"{r.examples} examples read)")
+    return 0
+
+
+def cmd_export(args: argparse.Namespace) -> int:
+    with _open(args.project, readonly=True) as p:
+        lib = project_library(p)
+        doc = library_to_json(lib)
+    tmp = Path(args.out + ".tmp")
+    tmp.write_text(json.dumps(doc, indent=1, allow_nan=False) + "\n", encoding="utf-8")
+    tmp.replace(args.out)
+    print(f"wrote {len(doc['behaviours'])} HFAs to {args.out}")
+    return 0
+
+
+def cmd_import(args: argparse.Namespace) -> int:
+    doc = read_json(args.library)
+    problems = check_library(doc, file=args.library)
+    if problems:
+        for e in problems:
+            print(e, file=sys.stderr)
+        raise HitabError(f"{args.library}: {len(problems)} problem(s); nothing was imported")
+    with _open(args.project, readonly=False) if Path(args.project).exists() else Project.open(args.project) as p:
+        name = p.meta("basics")
+        file_basics = doc.get("basics")
+        if name is not None and file_basics is not None and name != file_basics:
+            raise HitabError(f"{args.library} is built on basics {file_basics!r}, the project on {name!r}")
+        base = project_library(p) if name is not None else None
+        lib = library_from_json(doc, base=base, file=args.library)  # validated against the project's HFAs too
+        if name is None and file_basics is not None:
+            p.set_meta("basics", file_basics)
+        for n in lib.order():
+            if n in doc["behaviours"]:
+                p.put_definition(n, hfa_to_json(lib.hfa(n)))
+        print(f"imported {len(doc['behaviours'])} HFAs into {args.project}")
+    return 0
+
+
+def add_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    e = sub.add_parser("examples", help="list a project's examples")
+    e.add_argument("project")
+    e.add_argument("--hfa", help="only this HFA's examples")
+    e.add_argument("--format", choices=["table", "csv", "jsonl"], default="table")
+    e.add_argument("--all", action="store_true", help="include undone and deleted examples")
+    e.set_defaults(fn=cmd_examples)
+
+    learn = sub.add_parser("learn", help="relearn the transition functions whose examples changed")
+    learn.add_argument("project")
+    learn.add_argument("--hfa", help="only this HFA (default: every HFA, bottom-up)")
+    learn.add_argument("--classifier", help="c45 (default), svm, knn, cart, forest, …")
+    learn.add_argument("--force", action="store_true", help="relearn every state, changed or not")
+    learn.set_defaults(fn=cmd_learn)
+
+    x = sub.add_parser("export", help="write a project's library as JSON")
+    x.add_argument("project")
+    x.add_argument("out", metavar="OUT.json")
+    x.set_defaults(fn=cmd_export)
+
+    i = sub.add_parser("import", help="add a library JSON file's HFAs to a project")
+    i.add_argument("project")
+    i.add_argument("library", metavar="IN.json")
+    i.set_defaults(fn=cmd_import)
