@@ -330,13 +330,23 @@ class Arena(World):
         self._cache: dict[str, object] = {}
 
     def _free_points(
-        self, radius: float, avoid: Sequence[tuple[np.ndarray, float]], *, clear: float, tries: int = 48
+        self,
+        radius: float,
+        avoid: Sequence[tuple[np.ndarray, float]],
+        *,
+        clear: float,
+        tries: int = 48,
+        inner: float = 0.0,
     ) -> np.ndarray:
-        """One random point per copy inside the walls, off the obstacles, ``clear`` of ``avoid`` (W, 2)."""
+        """One random point per copy inside the walls, off the obstacles, ``clear`` of ``avoid`` (W, 2).
+
+        ``inner`` keeps the points that fraction of the arena away from each wall.
+        """
         W = self.copies
-        m = radius + 0.1
+        mx = max(radius + 0.1, inner * self.width)
+        my = max(radius + 0.1, inner * self.height)
         c = np.stack(
-            [self.rng.uniform(m, self.width - m, (W, tries)), self.rng.uniform(m, self.height - m, (W, tries))],
+            [self.rng.uniform(mx, self.width - mx, (W, tries)), self.rng.uniform(my, self.height - my, (W, tries))],
             axis=-1,
         )
         ob = self.obstacles
@@ -742,9 +752,7 @@ class Arena(World):
                 mask = np.zeros((W, len(self.object_specs)), dtype=bool)
                 mask[:, k] = rows
                 self.obj_pos[rows, k] = self._edge_points(mask)
-                inner = np.stack(
-                    [self.rng.uniform(0.3, 0.7, W) * self.width, self.rng.uniform(0.3, 0.7, W) * self.height], axis=-1
-                )
+                inner = self._free_points(float(self.obj_radius[k]) + 0.2, (), clear=0.0, inner=0.3)
                 self.waypoint[rows, k] = inner[rows]
                 self.phase[rows, k] = 1
                 self.visits_left[rows, k] -= 1

@@ -143,8 +143,9 @@ class Wander(Behaviour):
         side = np.where(fresh, np.where(left >= right, 1.0, -1.0), side)
         side = np.where(blocked, side, 0.0)
         m["side"][agents] = side
-        turn = 0.9 * m["turn"][agents] + ctx.rng.normal(0.0, 0.25, len(agents))
-        turn = np.clip(turn, -0.6, 0.6)
+        # A slowly drifting turn rate (about 0.25 rad/s typical): long curving runs across the arena.
+        turn = 0.95 * m["turn"][agents] + ctx.rng.normal(0.0, 0.05, len(agents))
+        turn = np.clip(turn, -0.4, 0.4)
         m["turn"][agents] = turn
         mt = w.max_turn[agents]
         wv = np.where(blocked, side * mt, turn * mt)

@@ -1,0 +1,62 @@
+"""Scenarios to teach, by name: ``scenario("patrol")``; ``scenario_names()`` lists them."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+from hitab.errors import WorldError
+from hitab.world.scenarios.base import (
+    Evaluation,
+    Lesson,
+    Policy,
+    PolicyTransition,
+    PolicyView,
+    RulePolicy,
+    Scenario,
+    evaluate,
+    oracle_library,
+)
+
+__all__ = [
+    "Evaluation",
+    "Lesson",
+    "Policy",
+    "PolicyTransition",
+    "PolicyView",
+    "RulePolicy",
+    "Scenario",
+    "evaluate",
+    "oracle_library",
+    "register_scenario",
+    "scenario",
+    "scenario_names",
+]
+
+_SCENARIOS: dict[str, Callable[[], Scenario]] = {}
+
+
+def register_scenario(name: str, factory: Callable[[], Scenario]) -> None:
+    """Make ``scenario(name)`` build a scenario with ``factory``."""
+    _SCENARIOS[name] = factory
+
+
+def scenario(name: str) -> Scenario:
+    """A fresh instance of the scenario called ``name``."""
+    if name not in _SCENARIOS:
+        raise WorldError(f"unknown scenario {name!r}; known scenarios are {scenario_names()}")
+    return _SCENARIOS[name]()
+
+
+def scenario_names() -> list[str]:
+    return sorted(_SCENARIOS)
+
+
+def _register_builtin() -> None:
+    from hitab.world.scenarios.patrol import PatrolScenario
+    from hitab.world.scenarios.servo import ServoScenario
+
+    register_scenario("servo", ServoScenario)
+    register_scenario("patrol", PatrolScenario)
+
+
+_register_builtin()

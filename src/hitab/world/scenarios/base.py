@@ -1,0 +1,312 @@
+"""Scenarios: a task to teach, as a world factory, a library, a curriculum of lessons and a success measure.
+
+A ``Scenario`` makes seeded worlds, names the library of basic behaviours
+and features, and lists its ``curriculum``: the ``Lesson`` s, bottom-up, each
+one HFA to train (states and features, no transitions) with the scripted
+demonstrator's ``policy`` — the next state it would choose, seeing what the
+HFA sees. ``monolithic`` is the same task as one flat HFA of basic
+behaviours, to compare against.
+
+``oracle_library(scenario)`` puts every lesson's HFA in the library with
+the policy itself as its transition function (``PolicyTransition``), so a
+curriculum can be checked before any learning: ``evaluate`` runs seeded
+episodes and measures the success rate.
+
+A policy written as one ``Rules`` per state (``RulePolicy``) is decided for
+a whole batch of agents at once; any other callable is asked agent by agent.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from hitab.errors import DefinitionError
+from hitab.model.hfa import HFA, Decide, Rules, TransitionFunction
+from hitab.model.library import Library
+from hitab.model.runtime import Runtime
+from hitab.model.world import World
+
+__all__ = [
+    "Evaluation",
+    "Lesson",
+    "Policy",
+    "PolicyTransition",
+    "PolicyView",
+    "RulePolicy",
+    "Scenario",
+    "evaluate",
+    "oracle_library",
+]
+
+_FLAGS = ("done", "failed")
+
+
+@dataclass(frozen=True)
+class PolicyView:
+    """What the demonstrator sees of one agent when it chooses the next state of one HFA.
+
+    ``features`` are the HFA's own columns as the runtime computes them
+    (``Runtime.features(agent, level)``), ``done``/``failed`` included. Inside
+    ``PolicyTransition`` (the oracle) the decision is made from the features
+    alone: ``world`` is None and ``agent`` and ``tick`` are -1.
+    """
+
+    hfa: str
+    state: str
+    features: Mapping[str, float]
+    world: World | None = None
+    agent: int = -1
+    tick: int = -1
+
+
+Policy = Callable[[PolicyView], str]
+
+
+class RulePolicy:
+    """A demonstrator's policy written as hand rules, one ``Rules`` per state (a state without stays).
+
+    Calling it on a ``PolicyView`` answers one agent; ``rules`` give the same
+    decisions for a batch (``PolicyTransition`` uses them).
+    """
+
+    def __init__(self, rules: Mapping[str, Rules]) -> None:
+        self.rules = dict(rules)
+        self._compiled: dict[tuple[str, tuple[str, ...]], tuple[Decide, list[str]]] = {}
+
+    def __call__(self, view: PolicyView) -> str:
+        r = self.rules.get(view.state)
+        if r is None:
+            return view.state
+        cols = tuple(view.features)
+        key = (view.state, cols)
+        if key not in self._compiled:
+            states = sorted(r.targets() | {view.state})
+            self._compiled[key] = (r.compile(cols, states, hfa="policy", state=view.state), states)
+        decide, states = self._compiled[key]
+        X = np.array([[float(view.features[c]) for c in cols]])
+        return states[int(decide(X)[0])]
+
+    def targets(self) -> set[str]:
+        return set().union(*(r.targets() for r in self.rules.values())) if self.rules else set()
+
+    def columns(self) -> set[str]:
+        return set().union(*(r.columns() for r in self.rules.values())) if self.rules else set()
+
+    def describe(self) -> str:
+        return "\n".join(f"{s}:\n  " + r.describe().replace("\n", "\n  ") for s, r in self.rules.items())
+
+
+class PolicyTransition(TransitionFunction):
+    """A transition function that asks the demonstrator's policy: the oracle a learner should match.
+
+    A ``RulePolicy`` is compiled to its vectorised rules; any other policy is
+    called once per agent with a ``PolicyView`` built from the feature row.
+    Saving one is possible only for a ``RulePolicy`` (it is saved as its
+    rules); Python policies are code, and library files never hold code.
+    """
+
+    kind = "policy"
+
+    def __init__(self, policy: Policy, hfa: str = "") -> None:
+        self.policy = policy
+        self.hfa = hfa
+        self._state: str | None = None
+
+    def for_state(self, state: str) -> PolicyTransition:
+        p = PolicyTransition(self.policy, self.hfa)
+        p._state = state
+        return p
+
+    def compile(self, columns: Sequence[str], states: Sequence[str], *, hfa: str, state: str) -> Decide:
+        pol = self.policy
+        if isinstance(pol, RulePolicy):
+            r = pol.rules.get(state)
+            if r is None:
+                here = list(states).index(state)
+                return lambda X: np.full(len(X), here, dtype=np.int64)
+            return r.compile(columns, states, hfa=hfa, state=state)
+        index = {s: i for i, s in enumerate(states)}
+        cols = list(columns)
+
+        def decide(X: np.ndarray) -> np.ndarray:
+            out = np.empty(len(X), dtype=np.int64)
+            for i, row in enumerate(X):
+                nxt = pol(PolicyView(hfa, state, dict(zip(cols, row.tolist(), strict=True))))
+                if nxt not in index:
+                    raise DefinitionError(f"the policy chose unknown state {nxt!r}; states are {list(states)}", hfa=hfa, state=state)
+                out[i] = index[nxt]
+            return out
+
+        return decide
+
+    def to_json(self) -> dict[str, Any]:
+        pol = self.policy
+        if isinstance(pol, RulePolicy) and self._state is not None:
+            r = pol.rules.get(self._state, Rules([]))
+            return r.to_json()
+        raise DefinitionError("a Python policy cannot be saved in a library; learn transitions from it instead")
+
+    def targets(self) -> set[str]:
+        pol = self.policy
+        if isinstance(pol, RulePolicy) and self._state is not None and self._state in pol.rules:
+            return pol.rules[self._state].targets()
+        return set()
+
+    def columns(self) -> set[str]:
+        pol = self.policy
+        if isinstance(pol, RulePolicy) and self._state is not None and self._state in pol.rules:
+            return pol.rules[self._state].columns()
+        return set()
+
+    def describe(self) -> str:
+        return f"the demonstrator's policy for {self.hfa}"
+
+
+@dataclass(frozen=True)
+class Lesson:
+    """One HFA of the curriculum: what to train, and how the demonstrator decides.
+
+    ``hfa`` has its states (bound to library behaviours and to earlier
+    lessons' HFAs by name) and features, and no transitions. ``bindings`` are
+    targets for its own parameters when it is trained or tested alone;
+    ``make_world`` is the lesson's own world (None: the scenario's), and
+    ``success`` judges one agent at the end of a lesson's episode.
+    """
+
+    hfa: HFA
+    policy: Policy
+    episode_ticks: int
+    bindings: Mapping[str, str] = field(default_factory=dict)
+    success: Callable[[World, Runtime, int], bool] | None = None
+    make_world: Callable[[int], World] | None = None
+
+    @property
+    def name(self) -> str:
+        return self.hfa.name
+
+
+class Scenario(ABC):
+    """A task to teach: seeded worlds, a library, a curriculum (bottom-up; last = whole task), success."""
+
+    name: str = ""
+    version: int = 1
+    description: str = ""
+    n_agents: int = 1
+    max_ticks: int = 1000
+    curriculum: tuple[Lesson, ...] = ()
+    monolithic: Lesson
+
+    @abstractmethod
+    def make_world(self, seed: int, *, copies: int = 1) -> World:
+        """A world with a randomised start drawn from ``seed``; ``copies`` independent episodes side by side."""
+
+    def library(self) -> Library:
+        """The basic behaviours and features the curriculum is built from."""
+        from hitab.model.library import basics
+
+        return basics("arena")
+
+    @abstractmethod
+    def success(self, world: World, runtime: Runtime, agent: int = 0) -> bool:
+        """Whether ``agent`` accomplished the whole task, judged at the end of an episode."""
+
+    def step_done(self, world: World) -> bool:
+        """Whether the episode may end early (the task is over for every agent)."""
+        return False
+
+    @property
+    def task(self) -> Lesson:
+        """The lesson of the whole task: the last of the curriculum."""
+        return self.curriculum[-1]
+
+    def lesson(self, name: str) -> Lesson:
+        for les in (*self.curriculum, self.monolithic):
+            if les.name == name:
+                return les
+        raise DefinitionError(
+            f"scenario {self.name!r} has no lesson {name!r}; it has {[x.name for x in self.curriculum]} "
+            f"and the monolithic {self.monolithic.name!r}"
+        )
+
+    def __repr__(self) -> str:
+        return f"<scenario {self.name} v{self.version}: {' -> '.join(x.name for x in self.curriculum)}>"
+
+
+def with_policy(lesson: Lesson) -> HFA:
+    """The lesson's HFA with the policy as the transition function of every non-flag state."""
+    h = lesson.hfa
+    base = PolicyTransition(lesson.policy, h.name)
+    return h.with_transitions({s.name: base.for_state(s.name) for s in h.states if s.behaviour not in _FLAGS})
+
+
+def oracle_library(scenario: Scenario, *, monolithic: bool = True) -> Library:
+    """The scenario's library with every curriculum HFA (and the monolithic one) run by its policy."""
+    lib = scenario.library()
+    for les in scenario.curriculum:
+        lib.add(with_policy(les))
+    if monolithic:
+        lib.add(with_policy(scenario.monolithic))
+    return lib
+
+
+@dataclass(frozen=True)
+class Evaluation:
+    """Seeded episodes of one behaviour: which succeeded, and after how many ticks each ended."""
+
+    behaviour: str
+    seeds: tuple[int, ...]
+    successes: tuple[bool, ...]
+    ticks: tuple[int, ...]
+
+    @property
+    def rate(self) -> float:
+        return float(np.mean(self.successes)) if self.successes else 0.0
+
+    @property
+    def failed_seeds(self) -> tuple[int, ...]:
+        return tuple(s for s, ok in zip(self.seeds, self.successes, strict=True) if not ok)
+
+    def __str__(self) -> str:
+        return f"{self.behaviour}: {sum(self.successes)}/{len(self.successes)} = {self.rate:.2f}"
+
+
+def evaluate(
+    scenario: Scenario,
+    library: Library | None = None,
+    *,
+    lesson: str | None = None,
+    episodes: int = 100,
+    first_seed: int = 0,
+) -> Evaluation:
+    """Run ``episodes`` seeded episodes of a lesson (default: the whole task) and judge each.
+
+    ``library`` defaults to ``oracle_library(scenario)``. A lesson of the
+    curriculum is judged by its own ``success`` over ``episode_ticks`` in its
+    own world; the whole task (and the monolithic lesson) by the scenario's
+    ``success`` over ``max_ticks``, ending early when ``step_done``.
+    """
+    lib = library if library is not None else oracle_library(scenario)
+    les = scenario.task if lesson is None else scenario.lesson(lesson)
+    whole = les is scenario.task or les is scenario.monolithic
+    ticks_max = scenario.max_ticks if whole else les.episode_ticks
+    seeds = tuple(range(first_seed, first_seed + episodes))
+    ok: list[bool] = []
+    used: list[int] = []
+    for seed in seeds:
+        world = scenario.make_world(seed) if whole or les.make_world is None else les.make_world(seed)
+        rt = Runtime(lib, world, behaviour=les.name, bindings=dict(les.bindings), seed=seed)
+        t = 0
+        while t < ticks_max:
+            rt.step()
+            t += 1
+            if whole and scenario.step_done(world):
+                break
+        judge = scenario.success if whole or les.success is None else les.success
+        ok.append(bool(all(judge(world, rt, a) for a in range(world.n_agents))))
+        used.append(t)
+    return Evaluation(les.name, seeds, tuple(ok), tuple(used))

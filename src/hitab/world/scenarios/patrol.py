@@ -1,0 +1,212 @@
+"""``patrol``: one robot wanders looking for an intruder, captures it, brings it home, and flees the boss.
+
+After the published Pioneer patrol (Sullivan & Luke 2011), for one robot: a
+10 m x 10 m room with three round obstacles, a home base, an intruder that
+appears at a random place and wanders (captured by touching it; it comes
+back 100 ticks later somewhere else), and a boss who walks in once, at a
+random time, through the door farthest from the robot, crosses the room and
+walks out. The robot has a 60° camera seeing 5 m (obstacles hide things)
+and sonars.
+
+Curriculum, bottom-up: ``capture(T)`` (wander until T is in view, go to it;
+done on touching it), ``return_home(T)`` (face T, go to it; done there),
+``evade(T)`` (flee T while it is present; done when it has gone), then
+``patrol``, which runs them bound to ``nearest(intruder)``, ``home`` and
+``boss``: evade whenever the boss is present, otherwise capture, and go home
+while carrying a captured intruder. Success: within ``max_ticks`` the robot
+has brought a captured intruder home, and it never came within the boss's
+reach (1 m) while the boss was present.
+"""
+
+from __future__ import annotations
+
+from hitab.model.behaviours import Flag
+from hitab.model.features import FeatureUse
+from hitab.model.hfa import HFA, Rules, State
+from hitab.model.params import Param
+from hitab.model.runtime import Runtime
+from hitab.model.world import World
+from hitab.world.arena import Arena, ObjectSpec, RobotSpec
+from hitab.world.scenarios.base import Lesson, RulePolicy, Scenario
+
+__all__ = ["BOSS_REACH", "PIONEER", "PatrolScenario", "patrol_arena"]
+
+PIONEER = RobotSpec(kind="pioneer", radius=0.25, max_speed=0.5, max_turn=1.5, camera_range=5.0, sonar_range=3.0)
+BOSS_REACH = 1.0
+
+_VISITED = 3  # Arena.phase of a visitor that has come and gone
+
+
+def patrol_arena(
+    seed: int,
+    *,
+    copies: int = 1,
+    robots_per_copy: int = 1,
+    intruders: int = 1,
+    boss: bool = True,
+    boss_appear: tuple[int, int] = (100, 1500),
+    robot: RobotSpec = PIONEER,
+    noise: float = 0.0,
+) -> Arena:
+    """The patrol room; the team scenarios reuse it with several robots and intruders."""
+    objects = [ObjectSpec("home", "home", radius=0.5, base=True)]
+    for i in range(intruders):
+        objects.append(ObjectSpec(
+            "intruder" if intruders == 1 else f"intruder{i}", "intruder", radius=0.2, motion="wander",
+            speed=0.15, capturable=True, respawn=100,
+        ))
+    if boss:
+        objects.append(ObjectSpec(
+            "boss", "boss", radius=0.3, motion="visit", speed=0.3, appear=boss_appear, reach=BOSS_REACH,
+        ))
+    spec = robot if not noise else RobotSpec(**{**robot.__dict__, "actuator_noise": noise, "sensor_noise": noise})
+    return Arena(
+        copies * robots_per_copy, size=(10.0, 10.0), robots=spec, objects=objects, random_obstacles=3,
+        obstacle_radius=(0.3, 0.7), copies=copies, seed=seed,
+    )
+
+
+def _boss_gone(world: Arena, agent: int) -> bool:
+    k = world.object_names.index("boss")
+    return bool(world.phase[world.copy_of[agent], k] == _VISITED)
+
+
+def _captured(world: World, runtime: Runtime, agent: int) -> bool:
+    assert isinstance(world, Arena)
+    return bool(world.captures[agent] >= 1)
+
+
+def _came_back(world: World, runtime: Runtime, agent: int) -> bool:
+    return runtime.root_raised[agent] == Flag.DONE
+
+
+def _evaded(world: World, runtime: Runtime, agent: int) -> bool:
+    assert isinstance(world, Arena)
+    return bool(world.violations[agent] == 0) and _boss_gone(world, agent) and runtime.root_raised[agent] == Flag.DONE
+
+
+class PatrolScenario(Scenario):
+    """Find and capture the intruder, bring it home, never get within the boss's reach."""
+
+    name = "patrol"
+    version = 1
+    description = "A robot patrols: captures an intruder, brings it home, and runs from the boss."
+    n_agents = 1
+    max_ticks = 3000
+
+    def __init__(self) -> None:
+        T = Param("T")
+        vis = "visible(T)"
+        capture = Lesson(
+            hfa=HFA(
+                "capture",
+                [State("wander", "wander"), State("approach", "goto", {"T": T}), State("done", "done")],
+                [FeatureUse("visible", {"T": T}), FeatureUse("done")],
+                parameters=("T",),
+                doc="Wander until T is in view, then go to it; done when touching it.",
+            ),
+            policy=RulePolicy({
+                "start": Rules([(vis, "approach")], otherwise="wander"),
+                "wander": Rules([(vis, "approach")]),
+                "approach": Rules([("done", "done"), ((vis, "==", 0), "wander")]),
+            }),
+            episode_ticks=1500,
+            bindings={"T": "nearest(intruder)"},
+            success=_captured,
+            make_world=lambda seed: patrol_arena(seed, boss=False),
+        )
+        home = Lesson(
+            hfa=HFA(
+                "return_home",
+                [State("face", "face", {"T": T}), State("go", "goto", {"T": T}), State("done", "done")],
+                [FeatureUse("done")],
+                parameters=("T",),
+                doc="Turn toward T, then go to it; done when there.",
+            ),
+            policy=RulePolicy({
+                "start": Rules([], otherwise="face"),
+                "face": Rules([("done", "go")]),
+                "go": Rules([("done", "done")]),
+            }),
+            episode_ticks=600,
+            bindings={"T": "home"},
+            success=_came_back,
+            make_world=lambda seed: patrol_arena(seed, boss=False),
+        )
+        evade = Lesson(
+            hfa=HFA(
+                "evade",
+                [State("run", "flee", {"T": T}), State("done", "done")],
+                [FeatureUse("present", {"T": T}), FeatureUse("done")],
+                parameters=("T",),
+                doc="Run from T while it is present; done when it has gone.",
+            ),
+            policy=RulePolicy({
+                "start": Rules([(("present(T)", "==", 0), "done")], otherwise="run"),
+                "run": Rules([(("present(T)", "==", 0), "done")]),
+            }),
+            episode_ticks=900,
+            bindings={"T": "boss"},
+            success=_evaded,
+            make_world=lambda seed: patrol_arena(seed, intruders=0, boss_appear=(10, 60)),
+        )
+        boss, carrying = "present(boss)", "carrying"
+        patrol = Lesson(
+            hfa=HFA(
+                "patrol",
+                [
+                    State("capture", "capture", {"T": "nearest(intruder)"}),
+                    State("go_home", "return_home", {"T": "home"}),
+                    State("evade", "evade", {"T": "boss"}),
+                ],
+                [FeatureUse("present", {"T": "boss"}), FeatureUse("carrying"), FeatureUse("done")],
+                doc="Capture intruders and bring them home; evade the boss whenever it is present.",
+            ),
+            policy=RulePolicy({
+                "start": Rules([(boss, "evade"), (carrying, "go_home")], otherwise="capture"),
+                "capture": Rules([(boss, "evade"), (carrying, "go_home")]),
+                "go_home": Rules([(boss, "evade"), ((carrying, "==", 0), "capture")]),
+                "evade": Rules([(boss, "evade"), (carrying, "go_home")], otherwise="capture"),
+            }),
+            episode_ticks=self.max_ticks,
+        )
+        self.curriculum = (capture, home, evade, patrol)
+        ivis = "visible(nearest(intruder))"
+        self.monolithic = Lesson(
+            hfa=HFA(
+                "patrol_flat",
+                [
+                    State("wander", "wander"),
+                    State("approach", "goto", {"T": "nearest(intruder)"}),
+                    State("go_home", "goto", {"T": "home"}),
+                    State("flee", "flee", {"T": "boss"}),
+                ],
+                [
+                    FeatureUse("visible", {"T": "nearest(intruder)"}),
+                    FeatureUse("present", {"T": "boss"}),
+                    FeatureUse("carrying"),
+                    FeatureUse("done"),
+                ],
+                doc="patrol as one flat HFA of basic behaviours.",
+            ),
+            policy=RulePolicy({
+                "start": Rules([(boss, "flee"), (carrying, "go_home"), (ivis, "approach")], otherwise="wander"),
+                "wander": Rules([(boss, "flee"), (carrying, "go_home"), (ivis, "approach")]),
+                "approach": Rules([(boss, "flee"), (carrying, "go_home"), ((ivis, "==", 0), "wander")]),
+                "go_home": Rules([(boss, "flee"), ((carrying, "==", 0), "wander")]),
+                "flee": Rules([(boss, "flee"), (carrying, "go_home")], otherwise="wander"),
+            }),
+            episode_ticks=self.max_ticks,
+        )
+
+    def make_world(self, seed: int, *, copies: int = 1) -> Arena:
+        return patrol_arena(seed, copies=copies)
+
+    def success(self, world: World, runtime: Runtime, agent: int = 0) -> bool:
+        assert isinstance(world, Arena)
+        return bool(world.delivered[agent] >= 1 and world.violations[agent] == 0)
+
+    def step_done(self, world: World) -> bool:
+        assert isinstance(world, Arena)
+        k = world.object_names.index("boss")
+        return bool((world.delivered >= 1).all() and (world.phase[:, k] == _VISITED).all())
