@@ -143,6 +143,75 @@ def cmd_import(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_demo(args: argparse.Namespace) -> int:
+    from tqdm import tqdm
+
+    from hitab.teach.demo import format_report, run_demo
+
+    bar = None if args.json or args.quiet else tqdm(desc=f"teaching {args.scenario}", unit=" round", leave=False)
+
+    def progress(msg: str) -> None:
+        if bar is not None:
+            bar.set_postfix_str(msg, refresh=False)
+            bar.update(1)
+
+    try:
+        report = run_demo(
+            args.scenario, seed=args.seed, monolithic=args.monolithic, episodes=args.episodes,
+            project=args.project, progress=progress,
+        )
+    finally:
+        if bar is not None:
+            bar.close()
+    if args.json:
+        print(json.dumps(report, indent=2))
+    else:
+        print(format_report(report))
+    return 0
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    from tqdm import tqdm
+
+    from hitab.model.runtime import Runtime
+    from hitab.world.scenarios import scenario as get_scenario
+
+    sc = get_scenario(args.scenario)
+    with _open(args.project, readonly=True) as p:
+        lib = project_library(p)
+    lib.hfa(args.behaviour)
+    bindings = dict(kv.split("=", 1) for kv in args.bind)
+    wins = 0
+    frames: list[Any] = []
+    for ep in tqdm(range(args.episodes), desc=f"running {args.behaviour}", unit=" episode",
+                   disable=args.episodes < 5 or args.quiet):
+        world = sc.make_world(args.seed + ep)
+        rt = Runtime(lib, world, behaviour=args.behaviour, bindings=bindings, seed=args.seed + ep)
+        record = args.render is not None and ep == 0
+        if record:
+            from hitab.world.render import snapshot
+
+            frames.append(snapshot(world, rt))  # type: ignore[arg-type]
+        for t in range(args.ticks or sc.max_ticks):
+            rt.step()
+            if record and t % args.every == 0:
+                frames.append(snapshot(world, rt))  # type: ignore[arg-type]
+            if sc.step_done(world):
+                break
+        ok = bool(sc.success(world, rt, 0))
+        wins += ok
+        if args.episodes < 5:
+            print(f"episode {ep} (seed {args.seed + ep}): {'success' if ok else 'failure'} after {world.tick} ticks")
+    print(f"{args.behaviour} on {args.scenario}: {wins}/{args.episodes} episodes succeeded")
+    if args.render is not None:
+        from hitab.world.render import render_gif, render_png
+
+        gif = render_gif(frames, args.render)
+        png = render_png(frames[-1], Path(args.render).with_suffix(".png"))
+        print(f"wrote {gif} ({len(frames)} frames) and {png}")
+    return 0
+
+
 def add_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     e = sub.add_parser("examples", help="list a project's examples")
     e.add_argument("project")
@@ -167,3 +236,26 @@ def add_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> No
     i.add_argument("project")
     i.add_argument("library", metavar="IN.json")
     i.set_defaults(fn=cmd_import)
+
+    d = sub.add_parser("demo", help="teach a scenario with its scripted demonstrator, then evaluate it")
+    d.add_argument("scenario", nargs="?", default="servo", help="servo (default), patrol, …")
+    d.add_argument("--seed", type=int, default=0)
+    d.add_argument("--monolithic", action="store_true", help="teach the task as one flat HFA instead")
+    d.add_argument("--episodes", type=int, default=100, help="fresh evaluation episodes (default 100)")
+    d.add_argument("--project", help="keep the project file here (default: a temporary file)")
+    d.add_argument("--json", action="store_true", help="print the report as JSON")
+    d.add_argument("--quiet", action="store_true", help="no progress bar")
+    d.set_defaults(fn=cmd_demo)
+
+    r = sub.add_parser("run", help="run a saved behaviour in a scenario's worlds")
+    r.add_argument("project")
+    r.add_argument("behaviour")
+    r.add_argument("--scenario", required=True)
+    r.add_argument("--episodes", type=int, default=1)
+    r.add_argument("--seed", type=int, default=0)
+    r.add_argument("--ticks", type=int, help="ticks per episode (default: the scenario's time limit)")
+    r.add_argument("--bind", action="append", default=[], metavar="PARAM=TARGET", help="bind a parameter")
+    r.add_argument("--render", metavar="OUT.gif", help="write the first episode as an animated GIF and a PNG")
+    r.add_argument("--every", type=int, default=2, help="record every Nth tick (default 2)")
+    r.add_argument("--quiet", action="store_true")
+    r.set_defaults(fn=cmd_run)

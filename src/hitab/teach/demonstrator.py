@@ -13,16 +13,15 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from hitab.model.examples import ExampleKind
-from hitab.model.runtime import Runtime
 from hitab.teach.session import Mode, Session
 
-__all__ = ["Demonstrator", "EvalResult", "LessonResult", "evaluate"]
+__all__ = ["Demonstrator", "LessonResult"]
 
 
 @dataclass
@@ -50,18 +49,6 @@ class LessonResult:
             "default_examples": self.defaults, "rounds": self.rounds, "episodes": self.episodes,
             "learned": self.learned, "mistakes": self.mistakes, "seconds": round(self.seconds, 3),
         }
-
-
-@dataclass
-class EvalResult:
-    episodes: int
-    successes: int
-    seconds: float
-    outcomes: list[bool] = field(default_factory=list)
-
-    @property
-    def success_rate(self) -> float:
-        return self.successes / self.episodes if self.episodes else 0.0
 
 
 @dataclass
@@ -139,7 +126,7 @@ class Demonstrator:
             session.new_hfa(h.name, h.states, h.features, parameters=h.parameters, bindings=lesson.bindings, doc=h.doc)
         spent = lambda: result.demonstrations + result.corrections  # noqa: E731
         for _ in range(self.train_episodes):
-            session.reset(self._next_seed())
+            self._new_episode(session, lesson)
             session.training()
             result.episodes += 1
             for _ in range(lesson.episode_ticks):
@@ -155,7 +142,7 @@ class Demonstrator:
         clean_run = 0
         while result.rounds < self.rounds and spent() < self.budget:
             result.rounds += 1
-            session.reset(self._next_seed())
+            self._new_episode(session, lesson)
             session.testing()
             result.episodes += 1
             corrected = False
@@ -186,36 +173,13 @@ class Demonstrator:
         result.seconds = time.perf_counter() - t0
         return result
 
+    def _new_episode(self, session: Session, lesson: Any) -> None:
+        seed = self._next_seed()
+        make = getattr(lesson, "make_world", None) or self.scenario.make_world
+        session.use_world(make(seed), seed=seed)
+
     def _finished(self, session: Session, lesson: Any) -> bool:
-        done = getattr(lesson, "finished", None)
-        return bool(done(session.world, session.runtime, session.agent)) if done else False
-
-
-def evaluate(
-    scenario: Any,
-    library: Any,
-    behaviour: str,
-    *,
-    episodes: int = 100,
-    seed: int = 10_000,
-    bindings: dict[str, str] | None = None,
-    max_ticks: int | None = None,
-    on_episode: Callable[[int, bool], None] | None = None,
-) -> EvalResult:
-    """Run ``behaviour`` alone on ``episodes`` fresh worlds and judge each with the scenario's success."""
-    t0 = time.perf_counter()
-    outcomes = []
-    limit = max_ticks or scenario.max_ticks
-    for i in range(episodes):
-        world = scenario.make_world(seed + i)
-        rt = Runtime(library, world, behaviour=behaviour, bindings=bindings, seed=seed + i)
-        for _ in range(limit):
-            rt.step()
-            stop = getattr(scenario, "step_done", None)
-            if stop is not None and stop(world):
-                break
-        ok = bool(scenario.success(world, rt, 0))
-        outcomes.append(ok)
-        if on_episode:
-            on_episode(i, ok)
-    return EvalResult(episodes, sum(outcomes), time.perf_counter() - t0, outcomes)
+        whole = lesson is getattr(self.scenario, "monolithic", None) or (
+            self.scenario.curriculum and lesson is self.scenario.curriculum[-1]
+        )
+        return bool(whole and self.scenario.step_done(session.world))

@@ -186,6 +186,8 @@ class Session:
         self.agents_runtime = self.runtime
         self.runtime.subscribe(self._forwarder(self.runtime))
         self.team: TeamLike | None = None
+        self.team_factory: Callable[[Session], TeamLike] | None = None
+        """Builds the agent hierarchy again whenever the session moves to a new world."""
         self.level = 0
         self.agent = agent
         self.mode = Mode.TRAINING
@@ -569,6 +571,35 @@ class Session:
             else:
                 self.runtime.reset(seed)
             self.runtime.hold([self.agent], self._training is not None and self.mode is Mode.TRAINING)
+            self._emit(EpisodeReset(self.episode, seed))
+
+    def use_world(self, world: World, *, seed: int | None = None) -> None:
+        """Go on in another world (a new episode in a lesson's own world): same library, fresh runtime.
+
+        The trained agent restarts the trained HFA; other agents start idle.
+        A team built by ``team_factory`` is rebuilt over the new agents.
+        """
+        with self._lock:
+            self.episode += 1
+            self.project.set_meta("episodes", str(self.episode))
+            self.world = world
+            if seed is not None:
+                world.reset(seed)
+            self.runtime = Runtime(self.library, world, behaviour="idle", seed=self.seed if seed is None else seed)
+            self.agents_runtime = self.runtime
+            self.runtime.subscribe(self._forwarder(self.runtime))
+            self.team = None
+            level, self.level = self.level, 0
+            if self.team_factory is not None:
+                self.attach_team(self.team_factory(self))
+            if self.agent >= self.runtime.n:
+                self.agent = 0
+            t = self._training
+            if t is not None:
+                rt = self.team.layer(level) if self.team is not None and level < self.team.levels else self.runtime
+                self.runtime, self.level = rt, (level if rt is not self.agents_runtime else 0)
+                self.runtime.assign([self.agent], t.hfa, t.bindings)
+                self.runtime.hold([self.agent], self.mode is Mode.TRAINING)
             self._emit(EpisodeReset(self.episode, seed))
 
     def close(self) -> None:

@@ -1,0 +1,92 @@
+"""``hitab demo``: a scenario's curriculum taught by its scripted demonstrator, then evaluated."""
+
+from __future__ import annotations
+
+import tempfile
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+from hitab.store.project import Project
+from hitab.teach.demonstrator import Demonstrator, LessonResult
+from hitab.teach.session import Session
+
+__all__ = ["run_demo"]
+
+
+def run_demo(
+    scenario_name: str,
+    *,
+    seed: int = 0,
+    monolithic: bool = False,
+    episodes: int = 100,
+    project: str | Path | None = None,
+    progress: Callable[[str], None] | None = None,
+    on_episode: Callable[[int, bool], None] | None = None,
+    **demonstrator: Any,
+) -> dict[str, Any]:
+    """Teach ``scenario_name`` through a Session, evaluate ``episodes`` fresh episodes; a JSON-able report."""
+    from hitab.world.scenarios import scenario as get_scenario
+    from hitab.world.scenarios.base import evaluate
+
+    sc = get_scenario(scenario_name)
+    t0 = time.perf_counter()
+    tmp = None
+    if project is None:
+        tmp = tempfile.TemporaryDirectory(prefix="hitab-demo-")
+        project = Path(tmp.name) / f"{scenario_name}.hitab"
+    try:
+        session = Session(Project.open(project), sc.make_world(seed), basics=sc.library(), seed=seed)
+        prepare = getattr(sc, "prepare_session", None)
+        if prepare is not None:
+            prepare(session)
+        teacher = Demonstrator(sc, seed=seed, monolithic=monolithic, progress=progress, **demonstrator)
+        lessons: list[LessonResult] = teacher.teach(session)
+        taught = time.perf_counter() - t0
+        top = teacher.lessons()[-1]
+        result = evaluate(sc, session.library, lesson=top.name, episodes=episodes, first_seed=1_000_000 + seed * 1000)
+        if on_episode is not None:
+            for i, ok in enumerate(result.successes):
+                on_episode(i, ok)
+        report: dict[str, Any] = {
+            "scenario": scenario_name,
+            "seed": seed,
+            "monolithic": monolithic,
+            "behaviour": top.name,
+            "success_rate": result.rate,
+            "episodes": len(result.successes),
+            "examples": sum(r.examples for r in lessons),
+            "per_hfa": {r.hfa: r.as_dict() for r in lessons},
+            "seconds": {"teaching": round(taught, 2), "evaluation": round(time.perf_counter() - t0 - taught, 2)},
+        }
+        extra = getattr(sc, "demo_extra", None)
+        if extra is not None:
+            report.update(extra(session, seed=seed, episodes=episodes))
+        session.close()
+        return report
+    finally:
+        if tmp is not None:
+            tmp.cleanup()
+
+
+def format_report(r: dict[str, Any]) -> str:
+    """The demo's report as a few readable lines."""
+    lines = [f"{r['scenario']} ({'monolithic' if r['monolithic'] else 'hierarchical'}, seed {r['seed']})"]
+    width = max(len(n) for n in r["per_hfa"]) if r["per_hfa"] else 4
+    lines.append(f"  {'HFA':<{width}}  examples  (demonstrated + corrections)  rounds  learned")
+    for name, h in r["per_hfa"].items():
+        lines.append(
+            f"  {name:<{width}}  {h['examples']:>8}  ({h['demonstrations']:>3} + {h['corrections']:>3})"
+            f"                 {h['rounds']:>6}  {'yes' if h['learned'] else 'no'}"
+        )
+    lines.append(f"  total examples: {r['examples']}")
+    lines.append(
+        f"  success rate: {r['success_rate']:.2f} over {r['episodes']} fresh episodes of {r['behaviour']}"
+    )
+    for k, v in r.items():
+        if k.startswith("without_") or k.startswith("compare"):
+            lines.append(f"  {k}: {v}")
+    s = r["seconds"]
+    lines.append(f"  time: {s['teaching']:.1f} s teaching, {s['evaluation']:.1f} s evaluating")
+    return "\n".join(lines)
