@@ -27,6 +27,8 @@ from scipy.special import ndtri
 
 __all__ = ["ARC", "CAT", "CATS", "CONT", "LEAF", "NUM", "TOR", "Builder", "Compiled", "Node", "compile_tree"]
 
+ARC_EXACT_CUTS = 128  # arcs are searched over every pair of cuts up to this many class boundaries
+ARC_GRID = 64  # beyond that: the best pair on a grid of this many cuts, then each cut refined
 SMALL = 1e-6  # Weka's Utils.SMALL: every "greater"/"equal" between weights goes through it
 _LN2 = math.log(2.0)
 
@@ -198,6 +200,7 @@ class Builder:
             col = X[:, j]
             self.sorted_all[j] = np.sort(col[~np.isnan(col)])
         self.xlnx = _lnf(np.arange(n + 2, dtype=float))  # x·ln(x) of whole case counts
+        self.dxlnx = np.concatenate([[0.0], np.diff(self.xlnx)])  # k·ln(k) - (k-1)·ln(k-1)
         self.in_average = np.array(self.in_average, dtype=bool)
         if self.cont:
             self.Xc = np.ascontiguousarray(X[:, self.cont])
@@ -444,30 +447,34 @@ class Builder:
         unit = bool(np.all(e_w == 1.0))
         Ws = known.astype(float) if unit else np.where(known, e_w[order], 0.0)
         rq = e_q  # block layout: row r belongs to node e_q[r] in every column
-        cum = np.cumsum((Ys[:, :, None] == np.arange(C)) * Ws[:, :, None], axis=0)
-        base = np.zeros((Q, f, C))
+        onehot = (Ys[:, :, None] == np.arange(C)) & known[:, :, None]
+        if unit:  # whole counts: integer sums are exact and faster
+            cum = np.cumsum(onehot, axis=0, dtype=np.int32)
+        else:
+            cum = np.cumsum(onehot * Ws[:, :, None], axis=0)
+        base = np.zeros((Q, f, C), dtype=cum.dtype)
         base[1:] = cum[starts[1:] - 1]
-        last = cum[ends - 1] - base
-        Tk = last  # (Q, f, C) known class weights per node and column
-        kt = Tk.sum(axis=2)  # (Q, f)
-        cum_own = np.take_along_axis(cum, Ys[:, :, None], axis=2)[:, :, 0]
-        base_own = np.take_along_axis(base[rq], Ys[:, :, None], axis=2)[:, :, 0]
-        own = cum_own - base_own
-        own_total = np.take_along_axis(Tk[rq], Ys[:, :, None], axis=2)[:, :, 0]
+        Tk = cum[ends - 1] - base  # (Q, f, C) known class weights per node and column
+        kt = Tk.sum(axis=2).astype(float)  # (Q, f)
+        ar = np.arange(f)[None, :]
+        rq2 = rq[:, None]
+        own = cum[np.arange(e)[:, None], ar, Ys] - base[rq2, ar, Ys]
+        own_total = Tk[rq2, ar, Ys]
         cw = np.cumsum(Ws, axis=0)
         base_w = np.zeros((Q, f))
         base_w[1:] = cw[starts[1:] - 1]
         Lt = cw - base_w[rq]
         ktr = kt[rq]
         if unit:
-            lt = self.xlnx
-            oi = own.astype(np.int64)
-            ri = (own_total - own).astype(np.int64)
+            dlt = self.dxlnx
             ki = known.astype(np.int64)
-            dL = lt[oi] - lt[oi - ki]
-            dR = lt[ri] - lt[ri + ki]
+            ri = own_total - own
+            dL = np.where(known, dlt[own], 0.0)
+            dR = np.where(known, -dlt[ri + ki], 0.0)
+            lt = self.xlnx
             lnLt = lt[Lt.astype(np.int64)]
             lnRt = lt[(ktr - Lt).astype(np.int64)]
+            Tk = Tk.astype(float)
         else:
             dL = _lnf(own) - _lnf(own - Ws)
             dR = _lnf(own_total - own) - _lnf(own_total - own + Ws)
@@ -691,30 +698,63 @@ class Builder:
             return None
         Cb = cum[bg]
         Sb = S[bg]
-        ii, jj = np.triu_indices(bg.size, 1)
-        A = Sb[jj] - Sb[ii]
-        ok = (A > ms - SMALL) & (kt - A > ms - SMALL)
-        if not ok.any():
-            return None
         old_ent = (_lnf1(kt) - float(_lnf(kt_vec).sum())) / _LN2
         known_frac = kt / total
-        gain = np.full(ii.size, -np.inf)
-        sel = np.nonzero(ok)[0]
-        step = max(1, 400_000 // max(C, 1))
-        for s in range(0, sel.size, step):
-            part = sel[s : s + step]
-            Ain = Cb[jj[part]] - Cb[ii[part]]
-            Aout = kt_vec[None, :] - Ain
-            at, ot = A[part], kt - A[part]
-            new_ent = -(_lnf(Ain).sum(axis=1) - _lnf(at) + _lnf(Aout).sum(axis=1) - _lnf(ot)) / _LN2
-            num = known_frac * (old_ent - new_ent)
-            gain[part] = np.where(np.abs(num) < SMALL, 0.0, num / kt)
-        p = _first_record(gain)
-        if p < 0:
-            return None
-        g = float(gain[p]) - math.log2(n_index) / total
+
+        def pair_gain(ii: np.ndarray, jj: np.ndarray) -> np.ndarray:
+            """Gain of the arcs between boundary cuts ii < jj; -inf where a side is too small."""
+            A = Sb[jj] - Sb[ii]
+            ok = (A > ms - SMALL) & (kt - A > ms - SMALL)
+            gain = np.full(ii.size, -np.inf)
+            sel = np.nonzero(ok)[0]
+            step = max(1, 400_000 // max(C, 1))
+            for s in range(0, sel.size, step):
+                part = sel[s : s + step]
+                Ain = Cb[jj[part]] - Cb[ii[part]]
+                Aout = kt_vec[None, :] - Ain
+                at, ot = A[part], kt - A[part]
+                new_ent = -(_lnf(Ain).sum(axis=1) - _lnf(at) + _lnf(Aout).sum(axis=1) - _lnf(ot)) / _LN2
+                num = known_frac * (old_ent - new_ent)
+                gain[part] = np.where(np.abs(num) < SMALL, 0.0, num / kt)
+            return gain
+
+        B = bg.size
+        if B <= ARC_EXACT_CUTS:
+            ii, jj = np.triu_indices(B, 1)
+            gain = pair_gain(ii, jj)
+            p = _first_record(gain)
+            if p < 0:
+                return None
+            bi, bj, best = int(ii[p]), int(jj[p]), float(gain[p])
+        else:
+            # Too many boundaries for every pair: the best pair on a grid of
+            # cuts, then each cut moved to its best place with the other held.
+            grid = np.unique(np.linspace(0, B - 1, ARC_GRID).round().astype(np.int64))
+            gi_, gj_ = np.triu_indices(grid.size, 1)
+            gain = pair_gain(grid[gi_], grid[gj_])
+            p = _first_record(gain)
+            if p < 0:
+                return None
+            bi, bj, best = int(grid[gi_[p]]), int(grid[gj_[p]]), float(gain[p])
+            everyone = np.arange(B)
+            for _ in range(20):
+                moved = False
+                for side in (0, 1):
+                    fixed = bj if side == 0 else bi
+                    other = everyone[everyone != fixed]
+                    lo_, hi_ = np.minimum(other, fixed), np.maximum(other, fixed)
+                    g2 = pair_gain(lo_, hi_)
+                    k = _first_record(g2)
+                    if k >= 0 and float(g2[k]) > best + SMALL:
+                        bi, bj, best, moved = int(lo_[k]), int(hi_[k]), float(g2[k]), True
+                if not moved:
+                    break
+        g = best - math.log2(n_index) / total
         if g < SMALL:
             return None
+        A_best = float(Sb[bj] - Sb[bi])
+        ii, jj, p = np.array([bi]), np.array([bj]), 0
+        A = np.array([A_best])
         gi, gj = int(bg[ii[p]]), int(bg[jj[p]])
         ends = np.nonzero(np.concatenate([starts[1:], [True]]))[0]  # last element of each group
         firsts = np.nonzero(starts)[0]
@@ -736,19 +776,27 @@ class Builder:
         node.children = []
         node.empty = False
 
-    def _training_errors(self, node: Node) -> float:
-        if node.kind == LEAF:
-            return _num_incorrect(node.dist[0])
-        return sum(self._training_errors(c) for c in node.children)
-
     def _collapse(self, node: Node) -> None:
-        if node.kind == LEAF:
-            return
-        if self._training_errors(node) >= _num_incorrect(node.class_counts()) - 1e-3:
-            self._leaf_from(node)
-        else:
-            for c in node.children:
-                self._collapse(c)
+        """Turn into leaves the subtrees that make no fewer training errors than a leaf would."""
+        # A node is judged before anything below it changes, so the subtree
+        # errors of the grown tree serve every node.
+        errs: dict[int, float] = {}
+
+        def training_errors(nd: Node) -> float:
+            e = _num_incorrect(nd.dist[0]) if nd.kind == LEAF else sum(training_errors(c) for c in nd.children)
+            errs[id(nd)] = e
+            return e
+
+        training_errors(node)
+        stack = [node]
+        while stack:
+            nd = stack.pop()
+            if nd.kind == LEAF:
+                continue
+            if errs[id(nd)] >= _num_incorrect(nd.class_counts()) - 1e-3:
+                self._leaf_from(nd)
+            else:
+                stack.extend(reversed(nd.children))
 
     def _errors_for(self, counts: np.ndarray) -> float:
         total = float(counts.sum())
@@ -757,14 +805,18 @@ class Builder:
         e = _num_incorrect(counts)
         return e + add_errs(total, e, self.cf)
 
-    def _estimated_errors(self, node: Node) -> float:
-        if node.kind == LEAF:
-            return self._errors_for(node.dist[0])
-        return sum(self._estimated_errors(c) for c in node.children)
-
     def _errors_for_branch(self, node: Node, idx: np.ndarray, w: np.ndarray) -> float:
+        """Estimated errors of the subtree at ``node`` if the cases ``idx`` (weights ``w``) went through it."""
+        if idx.size == 0:
+            return 0.0
         if node.kind == LEAF:
             return self._errors_for(self._counts(idx, w))
+        b = self._branch_of(node, idx)
+        if bool(np.all(b >= 0)):
+            return sum(
+                self._errors_for_branch(c, idx[sel], w[sel])
+                for c, sel in ((c, b == k) for k, c in enumerate(node.children))
+            )
         parts, _ = self._route(node, idx, w)
         return sum(self._errors_for_branch(c, i, ww) for c, (i, ww) in zip(node.children, parts, strict=True))
 
@@ -779,11 +831,13 @@ class Builder:
         for c, (i, ww) in zip(node.children, parts, strict=True):
             self._new_distribution(c, i, ww)
 
-    def _prune(self, node: Node) -> None:
+    def _prune(self, node: Node) -> float:
+        """Error-based pruning with subtree raising; returns the subtree's estimated errors."""
         if node.kind == LEAF:
-            return
+            return self._errors_for(node.dist[0])
+        err_tree = 0.0
         for c in node.children:
-            self._prune(c)
+            err_tree += self._prune(c)
         per_bag = node.dist.sum(axis=1)
         largest, top = -1, 0.0
         for i, v in enumerate(per_bag.tolist()):
@@ -795,17 +849,17 @@ class Builder:
         else:
             err_branch = math.inf
         err_leaf = self._errors_for(node.class_counts())
-        err_tree = self._estimated_errors(node)
         if err_leaf - (err_tree + 0.1) < SMALL and err_leaf - (err_branch + 0.1) < SMALL:
             self._leaf_from(node)
-            return
+            return err_leaf
         if err_branch - (err_tree + 0.1) < SMALL:
             big = node.children[largest]
             node.kind, node.feature, node.threshold = big.kind, big.feature, big.threshold
             node.lo, node.hi, node.period = big.lo, big.hi, big.period
             node.children, node.dist, node.empty = big.children, big.dist, False
             self._new_distribution(node, node.idx, node.w)
-            self._prune(node)
+            return self._prune(node)
+        return err_tree
 
     def _drop_data(self, node: Node) -> None:
         node.idx = node.w = None
