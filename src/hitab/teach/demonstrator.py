@@ -120,13 +120,16 @@ class Demonstrator:
         level = int(getattr(lesson, "level", 0))
         if level or session.level:
             session.select(level, int(getattr(lesson, "agent", 0)))
+        session.stop_training()
+        self._new_episode(session, lesson)  # the lesson's own world, before its targets are bound
         if h.name in session.library:
             session.train(h.name, lesson.bindings)
         else:
             session.new_hfa(h.name, h.states, h.features, parameters=h.parameters, bindings=lesson.bindings, doc=h.doc)
         spent = lambda: result.demonstrations + result.corrections  # noqa: E731
-        for _ in range(self.train_episodes):
-            self._new_episode(session, lesson)
+        for episode in range(self.train_episodes):
+            if episode:
+                self._new_episode(session, lesson)
             session.training()
             result.episodes += 1
             for _ in range(lesson.episode_ticks):
@@ -169,6 +172,7 @@ class Demonstrator:
         if session.mode is not Mode.TESTING:
             session.testing()
         session.save()
+        session.stop_training()
         self._count(session, h.name, result)
         result.seconds = time.perf_counter() - t0
         return result
@@ -179,7 +183,11 @@ class Demonstrator:
         session.use_world(make(seed), seed=seed)
 
     def _finished(self, session: Session, lesson: Any) -> bool:
+        """Whether this episode of the lesson is over: the whole task is, or the lesson succeeded."""
         whole = lesson is getattr(self.scenario, "monolithic", None) or (
             self.scenario.curriculum and lesson is self.scenario.curriculum[-1]
         )
-        return bool(whole and self.scenario.step_done(session.world))
+        if whole:
+            return bool(self.scenario.step_done(session.world))
+        ok = getattr(lesson, "success", None)
+        return bool(ok is not None and ok(session.world, session.agents_runtime, session.agent))

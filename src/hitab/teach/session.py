@@ -299,6 +299,15 @@ class Session:
             self.runtime.assign([self.agent], name, bindings)
             self._set_mode(Mode.TRAINING)
 
+    def stop_training(self) -> None:
+        """Stop training: the trained agent goes idle and no HFA is being trained."""
+        with self._lock:
+            if self._training is not None:
+                self.runtime.hold([self.agent], False)
+                self.runtime.assign([self.agent], "idle")
+            self._training = None
+            self._redo.clear()
+
     def select_agent(self, agent: int) -> None:
         """Train on ``agent`` (of the current level) from now on; the one trained before goes on with what it runs."""
         with self._lock:
