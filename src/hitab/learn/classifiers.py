@@ -1,0 +1,488 @@
+"""Transition classifiers: what learns one state's transition function T_s, chosen by name.
+
+::
+
+    >>> import numpy as np
+    >>> from hitab.learn.classifiers import make_classifier
+    >>> X = np.array([[0.1, 0.0], [0.2, 1.0], [0.8, 0.0], [0.9, 1.0]])
+    >>> clf = make_classifier("c45", min_leaf=1).fit(
+    ...     X, np.array([0, 0, 1, 1]), kinds=["continuous", "boolean"], periods=[None, None])
+    >>> clf.predict(np.array([[0.15, 1.0], [0.95, 0.0]])).tolist()
+    [0, 1]
+
+C4.5 (:class:`hitab.learn.c45.C45`) is the default. Any scikit-learn
+classifier can stand in for it through :class:`SklearnClassifier`, which
+encodes the features by kind for learners that need numbers: a toroidal
+column becomes its sine and cosine, a categorical one a one-hot block, a
+boolean stays 0/1, and a missing value is imputed (the training mean, the
+circle's centre, no category). Registered names: ``"c45"``, ``"svm"``,
+``"knn"``, ``"cart"``, ``"forest"``; :func:`register_classifier` adds more.
+
+A classifier that has seen one class answers it everywhere. Models go to and
+from JSON without pickle: C4.5 stores its tree; the scikit-learn adapters
+store their training data and seed and fit again on loading, which gives the
+same model on the same scikit-learn version.
+"""
+
+from __future__ import annotations
+
+import math
+from abc import ABC, abstractmethod
+from collections.abc import Callable, Sequence
+from typing import Any, ClassVar, Self
+
+import numpy as np
+
+from hitab.errors import DefinitionError, LibraryFormatError, NotFittedError
+from hitab.learn.c45 import C45, FEATURE_KINDS
+
+__all__ = [
+    "C45Classifier",
+    "SklearnClassifier",
+    "TransitionClassifier",
+    "classifier_from_json",
+    "classifier_names",
+    "make_classifier",
+    "register_classifier",
+]
+
+
+class TransitionClassifier(ABC):
+    """What learns one state's transition function T_s.
+
+    ``fit`` takes ``X`` (n, m) float64 with NaN for missing values and
+    categorical/boolean columns holding integer codes, ``y`` (n,) int64 state
+    indices (n may be 1, ``y`` may hold one class), the kind of each column
+    and the period of each toroidal one. ``predict`` is vectorised over rows.
+    """
+
+    name: ClassVar[str]
+    """Registry name, e.g. ``"c45"``."""
+    supports_json: ClassVar[bool]
+    classes_: np.ndarray
+    """The labels seen in fit, sorted; ``predict_proba`` columns follow them."""
+
+    @abstractmethod
+    def fit(
+        self,
+        X: np.ndarray,
+        y: np.ndarray,
+        *,
+        kinds: Sequence[str],
+        periods: Sequence[float | None],
+        seed: int = 0,
+    ) -> Self:
+        """Learn from examples; returns self."""
+
+    @abstractmethod
+    def predict(self, X: np.ndarray) -> np.ndarray:
+        """(k,) int64 labels from ``classes_``; k may be 0."""
+
+    @abstractmethod
+    def predict_proba(self, X: np.ndarray) -> np.ndarray:
+        """(k, n_classes) probabilities in the order of ``classes_``."""
+
+    @abstractmethod
+    def describe(self, feature_names: Sequence[str], class_names: Sequence[str]) -> str:
+        """Human-readable rules (C4.5 prints its tree; others give a one-line summary).
+
+        ``class_names[label]`` names a label (a state index).
+        """
+
+    def to_json(self) -> dict[str, Any]:
+        """``{"classifier": name, "params": {...}, "model": {...}}``."""
+        raise NotImplementedError(f"the {self.name!r} classifier cannot be saved as JSON")
+
+
+def _check_fit_args(X: Any, y: Any, kinds: Sequence[str], periods: Sequence[float | None]) -> tuple[np.ndarray, np.ndarray, list[str], list[float | None]]:
+    X = np.asarray(X, dtype=np.float64)
+    y = np.asarray(y)
+    if X.ndim != 2:
+        raise ValueError(f"X must be a 2-D array (examples × features); got shape {X.shape}.")
+    if y.shape != (X.shape[0],):
+        raise ValueError(f"y must hold one label per row of X ({X.shape[0]}); got shape {y.shape}.")
+    if X.shape[0] == 0:
+        raise ValueError("A transition classifier needs at least one example; got none.")
+    if y.dtype.kind not in "iu":
+        raise ValueError(f"y must hold integer state indices; got dtype {y.dtype}.")
+    kinds = list(kinds)
+    periods = list(periods)
+    m = X.shape[1]
+    if len(kinds) != m or any(k not in FEATURE_KINDS for k in kinds):
+        raise ValueError(f"kinds must give one of {FEATURE_KINDS} for each of the {m} columns; got {kinds!r}.")
+    if len(periods) != m:
+        raise ValueError(f"periods must give one entry (None unless toroidal) for each of the {m} columns; got {periods!r}.")
+    return X, y.astype(np.int64), kinds, periods
+
+
+def _names_for(classes: np.ndarray, class_names: Sequence[str]) -> list[str]:
+    if classes.size and int(classes.max()) < len(class_names) and int(classes.min()) >= 0:
+        return [str(class_names[int(c)]) for c in classes]
+    return [str(c) for c in classes]
+
+
+class C45Classifier(TransitionClassifier):
+    """hitab's default: a :class:`~hitab.learn.c45.C45` tree (J48's algorithm and defaults).
+
+    C4.5 needs no randomness: ``seed`` changes nothing, and a tie between
+    classes goes to the lowest state index.
+    """
+
+    name: ClassVar[str] = "c45"
+    supports_json: ClassVar[bool] = True
+
+    def __init__(
+        self, *, confidence: float = 0.25, min_leaf: int = 2, prune: bool = True, subtree_raising: bool = True
+    ) -> None:
+        self.params: dict[str, Any] = {
+            "confidence": confidence,
+            "min_leaf": min_leaf,
+            "prune": prune,
+            "subtree_raising": subtree_raising,
+        }
+        self.estimator_: C45 | None = None
+
+    def fit(
+        self,
+        X: np.ndarray,
+        y: np.ndarray,
+        *,
+        kinds: Sequence[str],
+        periods: Sequence[float | None],
+        seed: int = 0,
+    ) -> Self:
+        X, y, kinds, periods = _check_fit_args(X, y, kinds, periods)
+        per = [p if k == "toroidal" else None for k, p in zip(kinds, periods, strict=True)]
+        self.estimator_ = C45(feature_kinds=kinds, periods=per, **self.params).fit(X, y)
+        self.classes_ = self.estimator_.classes_.astype(np.int64)
+        return self
+
+    def _est(self) -> C45:
+        if self.estimator_ is None:
+            raise NotFittedError("This c45 transition classifier is not fitted yet; call fit first.")
+        return self.estimator_
+
+    def predict(self, X: np.ndarray) -> np.ndarray:
+        return self._est().predict(np.asarray(X, dtype=np.float64)).astype(np.int64)
+
+    def predict_proba(self, X: np.ndarray) -> np.ndarray:
+        return self._est().predict_proba(np.asarray(X, dtype=np.float64))
+
+    def describe(self, feature_names: Sequence[str], class_names: Sequence[str]) -> str:
+        est = self._est()
+        return est.to_text(list(feature_names), _names_for(est.classes_, class_names))
+
+    def to_json(self) -> dict[str, Any]:
+        return {"classifier": self.name, "params": dict(self.params), "model": self._est().to_json()}
+
+    @classmethod
+    def from_json(cls, doc: dict[str, Any]) -> C45Classifier:
+        est = C45.from_json(doc.get("model"), path="$.model")
+        out = cls(**est._json_params())
+        out.estimator_ = est
+        out.classes_ = np.asarray(est.classes_)
+        if out.classes_.dtype.kind not in "iu":
+            raise LibraryFormatError("expected integer state indices as classes", path="$.model.classes")
+        out.classes_ = out.classes_.astype(np.int64)
+        return out
+
+
+class _Encoder:
+    """Feature encoding by kind for learners that need plain numbers."""
+
+    def __init__(self, kinds: Sequence[str], periods: Sequence[float | None], *, scale: bool) -> None:
+        self.kinds = list(kinds)
+        self.periods = [p if p is not None else 2 * math.pi for p in periods]
+        self.scale = scale
+
+    def fit(self, X: np.ndarray) -> _Encoder:
+        self.center: list[float] = []
+        self.spread: list[float] = []
+        self.categories: list[np.ndarray] = []
+        for j, k in enumerate(self.kinds):
+            col = X[:, j]
+            known = col[~np.isnan(col)]
+            self.categories.append(np.unique(known) if k == "categorical" else np.zeros(0))
+            if k in ("continuous", "boolean") and known.size:
+                mu, sd = float(known.mean()), float(known.std())
+            else:
+                mu, sd = 0.0, 1.0
+            self.center.append(mu)
+            self.spread.append(sd if self.scale and sd > 0 else 1.0)
+        return self
+
+    def transform(self, X: np.ndarray) -> np.ndarray:
+        cols: list[np.ndarray] = []
+        for j, k in enumerate(self.kinds):
+            col = X[:, j]
+            miss = np.isnan(col)
+            if k == "toroidal":
+                a = 2 * math.pi * col / self.periods[j]
+                cols.append(np.where(miss, 0.0, np.sin(a))[:, None])
+                cols.append(np.where(miss, 0.0, np.cos(a))[:, None])
+            elif k == "categorical":
+                cats = self.categories[j]
+                cols.append((col[:, None] == cats[None, :]).astype(float))
+            else:
+                filled = np.where(miss, self.center[j], col)
+                if k == "continuous":
+                    filled = (filled - self.center[j]) / self.spread[j]
+                cols.append(filled[:, None])
+        if not cols:
+            return np.zeros((X.shape[0], 1))
+        out = np.hstack(cols)
+        return out if out.shape[1] else np.zeros((X.shape[0], 1))
+
+
+class SklearnClassifier(TransitionClassifier):
+    """Any scikit-learn classifier as a transition classifier, features encoded by kind."""
+
+    name: ClassVar[str] = "sklearn"
+    supports_json: ClassVar[bool] = True
+    scale: ClassVar[bool] = False
+    """Standardise continuous columns (for learners that measure distances)."""
+
+    def __init__(self, **params: Any) -> None:
+        self.params = dict(params)
+        self._make(0, 2)  # unknown parameters fail here, not at the first fit
+
+    def _make(self, seed: int, n: int) -> Any:
+        raise NotImplementedError
+
+    def fit(
+        self,
+        X: np.ndarray,
+        y: np.ndarray,
+        *,
+        kinds: Sequence[str],
+        periods: Sequence[float | None],
+        seed: int = 0,
+    ) -> Self:
+        X, y, kinds, periods = _check_fit_args(X, y, kinds, periods)
+        self._train = (X.copy(), y.copy(), list(kinds), list(periods), int(seed))
+        self.classes_ = np.unique(y)
+        self.encoder_ = _Encoder(kinds, periods, scale=self.scale).fit(X)
+        self.estimator_: Any = None
+        if self.classes_.size > 1:
+            self.estimator_ = self._make(int(seed), X.shape[0]).fit(self.encoder_.transform(X), y)
+        return self
+
+    def _fitted(self) -> None:
+        if not hasattr(self, "classes_"):
+            raise NotFittedError(f"This {self.name} transition classifier is not fitted yet; call fit first.")
+
+    def predict_proba(self, X: np.ndarray) -> np.ndarray:
+        self._fitted()
+        X = np.asarray(X, dtype=np.float64)
+        if self.estimator_ is None or X.shape[0] == 0:
+            return np.ones((X.shape[0], self.classes_.size)) / self.classes_.size
+        return np.asarray(self.estimator_.predict_proba(self.encoder_.transform(X)), dtype=np.float64)
+
+    def predict(self, X: np.ndarray) -> np.ndarray:
+        self._fitted()
+        X = np.asarray(X, dtype=np.float64)
+        if self.estimator_ is None or X.shape[0] == 0:
+            return np.full(X.shape[0], self.classes_[0] if self.classes_.size else 0, dtype=np.int64)
+        return np.asarray(self.estimator_.predict(self.encoder_.transform(X)), dtype=np.int64)
+
+    def describe(self, feature_names: Sequence[str], class_names: Sequence[str]) -> str:
+        self._fitted()
+        X = self._train[0]
+        names = _names_for(self.classes_, class_names)
+        what = repr(self.estimator_) if self.estimator_ is not None else "a constant"
+        return (
+            f"{self.name}: {what} on {X.shape[0]} examples of {len(feature_names)} features "
+            f"({', '.join(feature_names)}) -> {', '.join(names)}"
+        )
+
+    def to_json(self) -> dict[str, Any]:
+        self._fitted()
+        X, y, kinds, periods, seed = self._train
+        return {
+            "classifier": self.name,
+            "params": dict(self.params),
+            "model": {
+                "X": [[None if math.isnan(v) else v for v in row] for row in X.tolist()],
+                "y": y.tolist(),
+                "kinds": kinds,
+                "periods": periods,
+                "seed": seed,
+            },
+        }
+
+    @classmethod
+    def from_json(cls, doc: dict[str, Any]) -> SklearnClassifier:
+        params = doc.get("params", {})
+        if not isinstance(params, dict):
+            raise LibraryFormatError("expected an object of parameters", path="$.params")
+        try:
+            out = cls(**params)
+        except (TypeError, ValueError) as exc:
+            raise LibraryFormatError(f"parameters not accepted by {cls.name}: {exc}", path="$.params") from None
+        model = doc.get("model")
+        if not isinstance(model, dict):
+            raise LibraryFormatError("expected an object holding the training data", path="$.model")
+        for key in ("X", "y", "kinds", "periods", "seed"):
+            if key not in model:
+                raise LibraryFormatError("is missing", path=f"$.model.{key}")
+        rows = model["X"]
+        if not isinstance(rows, list) or not rows:
+            raise LibraryFormatError("expected a non-empty list of rows", path="$.model.X")
+        kinds = model["kinds"]
+        if not isinstance(kinds, list) or any(k not in FEATURE_KINDS for k in kinds):
+            raise LibraryFormatError(f"expected a list of kinds from {list(FEATURE_KINDS)}", path="$.model.kinds")
+        m = len(kinds)
+        data = np.empty((len(rows), m))
+        for i, row in enumerate(rows):
+            if not isinstance(row, list) or len(row) != m:
+                raise LibraryFormatError(f"expected a list of {m} numbers or nulls", path=f"$.model.X[{i}]")
+            for jj, v in enumerate(row):
+                if v is None:
+                    data[i, jj] = math.nan
+                elif isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v):
+                    data[i, jj] = v
+                else:
+                    raise LibraryFormatError(f"expected a finite number or null, got {v!r}", path=f"$.model.X[{i}][{jj}]")
+        ys = model["y"]
+        if not isinstance(ys, list) or len(ys) != len(rows):
+            raise LibraryFormatError(f"expected a list of {len(rows)} state indices", path="$.model.y")
+        for i, v in enumerate(ys):
+            if not isinstance(v, int) or isinstance(v, bool) or v < 0:
+                raise LibraryFormatError(f"expected a state index, got {v!r}", path=f"$.model.y[{i}]")
+        periods = model["periods"]
+        if not isinstance(periods, list) or len(periods) != m:
+            raise LibraryFormatError(f"expected a list of {m} periods or nulls", path="$.model.periods")
+        for i, p in enumerate(periods):
+            if p is not None and (isinstance(p, bool) or not isinstance(p, int | float) or not p > 0 or not math.isfinite(p)):
+                raise LibraryFormatError(f"expected a positive period or null, got {p!r}", path=f"$.model.periods[{i}]")
+        seed = model["seed"]
+        if not isinstance(seed, int) or isinstance(seed, bool):
+            raise LibraryFormatError(f"expected an integer seed, got {seed!r}", path="$.model.seed")
+        return out.fit(data, np.asarray(ys, dtype=np.int64), kinds=kinds, periods=periods, seed=seed)
+
+
+class SVMClassifier(SklearnClassifier):
+    """Support vector machine (RBF kernel).
+
+    Probabilities are a softmax (two classes: a logistic) of the one-vs-rest
+    decision values, so that the most probable class is the predicted one;
+    they are not calibrated (calibration needs more examples than a
+    demonstration usually gives).
+    """
+
+    name: ClassVar[str] = "svm"
+    scale: ClassVar[bool] = True
+
+    def _make(self, seed: int, n: int) -> Any:
+        from sklearn.svm import SVC
+
+        return SVC(**{"break_ties": True, **self.params, "random_state": seed})
+
+    def predict_proba(self, X: np.ndarray) -> np.ndarray:
+        self._fitted()
+        X = np.asarray(X, dtype=np.float64)
+        if self.estimator_ is None or X.shape[0] == 0:
+            return np.ones((X.shape[0], self.classes_.size)) / self.classes_.size
+        d = np.asarray(self.estimator_.decision_function(self.encoder_.transform(X)), dtype=np.float64)
+        if d.ndim == 1:
+            p1 = 1.0 / (1.0 + np.exp(-d))
+            return np.column_stack([1.0 - p1, p1])
+        z = np.exp(d - d.max(axis=1, keepdims=True))
+        return z / z.sum(axis=1, keepdims=True)
+
+
+class KNNClassifier(SklearnClassifier):
+    """k nearest neighbours (k = 5, or every example when there are fewer)."""
+
+    name: ClassVar[str] = "knn"
+    scale: ClassVar[bool] = True
+
+    def _make(self, seed: int, n: int) -> Any:
+        from sklearn.neighbors import KNeighborsClassifier
+
+        p = {"n_neighbors": 5, **self.params}
+        p["n_neighbors"] = max(1, min(int(p["n_neighbors"]), n))
+        return KNeighborsClassifier(**p)
+
+
+class CARTClassifier(SklearnClassifier):
+    """scikit-learn's CART decision tree."""
+
+    name: ClassVar[str] = "cart"
+
+    def _make(self, seed: int, n: int) -> Any:
+        from sklearn.tree import DecisionTreeClassifier
+
+        return DecisionTreeClassifier(**{**self.params, "random_state": seed})
+
+
+class ForestClassifier(SklearnClassifier):
+    """scikit-learn's random forest (100 trees, one process)."""
+
+    name: ClassVar[str] = "forest"
+
+    def _make(self, seed: int, n: int) -> Any:
+        from sklearn.ensemble import RandomForestClassifier
+
+        return RandomForestClassifier(**{"n_estimators": 100, "n_jobs": 1, **self.params, "random_state": seed})
+
+
+_REGISTRY: dict[str, Callable[..., TransitionClassifier]] = {
+    "c45": C45Classifier,
+    "svm": SVMClassifier,
+    "knn": KNNClassifier,
+    "cart": CARTClassifier,
+    "forest": ForestClassifier,
+}
+
+
+def classifier_names() -> tuple[str, ...]:
+    """The registered classifier names, in registration order (``"c45"`` first)."""
+    return tuple(_REGISTRY)
+
+
+def register_classifier(name: str, factory: Callable[..., TransitionClassifier]) -> None:
+    """Make ``make_classifier(name, **params)`` call ``factory(**params)``.
+
+    For JSON loading the factory (usually the class) should have a
+    ``from_json(doc)`` classmethod.
+    """
+    if not isinstance(name, str) or not name.isidentifier():
+        raise DefinitionError(f"A classifier name must be an identifier such as 'my_tree'; got {name!r}.")
+    if not callable(factory):
+        raise DefinitionError(f"The factory for classifier {name!r} must be callable; got {factory!r}.")
+    if name in _REGISTRY and _REGISTRY[name] is not factory:
+        raise DefinitionError(f"A classifier named {name!r} is already registered; choose another name.")
+    _REGISTRY[name] = factory
+
+
+def make_classifier(name: str = "c45", **params: Any) -> TransitionClassifier:
+    """A new, unfitted transition classifier by registry name."""
+    if name not in _REGISTRY:
+        raise DefinitionError(f"Unknown classifier {name!r}; known classifiers: {', '.join(_REGISTRY)}.")
+    try:
+        return _REGISTRY[name](**params)
+    except TypeError as exc:
+        raise DefinitionError(f"Classifier {name!r} does not accept these parameters {sorted(params)}: {exc}") from None
+
+
+def classifier_from_json(doc: dict[str, Any]) -> TransitionClassifier:
+    """A fitted transition classifier from ``to_json`` data; bad data raises LibraryFormatError."""
+    if not isinstance(doc, dict):
+        raise LibraryFormatError(f"expected an object with 'classifier', 'params' and 'model'; got {type(doc).__name__}")
+    name = doc.get("classifier")
+    if not isinstance(name, str) or name not in _REGISTRY:
+        raise LibraryFormatError(f"expected one of {list(_REGISTRY)}, got {name!r}", path="$.classifier")
+    if not isinstance(doc.get("params", {}), dict):
+        raise LibraryFormatError("expected an object of parameters", path="$.params")
+    if not isinstance(doc.get("model"), dict):
+        raise LibraryFormatError("expected an object", path="$.model")
+    loader = getattr(_REGISTRY[name], "from_json", None)
+    if loader is None or not getattr(_REGISTRY[name], "supports_json", False):
+        raise LibraryFormatError(f"the {name!r} classifier cannot be loaded from JSON", path="$.classifier")
+    out = loader(doc)
+    if isinstance(out, C45Classifier):
+        params = doc.get("params", {})
+        if params and params != out.params:
+            raise LibraryFormatError(f"expected the model's own parameters {out.params}, got {params}", path="$.params")
+    return out
