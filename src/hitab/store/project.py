@@ -959,6 +959,33 @@ class Project:
             ).fetchall()
         return [self._row(r) for r in rows]
 
+    def active_ids(self, hfa: str, from_state: str) -> list[int]:
+        """The ids of the active examples of ``hfa`` whose from-state is ``from_state``, ascending."""
+        with self._read(f"list the examples of {hfa}.{from_state}") as db:
+            rows = db.execute(
+                "SELECT id FROM examples WHERE hfa = ? AND from_state = ? AND status = ? ORDER BY id",
+                (hfa, from_state, ExampleStatus.ACTIVE.value),
+            ).fetchall()
+        return [int(r[0]) for r in rows]
+
+    def examples_by_id(self, ids: Sequence[int]) -> list[Example]:
+        """The examples with these ids (any status), in the order given; StoreError if one is missing."""
+        wanted = [int(i) for i in ids]
+        found: dict[int, Example] = {}
+        with self._read("read examples by id") as db:
+            for start in range(0, len(wanted), _CHUNK):
+                chunk = wanted[start : start + _CHUNK]
+                for row in db.execute(
+                    f"SELECT {_EXAMPLE_COLUMNS} FROM examples WHERE id IN ({', '.join('?' * len(chunk))})", chunk
+                ):
+                    e = self._row(row)
+                    assert e.id is not None
+                    found[e.id] = e
+        missing = [i for i in wanted if i not in found]
+        if missing:
+            raise StoreError(f"has no example with id {', '.join(map(str, missing[:10]))}", file=str(self.path))
+        return [found[i] for i in wanted]
+
     def digest(self, hfa: str, from_state: str) -> str:
         """A stable hash of the active examples of ``hfa`` whose from-state is ``from_state``.
 

@@ -13,6 +13,7 @@ parameters, ready to be a state of the next HFA.
 
 from __future__ import annotations
 
+import hashlib
 import threading
 import time
 from collections.abc import Callable, Iterable, Mapping, Sequence
@@ -195,6 +196,7 @@ class Session:
         self._training: _Training | None = None
         self._redo: list[list[int]] = []
         self._correcting = False
+        self._examples: dict[int, Example] = {}
 
     # ------------------------------------------------------------------ events
 
@@ -479,7 +481,7 @@ class Session:
             if classifier is not None:
                 self.set_classifier(classifier, name)
             report = relearn(self.project, self.library, name, classifier=self.classifier_for(name),
-                             seed=self.seed, force=force)
+                             seed=self.seed, force=force, cache=self._examples)
             if report.learned or report.staying:
                 self.runtime.refresh([name])
             self._emit(Learned(report))
@@ -622,7 +624,14 @@ class Session:
 
 
 def relearn(
-    project: Project, library: Library, name: str, *, classifier: str = "c45", seed: int = 0, force: bool = False
+    project: Project,
+    library: Library,
+    name: str,
+    *,
+    classifier: str = "c45",
+    seed: int = 0,
+    force: bool = False,
+    cache: dict[int, Example] | None = None,
 ) -> LearnReport:
     """Rebuild, in ``library`` and ``project``, the transition functions of ``name``'s changed states.
 
@@ -641,11 +650,20 @@ def relearn(
     for s in h.state_names:
         if h.state(s).behaviour in _FLAG_STATES:
             continue
-        digest = f"{classifier}:{project.digest(name, s)}"
+        ids = project.active_ids(name, s)
+        digest = f"{classifier}:{_digest(ids)}"
         if not force and s in stored and stored[s][1] == digest:
             report.unchanged.append(s)
             continue
-        exs = project.examples(name, state=s)
+        if cache is None:
+            exs = project.examples_by_id(ids)
+        else:
+            # Examples never change once recorded (only their status does), so decoded rows can be kept.
+            missing = [i for i in ids if i not in cache]
+            for e in project.examples_by_id(missing):
+                assert e.id is not None
+                cache[e.id] = e
+            exs = [cache[i] for i in ids]
         report.examples += len(exs)
         fn = learn_state(library, h, s, exs, lambda: make_classifier(classifier), seed=seed)
         if fn is None:
@@ -663,6 +681,14 @@ def relearn(
         project.put_definition(name, hfa_to_json(new))
     report.seconds = time.perf_counter() - t0
     return report
+
+
+def _digest(ids: Sequence[int]) -> str:
+    """The store's digest of a state's active examples (``Project.digest``), from their ids."""
+    h = hashlib.sha256()
+    for i in ids:
+        h.update(f"{i}:active\n".encode())
+    return h.hexdigest()
 
 
 def _basics(name: str) -> Library:
