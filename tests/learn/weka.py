@@ -116,3 +116,55 @@ def predictions(output: str) -> tuple[list[int], list[list[float]]]:
             pred.append(int(m.group(1)) - 1)
             dist.append([float(v.strip("*")) for v in m.group(2).split(",")])
     return pred, dist
+
+
+def read_arff(text: str) -> tuple[np.ndarray, list[str], list[str], list[str], list[str]]:
+    """X, labels, kinds, attribute names and class values of an ARFF file written by :func:`arff`."""
+    names: list[str] = []
+    kinds: list[str] = []
+    rows: list[list[str]] = []
+    in_data = False
+    for line in text.splitlines():
+        line = line.strip()
+        if not line or line.startswith("%"):
+            continue
+        if in_data:
+            rows.append(line.split(","))
+        elif line.lower().startswith("@attribute"):
+            _, name, kind = line.split(None, 2)
+            names.append(name)
+            if kind == "{false,true}":
+                kinds.append("boolean")
+            elif kind.startswith("{"):
+                kinds.append("categorical" if name != "class" else "class:" + kind)
+            else:
+                kinds.append("continuous")
+        elif line.lower() == "@data":
+            in_data = True
+    classes = kinds[-1][len("class:{") : -1].split(",")
+    kinds, names = kinds[:-1], names[:-1]
+
+    def cell(v: str, kind: str) -> float:
+        if v == "?":
+            return math.nan
+        if kind == "boolean":
+            return 1.0 if v == "true" else 0.0
+        return float(v)
+
+    X = np.array([[cell(v, k) for v, k in zip(r[:-1], kinds, strict=True)] for r in rows])
+    return X, [r[-1] for r in rows], kinds, names, classes
+
+
+def synthetic(seed: int, n: int, n_classes: int, missing: float) -> tuple[np.ndarray, np.ndarray, list[str]]:
+    """Demonstration-like data: continuous, categorical and boolean columns, some values missing."""
+    rng = np.random.default_rng(seed)
+    c1 = rng.normal(size=n)
+    c2 = rng.uniform(0, 10, size=n).round(1)
+    cat = rng.integers(0, 4, size=n).astype(float)
+    b = rng.integers(0, 2, size=n).astype(float)
+    c3 = rng.integers(0, 20, size=n).astype(float)
+    score = c1 + (cat == 2) * 1.5 - b * 0.8 + c2 / 5 + rng.normal(scale=0.7, size=n)
+    y = np.digitize(score, np.quantile(score, np.linspace(0, 1, n_classes + 1)[1:-1]))
+    X = np.column_stack([c1, c2, cat, b, c3])
+    X[rng.random(X.shape) < missing] = np.nan
+    return X, y, ["continuous", "continuous", "categorical", "boolean", "continuous"]
