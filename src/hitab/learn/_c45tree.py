@@ -271,25 +271,7 @@ class Builder:
         a_tot = totals[act]
         A = act.size
         m = self.X.shape[1]
-        G = np.full((A, m), -np.inf)
-        R = np.zeros((A, m))
-        OK = np.zeros((A, m), dtype=bool)
-        thr = np.zeros((A, m))
-        arcs: dict[tuple[int, int], _Candidate] = {}
-        if self.cont:
-            self._level_continuous(a_idx, a_w, a_q, A, a_tot, G, R, OK, thr)
-        if self.cat_eval:
-            self._level_categorical(a_idx, a_w, a_q, A, a_tot, G, R, OK)
-        if self.tor:
-            a_bounds = np.searchsorted(a_q, np.arange(A + 1))
-            for q in range(A):
-                s, t = a_bounds[q], a_bounds[q + 1]
-                ii, ww = a_idx[s:t], a_w[s:t]
-                for j in self.tor:
-                    c = self._eval_toroidal(j, ii, ww, self.y[ii], float(a_tot[q]))
-                    if c is not None:
-                        G[q, j], R[q, j], OK[q, j] = c.gain, c.ratio, True
-                        arcs[(q, j)] = c
+        G, R, OK, thr, arcs = self._evaluate(a_idx, a_w, a_q, A, a_tot)
         counted = OK & self.in_average[None, :]
         n_counted = counted.sum(axis=1)
         with np.errstate(invalid="ignore"):
@@ -400,6 +382,38 @@ class Builder:
         remap = np.full(n_child, -1, dtype=np.int64)
         remap[live_children] = np.arange(live_children.size)
         return [children[c] for c in live_children.tolist()], nxt_idx, nxt_w, remap[nxt_c]
+
+    def _evaluate(
+        self, a_idx: np.ndarray, a_w: np.ndarray, a_q: np.ndarray, A: int, a_tot: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[tuple[int, int], _Candidate]]:
+        """Gain, gain ratio, admissibility and cut of every column's best test at every node."""
+        m = self.X.shape[1]
+        G = np.full((A, m), -np.inf)
+        R = np.zeros((A, m))
+        OK = np.zeros((A, m), dtype=bool)
+        thr = np.zeros((A, m))
+        arcs: dict[tuple[int, int], _Candidate] = {}
+        if self.cont:
+            self._level_continuous(a_idx, a_w, a_q, A, a_tot, G, R, OK, thr)
+        if self.cat_eval:
+            self._level_categorical(a_idx, a_w, a_q, A, a_tot, G, R, OK)
+        if self.tor:
+            a_bounds = np.searchsorted(a_q, np.arange(A + 1))
+            for q in range(A):
+                s, t = a_bounds[q], a_bounds[q + 1]
+                ii, ww = a_idx[s:t], a_w[s:t]
+                for j in self.tor:
+                    c = self._eval_toroidal(j, ii, ww, self.y[ii], float(a_tot[q]))
+                    if c is not None:
+                        G[q, j], R[q, j], OK[q, j] = c.gain, c.ratio, True
+                        arcs[(q, j)] = c
+        return G, R, OK, thr, arcs
+
+    def score_root(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(gain, gain ratio, admissible, midpoint cut) of each column's best test on all cases."""
+        n = self.X.shape[0]
+        G, R, OK, thr, _ = self._evaluate(np.arange(n), np.ones(n), np.zeros(n, dtype=np.int64), 1, np.array([float(n)]))
+        return G[0], R[0], OK[0], thr[0]
 
     def _actual_value(self, j: int, mid: float) -> float:
         """J48 moves a threshold to the largest training value not above it."""

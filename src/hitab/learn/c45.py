@@ -162,6 +162,12 @@ class C45(ClassifierMixin, BaseEstimator):
     # ---------------------------------------------------------------- fitting
     def fit(self, X: Any, y: Any) -> C45:
         """Grow, collapse and (unless ``prune=False``) prune a tree on ``X``, ``y``."""
+        self.tree_ = self._builder(X, y).build()
+        self._finish()
+        return self
+
+    def _builder(self, X: Any, y: Any) -> Builder:
+        """Validate the data and parameters, set the fitted column facts, and make the tree builder."""
         X, y = validate_data(self, X, y, dtype=np.float64, ensure_all_finite="allow-nan")
         check_classification_targets(y)
         kinds, periods = self._check_params(X.shape[1])
@@ -204,9 +210,7 @@ class C45(ClassifierMixin, BaseEstimator):
             prune=bool(self.prune),
             subtree_raising=bool(self.subtree_raising),
         )
-        self.tree_ = builder.build()
-        self._finish()
-        return self
+        return builder
 
     def _finish(self) -> None:
         self._compiled: Compiled = compile_tree(self.tree_, len(self.classes_))
@@ -250,9 +254,8 @@ class C45(ClassifierMixin, BaseEstimator):
         return self._compiled.predict_proba(X, cat_index)
 
     def predict(self, X: Any) -> np.ndarray:
-        """The most probable class of each row (the first one on a tie)."""
-        proba = self.predict_proba(X)
-        return self.classes_[np.argmax(proba, axis=1)]
+        """The most probable class of each row; on a tie (within 1e-6, as J48 has it) the first."""
+        return self.classes_[_first_max(self.predict_proba(X))]
 
     def get_depth(self) -> int:
         """Length of the longest path from the root to a leaf (0 for a single leaf)."""
@@ -366,6 +369,17 @@ def _category_index(col: np.ndarray, cats: np.ndarray) -> np.ndarray:
     hit = (~np.isnan(col)) & (cats[pos_c] == col)
     out[hit] = pos_c[hit]
     return out
+
+
+def _first_max(proba: np.ndarray) -> np.ndarray:
+    """Per row, the first column beating every earlier one by more than 1e-6 (J48's classifyInstance)."""
+    best = np.full(proba.shape[0], -1.0)
+    idx = np.zeros(proba.shape[0], dtype=np.int64)
+    for c in range(proba.shape[1]):
+        up = proba[:, c] > best + 1e-6
+        best = np.where(up, proba[:, c], best)
+        idx[up] = c
+    return idx
 
 
 def _plain(v: Any) -> Any:
