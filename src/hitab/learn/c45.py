@@ -235,7 +235,7 @@ class C45(ClassifierMixin, BaseEstimator):
     def predict_proba(self, X: Any) -> np.ndarray:
         """Class probabilities, columns in the order of ``classes_``."""
         self._check_fitted()
-        X = validate_data(self, X, dtype=np.float64, ensure_all_finite="allow-nan", reset=False)
+        X = validate_data(self, X, dtype=np.float64, ensure_all_finite="allow-nan", reset=False, ensure_min_samples=0)
         return self._proba(np.asarray(X, dtype=np.float64))
 
     def _proba(self, X: np.ndarray) -> np.ndarray:
@@ -255,7 +255,8 @@ class C45(ClassifierMixin, BaseEstimator):
 
     def predict(self, X: Any) -> np.ndarray:
         """The most probable class of each row; on a tie (within 1e-6, as J48 has it) the first."""
-        return self.classes_[_first_max(self.predict_proba(X))]
+        proba = self.predict_proba(X)
+        return self.classes_[_first_max(proba)]
 
     def get_depth(self) -> int:
         """Length of the longest path from the root to a leaf (0 for a single leaf)."""
