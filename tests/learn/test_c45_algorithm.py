@@ -33,7 +33,7 @@ def E(n: float, e: float, cf: float = 0.25) -> float:
 
 
 def scores(X: np.ndarray, y: list[object], **params: object) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    gain, ratio, ok, mid = C45(**params)._builder(X, y).score_root()  # type: ignore[arg-type]
+    gain, ratio, _ok, mid = C45(**params)._builder(X, y).score_root()  # type: ignore[arg-type]
     return gain, ratio, mid
 
 

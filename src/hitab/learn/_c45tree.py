@@ -192,16 +192,16 @@ class Builder:
         # unless every attribute is such a nominal one.
         many = [self.n_values[j] >= 0.3 * n for j in self.cat]
         all_many = bool(self.cat) and not self.cont and not self.tor and all(many)
-        self.in_average = [True] * m
+        in_average = [True] * m
         for j, is_many in zip(self.cat, many, strict=True):
-            self.in_average[j] = all_many or not is_many
+            in_average[j] = all_many or not is_many
         self.sorted_all = {}
         for j in self.cont + self.tor:
             col = X[:, j]
             self.sorted_all[j] = np.sort(col[~np.isnan(col)])
         self.xlnx = _lnf(np.arange(n + 2, dtype=float))  # x·ln(x) of whole case counts
         self.dxlnx = np.concatenate([[0.0], np.diff(self.xlnx)])  # k·ln(k) - (k-1)·ln(k-1)
-        self.in_average = np.array(self.in_average, dtype=bool)
+        self.in_average = np.array(in_average, dtype=bool)
         if self.cont:
             self.Xc = np.ascontiguousarray(X[:, self.cont])
             # Rank of each case in each continuous column (missing last), for one
@@ -344,7 +344,7 @@ class Builder:
         ch = child_start[s_q] + np.where(known, b, 0)
         sy = self.y[s_idx]
         kdist = np.bincount(ch[known] * C + sy[known], weights=s_w[known], minlength=n_child * C)
-        kdist = kdist.reshape(n_child, C)
+        kdist = kdist.reshape(n_child, C).astype(float)
         per_bag = kdist.sum(axis=1)
         ktot = np.zeros(A)
         np.add.at(ktot, np.repeat(np.arange(A), n_branch), per_bag)
@@ -352,7 +352,7 @@ class Builder:
         kt_c = ktot[child_parent]
         with np.errstate(invalid="ignore", divide="ignore"):
             probs = np.where(np.abs(kt_c) >= SMALL, per_bag / kt_c, 1.0 / n_branch[child_parent])
-        dist = kdist
+        dist: np.ndarray = kdist
         nxt_idx, nxt_w, nxt_c = s_idx[known], s_w[known], ch[known]
         if not known.all():
             mq, mi, mw = s_q[~known], s_idx[~known], s_w[~known]
@@ -718,7 +718,7 @@ class Builder:
         def pair_gain(ii: np.ndarray, jj: np.ndarray) -> np.ndarray:
             """Gain of the arcs between boundary cuts ii < jj; -inf where a side is too small."""
             A = Sb[jj] - Sb[ii]
-            ok = (A > ms - SMALL) & (kt - A > ms - SMALL)
+            ok = (ms - SMALL < A) & (kt - A > ms - SMALL)
             gain = np.full(ii.size, -np.inf)
             sel = np.nonzero(ok)[0]
             step = max(1, 400_000 // max(C, 1))

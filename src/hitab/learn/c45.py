@@ -51,7 +51,7 @@ from hitab.learn._c45tree import (
     node_to_dict,
 )
 
-__all__ = ["FEATURE_KINDS", "C45", "C45NotFittedError"]
+__all__ = ["C45", "FEATURE_KINDS", "C45NotFittedError"]
 
 FEATURE_KINDS = ("continuous", "categorical", "boolean", "toroidal")
 _KIND_CODE = {"continuous": CONT, "categorical": CAT, "boolean": CAT, "toroidal": TOR}
@@ -396,7 +396,7 @@ def _java_double(x: float) -> str:
         if "e" in r or "E" in r:
             r = f"{x:.17f}".rstrip("0")
         return r if "." in r else r + ".0"
-    mant, _, exp = f"{x:.16e}".partition("e")
+    exp = f"{x:.16e}".partition("e")[2]
     digits = repr(float(x)).split("e")[0].replace("-", "").replace(".", "").lstrip("0")
     sign = "-" if x < 0 else ""
     head, tail = digits[0], digits[1:].rstrip("0") or "0"
@@ -498,7 +498,7 @@ def _from_json(cls: type[C45], doc: Any, path: str) -> C45:
     if not classes:
         raise _fail(f"{path}.classes", "expected at least one class")
     for i, c in enumerate(classes):
-        if not isinstance(c, str | int | float) or isinstance(c, bool) and not all(isinstance(x, bool) for x in classes):
+        if not isinstance(c, str | int | float) or (isinstance(c, bool) and not all(isinstance(x, bool) for x in classes)):
             raise _fail(f"{path}.classes[{i}]", f"expected a string or number, got {c!r}")
     kinds_of = {type(c) for c in classes}
     if len(kinds_of) > 1 and not kinds_of <= {int, float}:
