@@ -67,7 +67,7 @@ import numpy as np
 from hitab.errors import WorldError
 from hitab.model.world import World
 
-__all__ = ["CONTACT", "MOTIONS", "Arena", "ObjectSpec", "RobotSpec", "Sighting", "wrap_angle"]
+__all__ = ["CONTACT", "MOTIONS", "Arena", "ObjectSpec", "RobotSpec", "Sighting", "cos_sin", "wrap_angle"]
 
 TAU = 2.0 * math.pi
 CONTACT = 0.05
@@ -75,17 +75,40 @@ CONTACT = 0.05
 AHEAD = 0.5
 """``obstacle_ahead`` is true when the front sonar reads less than this (metres)."""
 MOTIONS = ("still", "wander", "visit")
-SONAR_ANGLES = np.array([0.0, math.pi / 4, -math.pi / 4, math.pi])
+SONAR_ANGLES = (0.0, math.pi / 4, -math.pi / 4, math.pi)
 SONARS = ("sonar_front", "sonar_left", "sonar_right", "sonar_back")
+_SONAR_ROT = tuple((math.cos(a), math.sin(a)) for a in SONAR_ANGLES)
 _NEAREST = re.compile(r"^nearest\(([A-Za-z_][A-Za-z0-9_\-]*)\)$")
 _NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_\-]*$")
 _NEVER = np.iinfo(np.int64).max
+_WAITING, _INBOUND, _OUTBOUND, _GONE = 0, 1, 2, 3  # the phases of a visitor
+
+# Hot loops keep every array one-dimensional over robots (or copies) and loop in
+# Python over the few obstacles, rays and objects: NumPy reduces short trailing
+# axes (N, 3) tens of times slower than it combines three length-N vectors. For
+# the same reason they choose with minimum/maximum, masks multiplied in, or
+# index subsets rather than np.where or boolean indexing, which are several
+# times slower than arithmetic on long vectors. Values stay finite (_BIG, not
+# inf) so that a mask times a value is never 0 * inf.
+_BIG = 1e9
 
 
 def wrap_angle(a: np.ndarray | float) -> np.ndarray:
     """Angles wrapped into ``(-pi, pi]``."""
-    w = np.mod(np.asarray(a, dtype=float) + math.pi, TAU) - math.pi
-    return np.where(w == -math.pi, math.pi, w)
+    a = np.asarray(a, dtype=float)
+    return a - TAU * np.ceil((a - math.pi) / TAU)
+
+
+def cos_sin(a: np.ndarray | float) -> tuple[np.ndarray, np.ndarray]:
+    """cos and sin of ``a`` through the half-angle tangent.
+
+    Accurate to a few ulps and several times faster than ``np.cos`` plus
+    ``np.sin`` in float64 on NumPy builds without vectorised double trig.
+    """
+    t = np.tan(0.5 * np.asarray(a, dtype=float))
+    t2 = t * t
+    d = 1.0 / (1.0 + t2)
+    return (1.0 - t2) * d, 2.0 * t * d
 
 
 @dataclass(frozen=True)
@@ -151,6 +174,8 @@ class ObjectSpec:
             raise WorldError(
                 f"an object's name and kind must be identifiers such as 'ball'. Got {self.name!r}, {self.kind!r}."
             )
+        if self.name.startswith("nearest"):
+            raise WorldError(f"an object's name must not look like a selector. Got {self.name!r}.")
         if self.motion not in MOTIONS:
             raise WorldError(f"ObjectSpec.motion must be one of {MOTIONS}. Got {self.motion!r} instead.")
         if not (0 <= self.appear[0] <= self.appear[1]):
@@ -164,10 +189,19 @@ class Sighting(NamedTuple):
 
     present: np.ndarray
     distance: np.ndarray
+    """Sensed centre distance; ``far`` when absent."""
     bearing: np.ndarray
+    """Sensed bearing relative to the heading; 0 when absent."""
+    ux: np.ndarray
+    uy: np.ndarray
+    """The sensed direction toward the target in the arena's frame (unit vector; the heading when absent)."""
     true_distance: np.ndarray
     index: np.ndarray
-    """The object index in the robot's copy, -1 when absent."""
+    """The object's index in the robot's copy, -1 when absent."""
+
+
+Circles = list[tuple[np.ndarray, np.ndarray, np.ndarray]]
+"""Obstacles as columns: for each obstacle, its x, y and radius aligned with a batch."""
 
 
 class Arena(World):
@@ -213,6 +247,8 @@ class Arena(World):
         self.copies = int(copies)
         self.per_copy = self.n_agents // self.copies
         self.width, self.height = float(size[0]), float(size[1])
+        if not (self.width > 0 and self.height > 0):
+            raise WorldError(f"the arena's size must be positive. Got {size!r}.")
         self.far = math.hypot(self.width, self.height)
         self.dt = float(dt)
         self.occlusion = occlusion
@@ -227,7 +263,7 @@ class Arena(World):
         self.object_names = names
         self.object_kinds = [o.kind for o in self.object_specs]
         kinds = sorted(set(self.object_kinds))
-        self._kind_index = {k: np.array([i for i, o in enumerate(self.object_kinds) if o == k]) for k in kinds}
+        self._kind_index = {k: [i for i, o in enumerate(self.object_kinds) if o == k] for k in kinds}
         self.fixed_obstacles = np.asarray(obstacles, dtype=float).reshape(-1, 3)
         self.random_obstacles = int(random_obstacles)
         self.obstacle_radius = (float(obstacle_radius[0]), float(obstacle_radius[1]))
@@ -244,6 +280,8 @@ class Arena(World):
         self.near_radius = col("near")
         self.actuator_noise = col("actuator_noise")
         self.sensor_noise = col("sensor_noise")
+        self._noisy_sensors = bool(self.sensor_noise.any())
+        self._noisy_actuators = bool(self.actuator_noise.any())
         self.robot_kinds = [s.kind for s in specs]
         self.copy_of = np.arange(self.n_agents) // self.per_copy
 
@@ -252,10 +290,14 @@ class Arena(World):
         self.obj_speed = np.array([o.speed for o in objs], dtype=float)
         self.obj_reach = np.array([o.reach for o in objs], dtype=float)
         self._motion = np.array([MOTIONS.index(o.motion) for o in objs], dtype=np.int64)
-        self._capturable = np.array([o.capturable for o in objs], dtype=bool)
-        self._base = np.array([o.base for o in objs], dtype=bool)
-        self._kickable = np.array([o.kickable for o in objs], dtype=bool)
-        self._respawn = np.array([_NEVER if o.respawn is None else o.respawn for o in objs], dtype=np.int64)
+        self._capturable = [k for k, o in enumerate(objs) if o.capturable]
+        self._bases = [k for k, o in enumerate(objs) if o.base]
+        self._kickable = [k for k, o in enumerate(objs) if o.kickable]
+        self._reaching = [k for k, o in enumerate(objs) if o.reach > 0]
+        self._wanderers = [k for k, o in enumerate(objs) if o.motion == "wander"]
+        self._visitors = [k for k, o in enumerate(objs) if o.motion == "visit"]
+        self._moving = [k for k, o in enumerate(objs) if o.motion != "still" or o.kickable]
+        self._respawn = [None if o.respawn is None else int(o.respawn) for o in objs]
         self._targets = [*names, *(f"nearest({k})" for k in kinds)]
         self.tick = 0
         self.reset(seed)
@@ -281,12 +323,17 @@ class Arena(World):
             self.obstacles = np.concatenate([fixed, np.stack([x, y, r], axis=-1)], axis=1)
         else:
             self.obstacles = np.array(fixed, dtype=float)
+        cp = self.copy_of
+        self._robot_obstacles: Circles = [
+            (self.obstacles[cp, j, 0].copy(), self.obstacles[cp, j, 1].copy(), self.obstacles[cp, j, 2].copy())
+            for j in range(self.obstacles.shape[1])
+        ]
         # Objects.
         self.obj_pos = np.zeros((W, K, 2))
         self.obj_heading = rng.uniform(-math.pi, math.pi, (W, K))
         self.obj_vel = np.zeros((W, K, 2))
         self.present = np.zeros((W, K), dtype=bool)
-        self.phase = np.zeros((W, K), dtype=np.int64)  # visit: 0 waiting, 1 inbound, 2 outbound, 3 gone
+        self.phase = np.zeros((W, K), dtype=np.int64)
         self.waypoint = np.zeros((W, K, 2))
         self.visits_left = np.array([o.visits for o in self.object_specs], dtype=np.int64)[None, :].repeat(W, 0)
         self.appear_at = np.zeros((W, K), dtype=np.int64)
@@ -309,8 +356,8 @@ class Arena(World):
         P = self.per_copy
         for j in range(P):
             idx = np.arange(W) * P + j
-            fixed_pose = np.array([s.start is not None for s in (self.robot_specs[i] for i in idx)])
-            pts = self._free_points(self.radius[idx].max(), placed, clear=1.0)
+            fixed_pose = np.array([self.robot_specs[i].start is not None for i in idx])
+            pts = self._free_points(float(self.radius[idx].max()), placed, clear=1.0)
             h = rng.uniform(-math.pi, math.pi, W)
             if fixed_pose.any():
                 poses = np.array([self.robot_specs[i].start or (0.0, 0.0, 0.0) for i in idx])
@@ -318,6 +365,7 @@ class Arena(World):
                 h = np.where(fixed_pose, poses[:, 2], h)
             self.x[idx], self.y[idx], self.heading[idx] = pts[:, 0], pts[:, 1], wrap_angle(h)
             placed.append((pts, float(self.radius[idx].max())))
+        self.hc, self.hs = cos_sin(self.heading)
         self.v = np.zeros(N)
         self.w = np.zeros(N)
         self.carrying = np.zeros(N, dtype=np.int64)
@@ -337,29 +385,31 @@ class Arena(World):
         clear: float,
         tries: int = 48,
         inner: float = 0.0,
+        rows: np.ndarray | None = None,
     ) -> np.ndarray:
-        """One random point per copy inside the walls, off the obstacles, ``clear`` of ``avoid`` (W, 2).
+        """One random point per copy inside the walls, off the obstacles, ``clear`` of ``avoid``.
 
-        ``inner`` keeps the points that fraction of the arena away from each wall.
+        ``rows`` are the copies to place in (default all); ``avoid`` holds one
+        point per row. ``inner`` keeps the points that fraction of the arena
+        away from each wall. When no try is free, the freest one is taken.
         """
-        W = self.copies
+        W = self.copies if rows is None else len(rows)
         mx = max(radius + 0.1, inner * self.width)
         my = max(radius + 0.1, inner * self.height)
-        c = np.stack(
-            [self.rng.uniform(mx, self.width - mx, (W, tries)), self.rng.uniform(my, self.height - my, (W, tries))],
-            axis=-1,
-        )
-        ob = self.obstacles
+        cx = self.rng.uniform(mx, self.width - mx, (W, tries))
+        cy = self.rng.uniform(my, self.height - my, (W, tries))
+        ob = self.obstacles if rows is None else self.obstacles[rows]
         slack = np.full((W, tries), np.inf)
-        if ob.shape[1]:
-            d = np.linalg.norm(c[:, :, None, :] - ob[:, None, :, :2], axis=-1) - ob[:, None, :, 2] - radius - 0.1
-            slack = np.minimum(slack, d.min(axis=2))
+        for j in range(ob.shape[1]):
+            ox, oy, orad = ob[:, j, 0:1], ob[:, j, 1:2], ob[:, j, 2:3]
+            slack = np.minimum(slack, np.sqrt((cx - ox) ** 2 + (cy - oy) ** 2) - orad - radius - 0.1)
         for pts, r in avoid:
-            d = np.linalg.norm(c - pts[:, None, :], axis=-1) - r - radius - clear
-            slack = np.minimum(slack, d)
+            d = np.sqrt((cx - pts[:, 0:1]) ** 2 + (cy - pts[:, 1:2]) ** 2)
+            slack = np.minimum(slack, d - r - radius - clear)
         ok = slack >= 0
         pick = np.where(ok.any(axis=1), ok.argmax(axis=1), slack.argmax(axis=1))
-        return c[np.arange(W), pick]
+        i = np.arange(W)
+        return np.stack([cx[i, pick], cy[i, pick]], axis=-1)
 
     # ------------------------------------------------------------------ the interface
 
@@ -384,22 +434,23 @@ class Arena(World):
         if params:
             if "T" not in args:
                 raise WorldError(f"feature {feature!r} needs its parameter 'T' bound to a target")
-            s = self.sight(args["T"])
+            t = args["T"]
+            s = self.sight(t)
             if feature == "present":
                 return s.present[agents].astype(float)
             if feature == "visible":
-                return self.visible(args["T"])[agents].astype(float)
+                return self.visible(t)[agents].astype(float)
             if feature == "distance_to":
                 return s.distance[agents]
             if feature == "bearing_to":
                 return s.bearing[agents]
             if feature == "near":
-                return (s.present & (s.distance <= self.near_radius))[agents].astype(float)
-            return self.touching(args["T"])[agents].astype(float)
+                return (s.present[agents] & (s.distance[agents] <= self.near_radius[agents])).astype(float)
+            return self.touching(t)[agents].astype(float)
         if feature in SONARS:
-            return self.sonar()[agents, SONARS.index(feature)]
+            return self.sonar(agents, (SONARS.index(feature),))[:, 0]
         if feature == "obstacle_ahead":
-            return (self.sonar()[agents, 0] < AHEAD).astype(float)
+            return (self.sonar(agents, (0,))[:, 0] < AHEAD).astype(float)
         if feature == "carrying":
             return (self.carrying[agents] > 0).astype(float)
         return self.bumped[agents].astype(float)
@@ -407,6 +458,7 @@ class Arena(World):
     # ------------------------------------------------------------------ sensing
 
     def _noise(self, what: str, shape: tuple[int, ...]) -> np.ndarray:
+        # Keyed by (seed, tick, what): readings do not depend on the order they are asked for.
         key = [self._noise_key, self.tick, *what.encode()]
         return np.random.default_rng(key).standard_normal(shape)
 
@@ -418,23 +470,23 @@ class Arena(World):
             return hit  # type: ignore[return-value]
         cp = self.copy_of
         if target in self.object_names:
-            k = self.object_names.index(target)
-            p = self.obj_pos[cp, k]
-            d = np.hypot(p[:, 0] - self.x, p[:, 1] - self.y)
-            idx = np.where(self.present[cp, k], k, -1)
+            ks = [self.object_names.index(target)]
         else:
             m = _NEAREST.match(target)
             if not m or m.group(1) not in self._kind_index:
                 raise WorldError(f"unknown target {target!r}; this arena has {self._targets}")
             ks = self._kind_index[m.group(1)]
-            p = self.obj_pos[cp][:, ks]
-            dd = np.hypot(p[..., 0] - self.x[:, None], p[..., 1] - self.y[:, None])
-            dd = np.where(self.present[cp][:, ks], dd, np.inf)
-            j = dd.argmin(axis=1)
-            d = dd[np.arange(self.n_agents), j]
-            idx = np.where(np.isfinite(d), ks[j], -1)
-        d = np.where(idx >= 0, d, self.far)
-        out = (idx, d)
+        best = np.full(self.n_agents, _BIG)
+        idx = np.full(self.n_agents, -1, dtype=np.int64)
+        for k in ks:
+            dx = self.obj_pos[cp, k, 0] - self.x
+            dy = self.obj_pos[cp, k, 1] - self.y
+            d = np.sqrt(dx * dx + dy * dy) + ~self.present[cp, k] * _BIG
+            closer = d < best
+            best = np.minimum(best, d)
+            idx += closer * (k - idx)
+        # No true distance exceeds the diagonal: an absent target reads exactly ``far``.
+        out = (idx, np.minimum(best, self.far))
         self._cache[key] = out
         return out
 
@@ -448,16 +500,27 @@ class Arena(World):
         present = idx >= 0
         k = np.maximum(idx, 0)
         p = self.obj_pos[self.copy_of, k]
-        bearing = wrap_angle(np.arctan2(p[:, 1] - self.y, p[:, 0] - self.x) - self.heading)
+        dx, dy = p[:, 0] - self.x, p[:, 1] - self.y
+        # The bearing is the angle of (dx, dy) in the robot's frame.
+        fwd = dx * self.hc + dy * self.hs
+        left = dy * self.hc - dx * self.hs
+        bearing = np.arctan2(left, fwd)
         dist = d
-        if self.sensor_noise.any():
+        if self._noisy_sensors:
             z = self._noise("sight:" + target, (2, self.n_agents))
             dist = np.maximum(d * (1.0 + self.sensor_noise * z[0]), 0.0)
             bearing = wrap_angle(bearing + self.sensor_noise * z[1])
+            c, s_ = cos_sin(bearing)
+            ux, uy = c * self.hc - s_ * self.hs, s_ * self.hc + c * self.hs
+        else:
+            inv = 1.0 / np.maximum(d, 1e-12)
+            ux, uy = dx * inv, dy * inv
         s = Sighting(
             present=present,
-            distance=np.where(present, dist, self.far),
-            bearing=np.where(present, bearing, 0.0),
+            distance=dist + ~present * (self.far - dist),
+            bearing=bearing * present,
+            ux=self.hc + present * (ux - self.hc),
+            uy=self.hs + present * (uy - self.hs),
             true_distance=d,
             index=idx,
         )
@@ -471,13 +534,12 @@ class Arena(World):
         if hit is not None:
             return hit  # type: ignore[return-value]
         s = self.sight(target)
-        half = self.fov / 2 + 1e-9
-        vis = s.present & (s.true_distance <= self.camera_range) & (np.abs(s.bearing) <= half)
-        if self.occlusion and self.obstacles.shape[1] and vis.any():
+        vis = s.present & (s.true_distance <= self.camera_range) & (np.abs(s.bearing) <= self.fov / 2 + 1e-9)
+        if self.occlusion and self._robot_obstacles and vis.any():
             who = np.flatnonzero(vis)
-            p = np.stack([self.x[who], self.y[who]], axis=-1)
             q = self.obj_pos[self.copy_of[who], s.index[who]]
-            vis[who] = ~_blocked(p, q, self.obstacles[self.copy_of[who]])
+            cols = [(ox[who], oy[who], r[who]) for ox, oy, r in self._robot_obstacles]
+            vis[who] = ~_blocked(self.x[who], self.y[who], q[:, 0], q[:, 1], cols)
         self._cache[key] = vis
         return vis
 
@@ -487,56 +549,104 @@ class Arena(World):
         return s.present & (s.distance <= self.contact_distance(target))
 
     def contact_distance(self, target: str) -> np.ndarray:
-        """Centre distance at which each robot touches ``target`` (its object's radius; 0 when absent)."""
+        """Centre distance at which each robot touches ``target`` (for every robot)."""
         idx, _ = self.resolve(target)
         return self.radius + self.obj_radius[np.maximum(idx, 0)] + CONTACT
 
-    def sonar(self) -> np.ndarray:
-        """The four sonar readings of every robot, ``(n_agents, 4)``: front, left, right, back."""
-        hit = self._cache.get("sonar")
-        if hit is not None:
-            return hit  # type: ignore[return-value]
-        ang = self.heading[:, None] + SONAR_ANGLES[None, :]
-        ux, uy = np.cos(ang), np.sin(ang)
-        x, y = self.x[:, None], self.y[:, None]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            tx = np.where(ux > 1e-12, (self.width - x) / ux, np.where(ux < -1e-12, -x / ux, np.inf))
-            ty = np.where(uy > 1e-12, (self.height - y) / uy, np.where(uy < -1e-12, -y / uy, np.inf))
-        t = np.minimum(tx, ty)
-        ob = self.obstacles[self.copy_of]  # (N, M, 3)
-        if ob.shape[1]:
-            t = np.minimum(t, _ray_circles(x, y, ux, uy, ob[:, None, :, 0], ob[:, None, :, 1], ob[:, None, :, 2]))
+    def sonar(self, agents: np.ndarray | None = None, rays: Sequence[int] = (0, 1, 2, 3)) -> np.ndarray:
+        """Sonar readings of ``agents`` (default all), ``(k, len(rays))``; rays 0-3 are front, left, right, back.
+
+        Rays are cast only for the robots and rays asked, once per tick.
+        """
+        full = self._cache.get("sonar")
+        have = self._cache.get("sonar_have")
+        if not isinstance(full, np.ndarray) or not isinstance(have, np.ndarray):
+            full = np.zeros((self.n_agents, 4))
+            have = np.zeros((4, self.n_agents), dtype=bool)
+            self._cache["sonar"], self._cache["sonar_have"] = full, have
+        idx = np.arange(self.n_agents) if agents is None else np.asarray(agents, dtype=np.int64)
+        for j in rays:
+            need = idx[np.flatnonzero(~have[j, idx])]
+            if need.size:
+                full[need, j] = self._cast(need, j)
+                have[j, need] = True
+        return full[np.ix_(idx, list(rays))] if len(rays) < 4 else full[idx]
+
+    def proximity(self, agents: np.ndarray, rays: Sequence[int], cap: float) -> np.ndarray:
+        """Sonar readings of ``agents`` for ``rays`` clipped at ``cap`` metres: cheaper than ``sonar``.
+
+        Only what is within ``cap`` matters, so far obstacles are never looked at;
+        not cached (the one user per tick is a behaviour).
+        """
+        agents = np.asarray(agents, dtype=np.int64)
+        out = np.empty((agents.size, len(rays)))
+        for col, j in enumerate(rays):
+            out[:, col] = np.minimum(self._cast(agents, j, cap), cap)
+        return out
+
+    def _cast(self, idx: np.ndarray, ray: int, cap: float | None = None) -> np.ndarray:
+        every = idx.size == self.n_agents  # the runtime hands batches in ascending order
+        x, y = (self.x, self.y) if every else (self.x[idx], self.y[idx])
+        hc, hs = (self.hc, self.hs) if every else (self.hc[idx], self.hs[idx])
+        c, s = _SONAR_ROT[ray]
+        ux, uy = hc * c - hs * s, hs * c + hc * s
+        with np.errstate(divide="ignore"):
+            # abs() turns -0.0 into +0.0, so a ray along a wall reaches it at +inf.
+            t = np.minimum(
+                (x + (ux >= 0) * (self.width - 2 * x)) / np.abs(ux),
+                (y + (uy >= 0) * (self.height - 2 * y)) / np.abs(uy),
+            )
+        t = np.minimum(t, _BIG)
+        circles = self._robot_obstacles if every else [(ox[idx], oy[idx], r[idx]) for ox, oy, r in self._robot_obstacles]
         if self.per_copy > 1:
             P = self.per_copy
-            ox = self.x.reshape(self.copies, P)[self.copy_of]  # (N, P)
-            oy = self.y.reshape(self.copies, P)[self.copy_of]
-            orad = self.radius.reshape(self.copies, P)[self.copy_of]
-            self_mask = (np.arange(self.n_agents) % P)[:, None] == np.arange(P)[None, :]
-            orad = np.where(self_mask, 0.0, orad)
-            t = np.minimum(t, _ray_circles(x, y, ux, uy, ox[:, None, :], oy[:, None, :], orad[:, None, :]))
-        r = np.clip(t - self.radius[:, None], 0.0, self.sonar_range[:, None])
-        if self.sensor_noise.any():
-            z = self._noise("sonar", r.shape)
-            r = np.clip(r * (1.0 + self.sensor_noise[:, None] * z), 0.0, self.sonar_range[:, None])
-        self._cache["sonar"] = r
-        return r
+            circles = list(circles)
+            base = idx - idx % P
+            for j in range(P):
+                other = base + j
+                circles.append((self.x[other], self.y[other], np.where(other == idx, 0.0, self.radius[other])))
+        # Circles farther than the longest reading (noise included) cannot change it.
+        longest = float(self.sonar_range.max()) if cap is None else cap
+        reach = longest * (1.0 + 5.0 * float(self.sensor_noise.max())) + float(self.radius.max())
+        for ox, oy, r in circles:
+            rx, ry = ox - x, oy - y
+            lim = reach + r
+            near = np.flatnonzero(rx * rx + ry * ry < lim * lim)
+            if not near.size:
+                continue
+            rxn, ryn, rn, uxn, uyn = rx[near], ry[near], r[near], ux[near], uy[near]
+            b = rxn * uxn + ryn * uyn  # how far along the ray the circle's centre lies
+            disc = b * b - (rxn * rxn + ryn * ryn - rn * rn)
+            hit = np.maximum(b - np.sqrt(np.maximum(disc, 0.0)), 0.0)  # inside a circle: 0
+            tn = t[near]
+            t[near] = np.where((disc >= 0) & (b >= 0) & (rn > 0) & (hit < tn), hit, tn)
+        rng = self.sonar_range[idx]
+        out = np.clip(t - self.radius[idx], 0.0, rng)
+        if self._noisy_sensors:
+            z = self._noise(f"sonar{ray}", (self.n_agents,))[idx]
+            out = np.clip(out * (1.0 + self.sensor_noise[idx] * z), 0.0, rng)
+        return out
+
+    def gone(self, name: str) -> np.ndarray:
+        """Per copy: whether the visitor ``name`` has made its last visit and left."""
+        return self.phase[:, self.object_names.index(name)] == _GONE
 
     # ------------------------------------------------------------------ steering help for behaviours
 
-    def steer(self, agents: np.ndarray, goal: np.ndarray, goal_distance: np.ndarray) -> np.ndarray:
-        """A heading (world frame) toward unit directions ``goal`` (k, 2) that goes around obstacles.
+    def steer(self, agents: np.ndarray, gx: np.ndarray, gy: np.ndarray, goal_distance: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """A direction (arena frame) toward the unit vectors ``(gx, gy)`` that goes around obstacles.
 
         Obstacles ahead and nearer than the goal add a push along their tangent
         on the goal's side, so a robot circles a round obstacle instead of
         stopping against it.
         """
-        return _steer(
-            np.stack([self.x[agents], self.y[agents]], axis=-1),
-            goal,
-            goal_distance,
-            self.obstacles[self.copy_of[agents]],
-            self.radius[agents],
-        )
+        cols = [(ox[agents], oy[agents], r[agents]) for ox, oy, r in self._robot_obstacles]
+        return _steer(self.x[agents], self.y[agents], gx, gy, goal_distance, self.radius[agents], cols)
+
+    def relative(self, agents: np.ndarray, ux: np.ndarray, uy: np.ndarray) -> np.ndarray:
+        """The angle of the arena-frame directions ``(ux, uy)`` relative to each robot's heading."""
+        hc, hs = self.hc[agents], self.hs[agents]
+        return np.arctan2(uy * hc - ux * hs, ux * hc + uy * hs)
 
     # ------------------------------------------------------------------ the step
 
@@ -548,20 +658,20 @@ class Arena(World):
                 f"Got {actions.shape}."
             )
         self._events()
-        rng = self.rng
         a = np.nan_to_num(actions, nan=0.0, posinf=0.0, neginf=0.0)
         v = np.clip(a[:, 0], -self.max_speed, self.max_speed)
         w = np.clip(a[:, 1], -self.max_turn, self.max_turn)
-        if self.actuator_noise.any():
-            z = rng.standard_normal((2, self.n_agents))
+        if self._noisy_actuators:
+            z = self.rng.standard_normal((2, self.n_agents))
             v = v * (1.0 + self.actuator_noise * z[0])
             w = w + self.actuator_noise * self.max_turn * z[1]
         self.v, self.w = v, w
         dt = self.dt
-        mid = self.heading + 0.5 * w * dt
-        x = self.x + v * np.cos(mid) * dt
-        y = self.y + v * np.sin(mid) * dt
+        mc, ms = cos_sin(self.heading + 0.5 * w * dt)
+        x = self.x + v * mc * dt
+        y = self.y + v * ms * dt
         self.heading = wrap_angle(self.heading + w * dt)
+        self.hc, self.hs = cos_sin(self.heading)
         x, y, bumped = self._collide(x, y)
         self.x, self.y = x, y
         self.bumped = bumped
@@ -570,48 +680,45 @@ class Arena(World):
         self.tick += 1
         self._cache = {}
         # Violations: robots within the reach of a present object, after everyone moved.
-        if len(self.obj_reach) and (self.obj_reach > 0).any():
-            ks = np.flatnonzero(self.obj_reach > 0)
-            p = self.obj_pos[self.copy_of][:, ks]
-            d = np.hypot(p[..., 0] - self.x[:, None], p[..., 1] - self.y[:, None])
-            inside = self.present[self.copy_of][:, ks] & (d <= self.obj_reach[ks][None, :])
-            self.violations += inside.any(axis=1)
+        if self._reaching:
+            cp = self.copy_of
+            inside = np.zeros(self.n_agents, dtype=bool)
+            for k in self._reaching:
+                dx = self.obj_pos[cp, k, 0] - self.x
+                dy = self.obj_pos[cp, k, 1] - self.y
+                inside |= self.present[cp, k] & (dx * dx + dy * dy <= self.obj_reach[k] ** 2)
+            self.violations += inside
 
     def _collide(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         r = self.radius
         bumped = np.zeros(self.n_agents, dtype=bool)
-        ob = self.obstacles[self.copy_of]
-        for _ in range(2):
-            if ob.shape[1]:
-                dx, dy = x[:, None] - ob[..., 0], y[:, None] - ob[..., 1]
-                d = np.hypot(dx, dy)
-                lim = ob[..., 2] + r[:, None]
-                over = d < lim
-                if over.any():
-                    safe = np.where(d > 1e-9, d, 1.0)
-                    push = np.where(over, lim - d, 0.0)
-                    ux = np.where(d > 1e-9, dx / safe, 1.0)
-                    uy = np.where(d > 1e-9, dy / safe, 0.0)
-                    x = x + (push * ux).sum(axis=1)
-                    y = y + (push * uy).sum(axis=1)
-                    bumped |= over.any(axis=1)
+        for rnd in range(2):
+            # A second round settles bodies pushed from one obstacle into another or into a wall.
+            if rnd and not bumped.any():
+                break
+            for ox, oy, orad in self._robot_obstacles:
+                x, y, over = _push_out(x, y, r, ox, oy, orad)
+                bumped |= over
             if self.per_copy > 1:
                 P = self.per_copy
-                X, Y, R = x.reshape(-1, P), y.reshape(-1, P), r.reshape(-1, P)
-                dx, dy = X[:, :, None] - X[:, None, :], Y[:, :, None] - Y[:, None, :]
-                d = np.hypot(dx, dy)
-                lim = R[:, :, None] + R[:, None, :]
-                over = (d < lim) & ~np.eye(P, dtype=bool)[None]
-                if over.any():
-                    safe = np.where(d > 1e-9, d, 1.0)
-                    # Coincident robots part along a fixed direction set by their order.
-                    sign = np.sign(np.arange(P)[:, None] - np.arange(P)[None, :])[None]
-                    ux = np.where(d > 1e-9, dx / safe, sign)
-                    uy = np.where(d > 1e-9, dy / safe, 0.0)
-                    push = np.where(over, (lim - d) / 2, 0.0)
-                    x = x + (push * ux).sum(axis=2).reshape(-1)
-                    y = y + (push * uy).sum(axis=2).reshape(-1)
-                    bumped |= over.any(axis=2).reshape(-1)
+                base = np.arange(self.n_agents) - np.arange(self.n_agents) % P
+                dx_all = np.zeros(self.n_agents)
+                dy_all = np.zeros(self.n_agents)
+                for j in range(P):
+                    other = base + j
+                    dx, dy = x - x[other], y - y[other]
+                    d = np.sqrt(dx * dx + dy * dy)
+                    lim = r + r[other]
+                    over = (other != np.arange(self.n_agents)) & (d < lim)
+                    if over.any():
+                        # Coincident robots part along x, the lower index to the left.
+                        ux = np.where(d > 1e-9, dx / np.where(d > 1e-9, d, 1.0), np.sign(np.arange(self.n_agents) - other))
+                        uy = np.where(d > 1e-9, dy / np.where(d > 1e-9, d, 1.0), 0.0)
+                        push = np.where(over, (lim - d) / 2, 0.0)
+                        dx_all += push * ux
+                        dy_all += push * uy
+                        bumped |= over
+                x, y = x + dx_all, y + dy_all
             cx = np.clip(x, r, self.width - r)
             cy = np.clip(y, r, self.height - r)
             bumped |= (cx != x) | (cy != y)
@@ -619,147 +726,164 @@ class Arena(World):
         return x, y, bumped
 
     def _events(self) -> None:
-        """Captures and deliveries, judged on the positions the robots acted on."""
-        if not len(self.object_specs):
-            return
+        """Captures, deliveries and kicks, judged on the positions the robots acted on."""
         cp = self.copy_of
-        if self._capturable.any():
-            ks = np.flatnonzero(self._capturable)
-            p = self.obj_pos[cp][:, ks]
-            d = np.hypot(p[..., 0] - self.x[:, None], p[..., 1] - self.y[:, None])
-            hit = self.present[cp][:, ks] & (d <= (self.radius[:, None] + self.obj_radius[ks][None, :] + CONTACT))
-            if hit.any():
-                i, j = np.nonzero(hit)  # row-major: for one object, the lowest robot index comes first
-                key = cp[i] * len(ks) + j
-                _, first = np.unique(key, return_index=True)
-                i, j = i[first], ks[j[first]]
-                self.carrying[i] += 1
-                self.captures[i] += 1
-                self.present[cp[i], j] = False
-                gap = self._respawn[j]
-                self.appear_at[cp[i], j] = np.where(gap == _NEVER, _NEVER, self.tick + np.minimum(gap, _NEVER - self.tick))
-        if self._base.any() and (self.carrying > 0).any():
-            ks = np.flatnonzero(self._base)
-            p = self.obj_pos[cp][:, ks]
-            d = np.hypot(p[..., 0] - self.x[:, None], p[..., 1] - self.y[:, None])
-            at = (self.present[cp][:, ks] & (d <= self.radius[:, None] + self.obj_radius[ks][None, :] + CONTACT)).any(axis=1)
+        for k in self._capturable:
+            dx = self.obj_pos[cp, k, 0] - self.x
+            dy = self.obj_pos[cp, k, 1] - self.y
+            reach = self.radius + self.obj_radius[k] + CONTACT
+            hit = self.present[cp, k] & (dx * dx + dy * dy <= reach * reach)
+            if not hit.any():
+                continue
+            who = np.flatnonzero(hit)
+            # One capturer per copy: the robot with the lowest index.
+            copies, first = np.unique(cp[who], return_index=True)
+            i = who[first]
+            self.carrying[i] += 1
+            self.captures[i] += 1
+            self.present[copies, k] = False
+            gap = self._respawn[k]
+            self.appear_at[copies, k] = _NEVER if gap is None else self.tick + gap
+        if self._bases and (self.carrying > 0).any():
+            at = np.zeros(self.n_agents, dtype=bool)
+            for k in self._bases:
+                dx = self.obj_pos[cp, k, 0] - self.x
+                dy = self.obj_pos[cp, k, 1] - self.y
+                reach = self.radius + self.obj_radius[k] + CONTACT
+                at |= self.present[cp, k] & (dx * dx + dy * dy <= reach * reach)
             who = at & (self.carrying > 0)
             self.delivered[who] += self.carrying[who]
             self.carrying[who] = 0
             self.first_delivery[who & (self.first_delivery < 0)] = self.tick
-        if self._kickable.any():
-            ks = np.flatnonzero(self._kickable)
-            p = self.obj_pos[cp][:, ks]
-            dx, dy = p[..., 0] - self.x[:, None], p[..., 1] - self.y[:, None]
-            d = np.hypot(dx, dy)
-            ahead = (dx * np.cos(self.heading)[:, None] + dy * np.sin(self.heading)[:, None]) > 0
-            hit = self.present[cp][:, ks] & ahead & (d <= self.radius[:, None] + self.obj_radius[ks][None, :] + CONTACT)
-            hit &= (self.v > 0)[:, None]
+        for k in self._kickable:
+            dx = self.obj_pos[cp, k, 0] - self.x
+            dy = self.obj_pos[cp, k, 1] - self.y
+            d = np.sqrt(dx * dx + dy * dy)
+            reach = self.radius + self.obj_radius[k] + CONTACT
+            hit = self.present[cp, k] & (d <= reach) & (dx * self.hc + dy * self.hs > 0) & (self.v > 0)
             if hit.any():
-                i, j = np.nonzero(hit)
-                safe = np.maximum(d[i, j], 1e-9)
-                speed = 2.0 * self.v[i]
-                np.add.at(self.obj_vel, (cp[i], ks[j], 0), speed * dx[i, j] / safe)
-                np.add.at(self.obj_vel, (cp[i], ks[j], 1), speed * dy[i, j] / safe)
+                i = np.flatnonzero(hit)
+                speed = 2.0 * self.v[i] / np.maximum(d[i], 1e-9)
+                np.add.at(self.obj_vel, (cp[i], k, 0), speed * dx[i])
+                np.add.at(self.obj_vel, (cp[i], k, 1), speed * dy[i])
 
     def _move_objects(self) -> None:
-        K = len(self.object_specs)
-        if not K:
+        if not self._moving:
             return
         rng, dt = self.rng, self.dt
-        W = self.copies
-        pos, mot = self.obj_pos, self._motion
-        r = self.obj_radius[None, :]
-        # Wanderers: a random walk of the heading at constant speed.
-        wander = self.present & (mot == 1)[None, :]
-        turn = rng.normal(0.0, 0.3, (W, K))
-        self.obj_heading = wrap_angle(self.obj_heading + np.where(wander, turn, 0.0))
-        step = np.where(wander, self.obj_speed[None, :] * dt, 0.0)
-        # Kicked objects roll and slow down.
-        roll = self.present & self._kickable[None, :]
-        pos[..., 0] += step * np.cos(self.obj_heading) + np.where(roll, self.obj_vel[..., 0] * dt, 0.0)
-        pos[..., 1] += step * np.sin(self.obj_heading) + np.where(roll, self.obj_vel[..., 1] * dt, 0.0)
-        self.obj_vel *= 0.9
-        # Visitors walk to their waypoint, then to an exit, then leave.
-        walking = self.present & (mot == 2)[None, :] & ((self.phase == 1) | (self.phase == 2))
-        if walking.any():
-            to = self.waypoint - pos
-            dist = np.hypot(to[..., 0], to[..., 1])
-            spd = self.obj_speed[None, :] * dt
-            safe = np.maximum(dist, 1e-9)
-            ux, uy = to[..., 0] / safe, to[..., 1] / safe
-            w_idx, k_idx = np.nonzero(walking)
-            goal = np.stack([ux[w_idx, k_idx], uy[w_idx, k_idx]], axis=-1)
-            h = _steer(pos[w_idx, k_idx], goal, dist[w_idx, k_idx], self.obstacles[w_idx], self.obj_radius[k_idx])
-            move = np.minimum(spd[0, k_idx], dist[w_idx, k_idx])
-            pos[w_idx, k_idx, 0] += move * np.cos(h)
-            pos[w_idx, k_idx, 1] += move * np.sin(h)
-            arrived = np.zeros((W, K), dtype=bool)
-            arrived[w_idx, k_idx] = np.hypot(*(self.waypoint[w_idx, k_idx] - pos[w_idx, k_idx]).T) <= spd[0, k_idx] + 1e-9
-            out = arrived & (self.phase == 2)
-            if out.any():
-                self.present[out] = False
-                again = out & (self.visits_left > 0)
-                self.phase[out] = 3
-                if again.any():
-                    lo = np.array([o.appear[0] for o in self.object_specs])[None, :].repeat(W, 0)[again]
-                    hi = np.array([o.appear[1] for o in self.object_specs])[None, :].repeat(W, 0)[again]
-                    self.phase[again] = 0
-                    self.appear_at[again] = self.tick + 1 + rng.integers(lo, hi + 1)
-            turn_back = arrived & (self.phase == 1)
-            if turn_back.any():
-                self.phase[turn_back] = 2
-                self.waypoint[turn_back] = self._edge_points(turn_back)
-        # Walls and obstacles bounce wanderers and rollers; everything stays inside.
-        lo_x, hi_x = r, self.width - r
-        lo_y, hi_y = r, self.height - r
-        hit_x = (pos[..., 0] < lo_x) | (pos[..., 0] > hi_x)
-        hit_y = (pos[..., 1] < lo_y) | (pos[..., 1] > hi_y)
-        self.obj_heading = np.where(hit_x, wrap_angle(math.pi - self.obj_heading), self.obj_heading)
-        self.obj_heading = np.where(hit_y, wrap_angle(-self.obj_heading), self.obj_heading)
-        self.obj_vel[..., 0] = np.where(hit_x, -self.obj_vel[..., 0], self.obj_vel[..., 0])
-        self.obj_vel[..., 1] = np.where(hit_y, -self.obj_vel[..., 1], self.obj_vel[..., 1])
-        pos[..., 0] = np.clip(pos[..., 0], lo_x, hi_x)
-        pos[..., 1] = np.clip(pos[..., 1], lo_y, hi_y)
-        ob = self.obstacles
-        if ob.shape[1]:
-            dx = pos[:, :, None, 0] - ob[:, None, :, 0]
-            dy = pos[:, :, None, 1] - ob[:, None, :, 1]
-            d = np.hypot(dx, dy)
-            lim = ob[:, None, :, 2] + r[..., None]
-            over = d < lim
-            if over.any():
-                safe = np.where(d > 1e-9, d, 1.0)
-                push = np.where(over, lim - d, 0.0)
-                pos[..., 0] += (push * np.where(d > 1e-9, dx / safe, 1.0)).sum(axis=2)
-                pos[..., 1] += (push * np.where(d > 1e-9, dy / safe, 0.0)).sum(axis=2)
-                bounced = over.any(axis=2)
-                nx = (np.where(over, dx, 0.0)).sum(axis=2)
-                ny = (np.where(over, dy, 0.0)).sum(axis=2)
-                self.obj_heading = np.where(bounced, np.arctan2(ny, nx), self.obj_heading)
+        for k in self._wanderers:
+            # A random walk of the heading at constant speed, bouncing off walls and obstacles.
+            rows = np.flatnonzero(self.present[:, k])
+            if not rows.size:
+                continue
+            h = self.obj_heading[rows, k] + rng.normal(0.0, 0.3, rows.size)
+            c, s = cos_sin(h)
+            step = self.obj_speed[k] * dt
+            x, y, h = self._bounce(rows, k, self.obj_pos[rows, k, 0] + step * c, self.obj_pos[rows, k, 1] + step * s, h)
+            self.obj_pos[rows, k, 0], self.obj_pos[rows, k, 1] = x, y
+            self.obj_heading[rows, k] = wrap_angle(h)
+        for k in self._kickable:
+            # Kicked objects roll, slow down and bounce.
+            rows = np.flatnonzero(self.present[:, k] & (self.obj_vel[:, k] != 0).any(axis=1))
+            if not rows.size:
+                continue
+            vx, vy = self.obj_vel[rows, k, 0], self.obj_vel[rows, k, 1]
+            x = self.obj_pos[rows, k, 0] + vx * dt
+            y = self.obj_pos[rows, k, 1] + vy * dt
+            r = self.obj_radius[k]
+            vx = np.where((x < r) | (x > self.width - r), -vx, vx)
+            vy = np.where((y < r) | (y > self.height - r), -vy, vy)
+            x, y, _ = self._bounce(rows, k, x, y, np.arctan2(vy, vx))
+            slow = np.where(np.abs(vx) + np.abs(vy) < 1e-3, 0.0, 0.9)
+            self.obj_pos[rows, k, 0], self.obj_pos[rows, k, 1] = x, y
+            self.obj_vel[rows, k, 0], self.obj_vel[rows, k, 1] = vx * slow, vy * slow
+        for k in self._visitors:
+            ph = self.phase[:, k]
+            rows = np.flatnonzero(self.present[:, k] & ((ph == _INBOUND) | (ph == _OUTBOUND)))
+            if rows.size:
+                self._walk(rows, k)
         # Appearances: respawns and first entries.
-        due = ~self.present & (self.appear_at <= self.tick + 1) & (self.phase != 3)
+        due = ~self.present & (self.appear_at <= self.tick + 1) & (self.phase != _GONE)
         if due.any():
             self._appear(due)
 
+    def _bounce(
+        self, rows: np.ndarray, k: int, x: np.ndarray, y: np.ndarray, h: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Object ``k`` of copies ``rows`` kept inside the walls and off the obstacles; headings turned away."""
+        r = float(self.obj_radius[k])
+        hit_x = (x < r) | (x > self.width - r)
+        hit_y = (y < r) | (y > self.height - r)
+        h = h + hit_x * (math.pi - 2 * h)  # mirror in a vertical wall
+        h = h - hit_y * (2 * h)  # mirror in a horizontal wall
+        x = np.clip(x, r, self.width - r)
+        y = np.clip(y, r, self.height - r)
+        x0, y0 = x, y
+        for j in range(self.obstacles.shape[1]):
+            ob = self.obstacles[rows, j]
+            x, y, _ = _push_out(x, y, r, ob[:, 0], ob[:, 1], ob[:, 2])
+        pushed = np.flatnonzero((x != x0) | (y != y0))
+        if pushed.size:
+            h = h.copy()
+            h[pushed] = np.arctan2(y[pushed] - y0[pushed], x[pushed] - x0[pushed])
+        return x, y, h
+
+    def _walk(self, rows: np.ndarray, k: int) -> None:
+        """Visitor ``k`` of copies ``rows`` steps toward its waypoint; at the exit it leaves."""
+        px, py = self.obj_pos[rows, k, 0], self.obj_pos[rows, k, 1]
+        wx, wy = self.waypoint[rows, k, 0], self.waypoint[rows, k, 1]
+        tx, ty = wx - px, wy - py
+        dist = np.sqrt(tx * tx + ty * ty)
+        safe = np.maximum(dist, 1e-9)
+        r = float(self.obj_radius[k])
+        cols = [(self.obstacles[rows, j, 0], self.obstacles[rows, j, 1], self.obstacles[rows, j, 2])
+                for j in range(self.obstacles.shape[1])]
+        hx, hy = _steer(px, py, tx / safe, ty / safe, dist, np.full(rows.size, r), cols)
+        spd = self.obj_speed[k] * self.dt
+        move = np.minimum(spd, dist)
+        px, py = px + move * hx, py + move * hy
+        for ox, oy, orad in cols:
+            px, py, _ = _push_out(px, py, r, ox, oy, orad)
+        self.obj_pos[rows, k, 0], self.obj_pos[rows, k, 1] = px, py
+        self.obj_heading[rows, k] = np.arctan2(hy, hx)
+        arrived = (wx - px) ** 2 + (wy - py) ** 2 <= max(spd, 0.1) ** 2
+        if not arrived.any():
+            return
+        phase = self.phase[rows, k]
+        out = rows[arrived & (phase == _OUTBOUND)]
+        if out.size:
+            self.present[out, k] = False
+            again = self.visits_left[out, k] > 0
+            self.phase[out, k] = np.where(again, _WAITING, _GONE)
+            lo, hi = self.object_specs[k].appear
+            for w_ in out[again]:
+                self.appear_at[w_, k] = self.tick + 1 + int(self.rng.integers(lo, hi + 1))
+        back = rows[arrived & (phase == _INBOUND)]
+        if back.size:
+            mask = np.zeros_like(self.present)
+            mask[back, k] = True
+            self.phase[back, k] = _OUTBOUND
+            self.waypoint[back, k] = self._edge_points(mask)
+
     def _appear(self, due: np.ndarray) -> None:
-        W = self.copies
-        robots = [(np.stack([self.x, self.y], axis=-1).reshape(W, self.per_copy, 2)[:, j], float(self.radius.max()))
-                  for j in range(self.per_copy)]
+        P = self.per_copy
         for k in np.flatnonzero(due.any(axis=0)):
-            rows = due[:, k]
+            rows = np.flatnonzero(due[:, k])
             if self._motion[k] == 2:
-                mask = np.zeros((W, len(self.object_specs)), dtype=bool)
-                mask[:, k] = rows
+                mask = np.zeros_like(due)
+                mask[rows, k] = True
                 self.obj_pos[rows, k] = self._edge_points(mask)
-                inner = self._free_points(float(self.obj_radius[k]) + 0.2, (), clear=0.0, inner=0.3)
-                self.waypoint[rows, k] = inner[rows]
-                self.phase[rows, k] = 1
+                inner = self._free_points(float(self.obj_radius[k]) + 0.2, (), clear=0.0, inner=0.3, rows=rows)
+                self.waypoint[rows, k] = inner
+                self.phase[rows, k] = _INBOUND
                 self.visits_left[rows, k] -= 1
             else:
-                pts = self._free_points(float(self.obj_radius[k]), robots, clear=1.5)
-                self.obj_pos[rows, k] = pts[rows]
-                self.obj_heading[rows, k] = self.rng.uniform(-math.pi, math.pi, int(rows.sum()))
+                robots = [
+                    (np.stack([self.x[rows * P + j], self.y[rows * P + j]], axis=-1), float(self.radius.max()))
+                    for j in range(P)
+                ]
+                self.obj_pos[rows, k] = self._free_points(float(self.obj_radius[k]), robots, clear=1.5, rows=rows)
+                self.obj_heading[rows, k] = self.rng.uniform(-math.pi, math.pi, rows.size)
             self.present[rows, k] = True
             self.appear_at[rows, k] = _NEVER
 
@@ -767,69 +891,88 @@ class Arena(World):
         """For each True (copy, object) in ``mask``: the edge point farthest from that copy's robots."""
         w_idx, k_idx = np.nonzero(mask)
         n = len(w_idx)
-        per = 2 * (self.width + self.height)
+        W, H = self.width, self.height
+        per = 2 * (W + H)
         u = self.rng.uniform(0.0, per, (n, tries))
         r = self.obj_radius[k_idx][:, None]
-        x = np.where(u < self.width, u, np.where(u < self.width + self.height, self.width,
-                     np.where(u < 2 * self.width + self.height, per - self.height - u, 0.0)))
-        y = np.where(u < self.width, 0.0, np.where(u < self.width + self.height, u - self.width,
-                     np.where(u < 2 * self.width + self.height, self.height, per - u)))
-        x = np.clip(x, r, self.width - r)
-        y = np.clip(y, r, self.height - r)
+        # Walk the perimeter counter-clockwise from (0, 0): bottom, right, top, left.
+        x = np.where(u < W, u, np.where(u < W + H, W, np.where(u < 2 * W + H, 2 * W + H - u, 0.0)))
+        y = np.where(u < W, 0.0, np.where(u < W + H, u - W, np.where(u < 2 * W + H, H, per - u)))
+        x = np.clip(x, r, W - r)
+        y = np.clip(y, r, H - r)
         P = self.per_copy
-        rx = self.x.reshape(self.copies, P)[w_idx]
-        ry = self.y.reshape(self.copies, P)[w_idx]
-        d = np.hypot(x[:, :, None] - rx[:, None, :], y[:, :, None] - ry[:, None, :]).min(axis=2)
+        d = np.full((n, tries), np.inf)
+        for j in range(P):
+            rx = self.x[w_idx * P + j][:, None]
+            ry = self.y[w_idx * P + j][:, None]
+            d = np.minimum(d, (x - rx) ** 2 + (y - ry) ** 2)
         best = d.argmax(axis=1)
-        return np.stack([x[np.arange(n), best], y[np.arange(n), best]], axis=-1)
+        i = np.arange(n)
+        return np.stack([x[i, best], y[i, best]], axis=-1)
 
 
 # ----------------------------------------------------------------------------- geometry
 
 
-def _ray_circles(x: np.ndarray, y: np.ndarray, ux: np.ndarray, uy: np.ndarray,
-                 cx: np.ndarray, cy: np.ndarray, cr: np.ndarray) -> np.ndarray:
-    """Distance along each ray to the first of the circles (inf if none); rays broadcast against circles."""
-    ox, oy = cx - x[..., None], cy - y[..., None]
-    b = ox * ux[..., None] + oy * uy[..., None]
-    c = ox * ox + oy * oy - cr * cr
-    disc = b * b - c
-    root = np.sqrt(np.maximum(disc, 0.0))
-    t = np.where(c <= 0, np.where(cr > 0, 0.0, np.inf), b - root)
-    t = np.where((disc >= 0) & (t >= 0) & (cr > 0), t, np.inf)
-    return t.min(axis=-1)
+def _push_out(
+    x: np.ndarray, y: np.ndarray, r: np.ndarray | float, ox: np.ndarray, oy: np.ndarray, orad: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Bodies at (x, y) of radius r moved out of one circle each; and which were inside."""
+    dx, dy = x - ox, y - oy
+    lim = orad + r
+    over = dx * dx + dy * dy < lim * lim
+    if not over.any():
+        return x, y, over
+    # Few bodies overlap at a time: work on those alone.
+    i = np.flatnonzero(over)
+    dxi, dyi = dx[i], dy[i]
+    d = np.sqrt(dxi * dxi + dyi * dyi)
+    ok = d > 1e-9
+    safe = np.where(ok, d, 1.0)
+    push = (lim if np.ndim(lim) == 0 else lim[i]) - d
+    x, y = x.copy(), y.copy()
+    x[i] += push * np.where(ok, dxi / safe, 1.0)
+    y[i] += push * np.where(ok, dyi / safe, 0.0)
+    return x, y, over
 
 
-def _blocked(p: np.ndarray, q: np.ndarray, ob: np.ndarray) -> np.ndarray:
-    """Whether the segment p→q (k, 2) passes through one of the circles ``ob`` (k, M, 3)."""
-    d = q - p
-    L2 = np.maximum((d * d).sum(axis=1), 1e-12)
-    rel = ob[..., :2] - p[:, None, :]
-    t = np.clip((rel * d[:, None, :]).sum(axis=2) / L2[:, None], 0.0, 1.0)
-    closest = p[:, None, :] + t[..., None] * d[:, None, :]
-    gap = np.hypot(*(ob[..., :2] - closest).transpose(2, 0, 1))
-    return (gap < ob[..., 2]).any(axis=1)
+def _blocked(px: np.ndarray, py: np.ndarray, qx: np.ndarray, qy: np.ndarray, circles: Circles) -> np.ndarray:
+    """Whether the segments p→q pass through one of the circles."""
+    dx, dy = qx - px, qy - py
+    L2 = np.maximum(dx * dx + dy * dy, 1e-12)
+    out = np.zeros(len(px), dtype=bool)
+    for ox, oy, r in circles:
+        t = np.clip(((ox - px) * dx + (oy - py) * dy) / L2, 0.0, 1.0)
+        cx, cy = px + t * dx - ox, py + t * dy - oy
+        out |= cx * cx + cy * cy < r * r
+    return out
 
 
-def _steer(p: np.ndarray, goal: np.ndarray, goal_distance: np.ndarray, ob: np.ndarray, radius: np.ndarray) -> np.ndarray:
-    """Headings toward ``goal`` (unit vectors) bent around the circles ``ob`` (k, M, 3) in the way."""
-    gx, gy = goal[:, 0], goal[:, 1]
-    if ob.shape[1] == 0 or len(p) == 0:
-        return np.arctan2(gy, gx)
-    rel = p[:, None, :] - ob[..., :2]  # from obstacle centre to the body
-    d = np.hypot(rel[..., 0], rel[..., 1])
-    safe = np.maximum(d, 1e-9)
-    nx, ny = rel[..., 0] / safe, rel[..., 1] / safe
-    gap = d - ob[..., 2] - radius[:, None]
+def _steer(
+    px: np.ndarray,
+    py: np.ndarray,
+    gx: np.ndarray,
+    gy: np.ndarray,
+    goal_distance: np.ndarray,
+    radius: np.ndarray,
+    circles: Circles,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Unit directions toward the unit vectors ``(gx, gy)``, bent around the circles in the way."""
+    hx, hy = gx.astype(float), gy.astype(float)
     influence = 0.8
-    towards = -(nx * gx[:, None] + ny * gy[:, None])  # > 0: the obstacle lies on the way to the goal
-    relevant = (gap < influence) & (towards > 0) & (d - ob[..., 2] < goal_distance[:, None])
-    wgt = np.where(relevant, np.clip(1.0 - gap / influence, 0.0, 1.0), 0.0)
-    # The tangent on the goal's side; exactly head-on, pass on the left.
-    tx, ty = -ny, nx
-    side = np.where(tx * gx[:, None] + ty * gy[:, None] >= 0, 1.0, -1.0)
-    tx, ty = tx * side, ty * side
-    push = np.clip(-gap / 0.1, 0.0, 1.0)  # pressed against it: also move out
-    hx = gx + (wgt * 2.0 * tx + push * nx).sum(axis=1)
-    hy = gy + (wgt * 2.0 * ty + push * ny).sum(axis=1)
-    return np.arctan2(hy, hx)
+    for ox, oy, orad in circles:
+        rx, ry = px - ox, py - oy  # from the obstacle's centre to the body
+        d = np.sqrt(rx * rx + ry * ry)
+        safe = np.maximum(d, 1e-9)
+        nx, ny = rx / safe, ry / safe
+        gap = d - orad - radius
+        towards = -(nx * gx + ny * gy)  # > 0: the obstacle lies on the way to the goal
+        relevant = (gap < influence) & (towards > 0) & (d - orad < goal_distance)
+        wgt = relevant * np.clip(1.0 - gap / influence, 0.0, 1.0)
+        # The tangent on the goal's side; exactly head-on, pass on the left.
+        side = 2.0 * (-ny * gx + nx * gy >= 0) - 1.0
+        push = np.clip(-gap / 0.1, 0.0, 1.0)  # pressed against it: also move out
+        hx = hx + 2.0 * wgt * side * -ny + push * nx
+        hy = hy + 2.0 * wgt * side * nx + push * ny
+    inv = 1.0 / np.maximum(np.sqrt(hx * hx + hy * hy), 1e-12)
+    return hx * inv, hy * inv

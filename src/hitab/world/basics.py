@@ -28,7 +28,7 @@ import numpy as np
 from hitab.model.behaviours import Behaviour, Context, Flag
 from hitab.model.features import Feature, FeatureKind
 from hitab.model.library import Library, register_basics
-from hitab.world.arena import Arena, wrap_angle
+from hitab.world.arena import Arena
 
 __all__ = [
     "BEHAVIOURS",
@@ -59,10 +59,12 @@ def _arena(ctx: Context) -> Arena:
     return w
 
 
-def _drive(w: Arena, agents: np.ndarray, rel: np.ndarray, speed: np.ndarray | float = 1.0) -> np.ndarray:
+def _drive(
+    w: Arena, agents: np.ndarray, rel: np.ndarray, cos_rel: np.ndarray, speed: np.ndarray | float = 1.0
+) -> np.ndarray:
     """Actions turning toward a heading ``rel`` radians from the current one, moving when roughly facing it."""
     turn = np.clip(TURN_GAIN * rel, -w.max_turn[agents], w.max_turn[agents])
-    ahead = np.clip(np.cos(rel), 0.0, 1.0) ** 2
+    ahead = np.clip(cos_rel, 0.0, 1.0) ** 2
     return np.stack([w.max_speed[agents] * speed * ahead, turn], axis=-1)
 
 
@@ -134,22 +136,23 @@ class Wander(Behaviour):
         m = ctx.memory
         if "turn" not in m:
             self.start(ctx, agents)
-        s = w.sonar()[agents]
+        s = w.proximity(agents, (0, 1, 2), 0.7 + float(w.radius.max()))
         front, left, right = s[:, 0], s[:, 1], s[:, 2]
         r = w.radius[agents]
         blocked = (front < 0.6 + r) | (left < 0.3 + r) | (right < 0.3 + r)
         side = m["side"][agents]
         fresh = blocked & (side == 0)
-        side = np.where(fresh, np.where(left >= right, 1.0, -1.0), side)
-        side = np.where(blocked, side, 0.0)
+        side = side + fresh * ((2.0 * (left >= right) - 1.0) - side)  # newly blocked: turn to the freer side
+        side = side * blocked
         m["side"][agents] = side
         # A slowly drifting turn rate (about 0.25 rad/s typical): long curving runs across the arena.
         turn = 0.95 * m["turn"][agents] + ctx.rng.normal(0.0, 0.05, len(agents))
         turn = np.clip(turn, -0.4, 0.4)
         m["turn"][agents] = turn
         mt = w.max_turn[agents]
-        wv = np.where(blocked, side * mt, turn * mt)
-        v = np.where(blocked, np.where(front < 0.3 + r, 0.0, 0.3), 0.8) * w.max_speed[agents]
+        wv = mt * (turn + blocked * (side - turn))
+        # Blocked: creep at 30% (or stop when very close) while turning; free: 80%.
+        v = w.max_speed[agents] * (0.8 - blocked * (0.5 + 0.3 * (front < 0.3 + r)))
         return np.stack([v, wv], axis=-1)
 
 
@@ -166,20 +169,16 @@ class Goto(Behaviour):
         s = w.sight(t)
         present = s.present[agents]
         touching = w.touching(t)[agents]
-        if (~present).any():
-            ctx.raise_flag(agents[~present], Flag.FAILED)
+        if not present.all():
+            ctx.raise_flag(agents[np.flatnonzero(~present)], Flag.FAILED)
         if touching.any():
-            ctx.raise_flag(agents[touching], Flag.DONE)
+            ctx.raise_flag(agents[np.flatnonzero(touching)], Flag.DONE)
         dist = s.distance[agents]
-        ang = w.heading[agents] + s.bearing[agents]
-        goal = np.stack([np.cos(ang), np.sin(ang)], axis=-1)
+        hx, hy = w.steer(agents, s.ux[agents], s.uy[agents], dist)
         gap = dist - w.contact_distance(t)[agents]
-        heading = w.steer(agents, goal, dist)
-        rel = wrap_angle(heading - w.heading[agents])
         speed = np.clip(gap / 0.5 + 0.2, 0.2, 1.0)
-        out = _drive(w, agents, rel, speed)
-        out[~present | touching] = 0.0
-        return out
+        out = _drive(w, agents, w.relative(agents, hx, hy), hx * w.hc[agents] + hy * w.hs[agents], speed)
+        return out * (present & ~touching)[:, None]
 
 
 class Face(Behaviour):
@@ -195,16 +194,17 @@ class Face(Behaviour):
         present = s.present[agents]
         b = s.bearing[agents]
         facing = present & (np.abs(b) <= FACING)
-        if (~present).any():
-            ctx.raise_flag(agents[~present], Flag.FAILED)
+        if not present.all():
+            ctx.raise_flag(agents[np.flatnonzero(~present)], Flag.FAILED)
         if facing.any():
-            ctx.raise_flag(agents[facing], Flag.DONE)
+            ctx.raise_flag(agents[np.flatnonzero(facing)], Flag.DONE)
         mt = w.max_turn[agents]
-        turn = np.where(present & ~facing, np.clip(TURN_GAIN * b, -mt, mt), 0.0)
+        turn = np.clip(TURN_GAIN * b, -mt, mt) * (present & ~facing)
         return np.stack([np.zeros(len(agents)), turn], axis=-1)
 
 
-_FLEE_HEADINGS = np.linspace(-math.pi, math.pi, 16, endpoint=False)
+_FLEE_HEADINGS = tuple((math.cos(a), math.sin(a)) for a in np.linspace(-math.pi, math.pi, 8, endpoint=False))
+_LOOK = 1.5
 
 
 class Flee(Behaviour):
@@ -218,31 +218,31 @@ class Flee(Behaviour):
         w = _arena(ctx)
         s = w.sight(ctx.args["T"])
         present = s.present[agents]
-        h = w.heading[agents]
-        ang = h + s.bearing[agents]
         x, y = w.x[agents], w.y[agents]
-        tx = x + s.distance[agents] * np.cos(ang)
-        ty = y + s.distance[agents] * np.sin(ang)
-        look = 1.5
-        cand = _FLEE_HEADINGS[None, :]
-        qx = x[:, None] + look * np.cos(cand)
-        qy = y[:, None] + look * np.sin(cand)
-        score = np.hypot(qx - tx[:, None], qy - ty[:, None])
-        m = w.radius[agents][:, None] + 0.3
-        out_x = np.maximum(m - qx, 0) + np.maximum(qx - (w.width - m), 0)
-        out_y = np.maximum(m - qy, 0) + np.maximum(qy - (w.height - m), 0)
-        score = score - 4.0 * (out_x + out_y)
-        ob = w.obstacles[w.copy_of[agents]]
-        if ob.shape[1]:
-            d = np.hypot(qx[..., None] - ob[:, None, :, 0], qy[..., None] - ob[:, None, :, 1])
-            inside = np.maximum(ob[:, None, :, 2] + m[..., None] - d, 0.0).sum(axis=2)
-            score = score - 4.0 * inside
-        # Prefer what is already ahead, so the robot does not dither between equal choices.
-        score = score + 0.3 * np.cos(cand - h[:, None])
-        best = _FLEE_HEADINGS[score.argmax(axis=1)]
-        out = _drive(w, agents, wrap_angle(best - h))
-        out[~present] = 0.0
-        return out
+        hc, hs = w.hc[agents], w.hs[agents]
+        dist = s.distance[agents]
+        tx, ty = x + dist * s.ux[agents], y + dist * s.uy[agents]
+        m = w.radius[agents] + 0.3
+        circles = [(ox[agents], oy[agents], r[agents] + m) for ox, oy, r in w._robot_obstacles]
+        # Of straight away from T and 8 fixed headings, the one whose point 1.5 m ahead is
+        # farthest from T, off the walls and obstacles.
+        best = np.full(len(agents), -1e9)
+        bx, by = hc.copy(), hs.copy()
+        away = [(-s.ux[agents], -s.uy[agents])]
+        for c, sn in [*away, *_FLEE_HEADINGS]:
+            qx, qy = x + _LOOK * c, y + _LOOK * sn
+            score = np.sqrt((qx - tx) ** 2 + (qy - ty) ** 2)
+            out = np.maximum(m - qx, 0) + np.maximum(qx - (w.width - m), 0)
+            out += np.maximum(m - qy, 0) + np.maximum(qy - (w.height - m), 0)
+            for ox, oy, r in circles:
+                out += np.maximum(r - np.sqrt((qx - ox) ** 2 + (qy - oy) ** 2), 0.0)
+            # A little preference for what is already ahead, so the robot does not dither.
+            score = score - 4.0 * out + 0.3 * (c * hc + sn * hs)
+            better = score > best
+            best = np.maximum(best, score)
+            bx = bx + better * (c - bx)
+            by = by + better * (sn - by)
+        return _drive(w, agents, w.relative(agents, bx, by), bx * hc + by * hs) * present[:, None]
 
 
 BEHAVIOURS: tuple[type[Behaviour], ...] = (Forward, Backward, TurnLeft, TurnRight, Stop, Wander, Goto, Face, Flee)

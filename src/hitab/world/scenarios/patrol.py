@@ -34,8 +34,6 @@ __all__ = ["BOSS_REACH", "PIONEER", "PatrolScenario", "patrol_arena"]
 PIONEER = RobotSpec(kind="pioneer", radius=0.25, max_speed=0.5, max_turn=1.5, camera_range=5.0, sonar_range=3.0)
 BOSS_REACH = 1.0
 
-_VISITED = 3  # Arena.phase of a visitor that has come and gone
-
 
 def patrol_arena(
     seed: int,
@@ -67,8 +65,7 @@ def patrol_arena(
 
 
 def _boss_gone(world: Arena, agent: int) -> bool:
-    k = world.object_names.index("boss")
-    return bool(world.phase[world.copy_of[agent], k] == _VISITED)
+    return bool(world.gone("boss")[world.copy_of[agent]])
 
 
 def _captured(world: World, runtime: Runtime, agent: int) -> bool:
@@ -208,5 +205,4 @@ class PatrolScenario(Scenario):
 
     def step_done(self, world: World) -> bool:
         assert isinstance(world, Arena)
-        k = world.object_names.index("boss")
-        return bool((world.delivered >= 1).all() and (world.phase[:, k] == _VISITED).all())
+        return bool((world.delivered >= 1).all() and world.gone("boss").all())
