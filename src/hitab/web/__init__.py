@@ -1,0 +1,1 @@
+"""The web trainer: a page served on the demonstrator's own machine, talking to one ``Session``."""
