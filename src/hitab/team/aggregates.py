@@ -92,7 +92,7 @@ def team_of(world: World, level: int, feature: str) -> Team:
         )
     if at != level:
         raise WorldError(f"team feature {feature!r} belongs to level {level}; it was read at level {at}")
-    return team  # type: ignore[no-any-return]
+    return team
 
 
 def _check_where(where: Where, name: str) -> Callable[[np.ndarray], np.ndarray]:

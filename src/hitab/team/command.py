@@ -101,6 +101,9 @@ class Command(Behaviour):
     def start(self, ctx: Context, agents: np.ndarray) -> None:
         self.team.issue(self.level, agents, self, dict(ctx.args))
 
+    def stop(self, ctx: Context, agents: np.ndarray) -> None:
+        self.team.withdraw(self.level, agents, self)
+
     def tick(self, ctx: Context, agents: np.ndarray) -> np.ndarray | None:
         return None
 
@@ -168,10 +171,10 @@ class TeamLibrary(Library):
             "a team layer's library is a read-only view; add behaviours, features and HFAs to the session's library"
         )
 
-    add = _refuse  # type: ignore[assignment]
-    add_behaviour = _refuse  # type: ignore[assignment]
-    add_feature = _refuse  # type: ignore[assignment]
-    remove = _refuse  # type: ignore[assignment]
+    add = _refuse
+    add_behaviour = _refuse
+    add_feature = _refuse
+    remove = _refuse
 
     # ------------------------------------------------------------------ lookup
 
@@ -292,6 +295,17 @@ class TeamLibrary(Library):
         if hit is not None and hit[0] is h:
             return hit[1]
         k = self.layer
+        for fu in h.features:
+            f = self.base.feature(fu.feature)
+            if f.builtin:
+                continue
+            if not isinstance(f, TeamFeature) or f.level != k:
+                got = f"a team feature of level {f.level}" if isinstance(f, TeamFeature) else "a feature of the agents"
+                raise DefinitionError(
+                    f"a level-{k} coordinator reads only level-{k} team features (aggregates of its children or "
+                    f"global features) and done/failed; {fu.feature!r} is {got}",
+                    hfa=h.name,
+                )
         states: list[State] = []
         for s in h.states:
             lv = self.level_of(s.behaviour)
