@@ -102,8 +102,14 @@ def _teach_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     add_commands(sub)
 
 
+def _web_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    from hitab.web.cli import add_commands
+
+    add_commands(sub)
+
+
 # The faces over the other concerns (teaching, worlds, the web trainer) add their sub-commands here.
-_EXTRA: list[Callable[[argparse._SubParsersAction[argparse.ArgumentParser]], None]] = [_teach_commands]
+_EXTRA: list[Callable[[argparse._SubParsersAction[argparse.ArgumentParser]], None]] = [_teach_commands, _web_commands]
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -1,0 +1,73 @@
+"""Fixtures of the web trainer's tests: a trainer over a fresh project, served for real when a test needs it."""
+
+from __future__ import annotations
+
+import shutil
+from collections.abc import Callable, Iterator
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from hitab.web.launch import open_trainer
+from hitab.web.server import ServerThread, Trainer, create_app
+
+CHROMIUM = "/usr/bin/chromium"
+CHROMIUM_ARGS = [
+    "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run", "--disable-background-networking",
+    "--disable-component-update", "--disable-sync",
+]
+ARTIFACTS = Path(__file__).resolve().parents[2] / "test-artifacts" / "web"
+
+
+@pytest.fixture
+def make_trainer(tmp_path: Path) -> Iterator[Callable[..., Trainer]]:
+    """``make_trainer(scenario="servo", **options)``: a trainer over a new project in ``tmp_path``."""
+    made: list[Trainer] = []
+
+    def make(scenario: str = "servo", **kw: Any) -> Trainer:
+        t = open_trainer(kw.pop("project", None), scenario=scenario, folder=tmp_path, **kw)
+        made.append(t)
+        return t
+
+    yield make
+    for t in made:
+        t.session.close()
+
+
+@pytest.fixture
+def serve(make_trainer: Callable[..., Trainer]) -> Iterator[Callable[..., tuple[Trainer, str]]]:
+    """``serve(scenario, **options)``: a trainer served by uvicorn on 127.0.0.1; returns it and its address."""
+    servers: list[ServerThread] = []
+
+    def start(scenario: str = "servo", *, token: str | None = None, **kw: Any) -> tuple[Trainer, str]:
+        trainer = make_trainer(scenario, **kw)
+        server = ServerThread(create_app(trainer, token=token))
+        url = server.__enter__()
+        servers.append(server)
+        return trainer, url
+
+    yield start
+    for s in servers:
+        s.__exit__(None, None, None)
+
+
+@pytest.fixture
+def browser() -> Iterator[Any]:
+    """Debian's Chromium, headless, driven by Playwright."""
+    if shutil.which(CHROMIUM) is None:
+        pytest.skip(f"browser tests need Chromium at {CHROMIUM} (apt-get install chromium)")
+    from playwright.sync_api import sync_playwright
+
+    with sync_playwright() as p:
+        b = p.chromium.launch(executable_path=CHROMIUM, headless=True, args=CHROMIUM_ARGS)
+        try:
+            yield b
+        finally:
+            b.close()
+
+
+@pytest.fixture
+def artifacts() -> Path:
+    ARTIFACTS.mkdir(parents=True, exist_ok=True)
+    return ARTIFACTS

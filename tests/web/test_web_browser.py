@@ -1,0 +1,193 @@
+"""The trainer in a real browser: train ``servo`` through the page as a person would, then find it again.
+
+The test looks at the page the way a demonstrator does (the trained
+agent's feature values under the state buttons, which state button is lit,
+the status line) and answers with keys: ``1``/``2``/``3`` for the states,
+``T`` to test, ``R`` for a new episode, ``S`` to save. Screenshots go to
+``test-artifacts/web/``.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from hitab.web.server import Trainer
+
+pytestmark = pytest.mark.browser
+
+
+class Demonstrator:
+    """A person at the page: reads what it shows, presses keys."""
+
+    def __init__(self, page: Any) -> None:
+        self.page = page
+
+    def feature(self, column: str) -> float:
+        text = self.page.locator(f'#features tr[data-col="{column}"] td').nth(1).inner_text()
+        return float("nan") if text == "—" else float(text)
+
+    def current(self) -> str | None:
+        lit = self.page.locator("#state-buttons .state-btn.current")
+        return lit.get_attribute("data-state") if lit.count() else None
+
+    def key_of(self, state: str) -> str:
+        return self.page.locator(f'#state-buttons .state-btn[data-state="{state}"] kbd').inner_text()
+
+    def press(self, key: str) -> None:
+        self.page.keyboard.press(key)
+
+    def choose(self, state: str) -> None:
+        self.press(self.key_of(state))
+        self.page.wait_for_function(
+            "s => document.querySelector('#status').textContent.includes(s)", arg=f"→ {state}", timeout=5000)
+
+    def status(self) -> str:
+        return self.page.locator("#status").inner_text()
+
+    def log(self) -> str:
+        return self.page.locator("#log").inner_text()
+
+    def wait_log(self, text: str, timeout: float = 30.0) -> None:
+        self.page.wait_for_function("t => document.querySelector('#log').textContent.includes(t)", arg=text,
+                                    timeout=timeout * 1000)
+
+    def logged(self, text: str) -> int:
+        """How many lines of the log say ``text`` (the newest line comes first)."""
+        return int(self.page.evaluate(
+            "t => [...document.querySelectorAll('#log li')].filter(li => li.textContent.includes(t)).length", text))
+
+    def wait_new_log(self, text: str, before: int, timeout: float = 30.0) -> None:
+        self.page.wait_for_function(
+            "([t, n]) => [...document.querySelectorAll('#log li')].filter(li => li.textContent.includes(t)).length > n",
+            arg=[text, before], timeout=timeout * 1000)
+
+    def new_episode(self) -> None:
+        before = self.page.locator("#hud-episode").inner_text()
+        self.press("r")
+        self.page.wait_for_function("b => document.querySelector('#hud-episode').textContent !== b", arg=before)
+
+
+def _ball_distance(trainer: Trainer) -> float:
+    w: Any = trainer.session.world
+    return float(w.sight("ball").true_distance[0])
+
+
+def _teach_approach_ball(d: Demonstrator, episodes: int) -> None:
+    """Search (turn) until the ball is in view, approach it, say done on touching it; lose it: search again."""
+    for ep in range(episodes):
+        if ep:
+            d.new_episode()
+        d.page.wait_for_function("() => document.querySelector('#state-buttons .state-btn.current') === null")
+        d.choose("approach" if d.feature("visible(ball)") == 1 else "search")
+        deadline = time.monotonic() + 40
+        while time.monotonic() < deadline:
+            state, visible, done = d.current(), d.feature("visible(ball)"), d.feature("done")
+            if state == "search" and visible == 1:
+                d.choose("approach")
+            elif state == "approach" and done == 1:
+                d.choose("done")
+                break
+            elif state == "approach" and visible == 0:
+                d.choose("search")
+            time.sleep(0.02)
+        else:
+            raise AssertionError(f"episode {ep}: the robot did not reach the ball; log:\n{d.log()}")
+
+
+def test_train_servo_through_the_page(serve: Callable[..., tuple[Trainer, str]], browser: Any, artifacts: Path) -> None:
+    trainer, url = serve("servo", tps=40)
+    page = browser.new_page(viewport={"width": 1400, "height": 1000})
+    errors: list[str] = []
+    page.on("pageerror", lambda e: errors.append(str(e)))
+    page.goto(url)
+    page.wait_for_selector("#conn-text:text('connected')")
+    page.wait_for_selector("#drive-badge:text('driving')")
+    d = Demonstrator(page)
+
+    # Lesson 1: approach_ball, started from the scenario's lessons in the library.
+    page.click(".tab[data-tab=library]")
+    page.click('.lib-item.lesson[data-name="approach_ball"] button:text("Start lesson")')
+    page.wait_for_selector('#state-buttons .state-btn[data-state="search"]')
+    assert page.locator("#hfa-name").inner_text() == "approach_ball"
+    assert [d.key_of(s) for s in ("search", "approach", "done")] == ["1", "2", "3"]
+    page.locator("#speed").fill("60")
+    page.wait_for_function("() => document.querySelector('#status').textContent.includes('60 ticks/s')")
+    _teach_approach_ball(d, episodes=3)
+    page.screenshot(path=str(artifacts / "servo-1-approach-trained.png"))
+
+    d.press("t")
+    d.wait_log("learned")
+    page.wait_for_selector("#mode-testing.on")
+    assert "learned" in d.log() and "of approach_ball in" in d.log()
+    raised = d.logged("approach_ball raised done")
+    d.new_episode()
+    d.wait_new_log("approach_ball raised done", raised, timeout=40)
+    assert _ball_distance(trainer) < 0.5
+    # The diagram shows learned transitions; a learned state's rules are readable.
+    page.click('#diagram .node[data-state="search"]')
+    page.wait_for_function("() => document.querySelector('#rules').textContent.includes('approach')")
+    rules = page.locator("#rules").inner_text()
+    assert "visible(ball)" in rules, rules
+    page.screenshot(path=str(artifacts / "servo-2-approach-tested.png"))
+
+    d.press("s")
+    page.wait_for_selector("#save-dialog[open]")
+    assert page.locator("#save-name").input_value() == "approach_ball"
+    assert page.locator("#save-params input[data-target=ball]").count() == 1
+    page.click("#save-confirm")
+    d.wait_log("saved approach_ball to the library")
+
+    # Lesson 2: servo = approach_ball, then stop.
+    page.click(".tab[data-tab=library]")
+    page.click('.lib-item.lesson[data-name="servo"] button:text("Start lesson")')
+    page.wait_for_selector('#state-buttons .state-btn[data-state="stop"]')
+    for ep in range(2):
+        if ep:
+            d.new_episode()
+        d.page.wait_for_function("() => document.querySelector('#state-buttons .state-btn.current') === null")
+        d.choose("approach")
+        page.wait_for_function(
+            "() => document.querySelector('#features tr[data-col=done] td:last-child').textContent === '1'",
+            timeout=40000)
+        d.choose("stop")
+    # Four transitions, each with its default example.
+    page.wait_for_function("() => document.querySelector('.tab[data-tab=examples] .count').textContent === '8'")
+    page.click(".tab[data-tab=examples]")
+    page.locator("#examples-filter").select_option("approach")
+    page.wait_for_function("() => document.querySelectorAll('#examples tbody tr').length === 4")
+    assert set(page.locator("#examples tbody td.tr").all_inner_texts()) == {"approach → stop", "approach → approach"}
+
+    d.press("t")
+    page.wait_for_selector("#mode-testing.on")
+    d.new_episode()
+    page.wait_for_function(
+        "() => document.querySelector('#state-buttons .state-btn.current')?.dataset.state === 'stop'", timeout=40000)
+    time.sleep(0.3)
+    assert _ball_distance(trainer) < 0.5
+    assert trainer.session.state() == "stop"
+    assert math.isclose(float(trainer.session.world.v[0]), 0.0, abs_tol=1e-3)  # type: ignore[attr-defined]
+    page.click(".tab[data-tab=diagram]")
+    page.screenshot(path=str(artifacts / "servo-3-servo-tested.png"))
+
+    d.press("s")
+    page.wait_for_selector("#save-dialog[open]")
+    page.click("#save-confirm")
+    d.wait_log("saved servo to the library")
+
+    # A reload finds both in the library, servo using approach_ball.
+    page.reload()
+    page.wait_for_selector("#conn-text:text('connected')")
+    page.click(".tab[data-tab=library]")
+    item = page.locator('#library .lib-item:not(.lesson)[data-name="servo"]')
+    item.wait_for()
+    assert "approach_ball" in item.locator(".meta").nth(2).inner_text()
+    used_by = page.locator('#library .lib-item:not(.lesson)[data-name="approach_ball"] .meta').nth(2).inner_text()
+    assert "servo" in used_by
+    page.screenshot(path=str(artifacts / "servo-4-library.png"), full_page=True)
+    assert errors == []
