@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import shutil
+import socket
 from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
@@ -10,7 +11,7 @@ from typing import Any
 import pytest
 
 from hitab.web.launch import open_trainer
-from hitab.web.server import ServerThread, Trainer, create_app
+from hitab.web.server import ServerThread, Trainer, create_app, loopback_hosts
 
 CHROMIUM = "/usr/bin/chromium"
 CHROMIUM_ARGS = [
@@ -18,6 +19,13 @@ CHROMIUM_ARGS = [
     "--disable-component-update", "--disable-sync",
 ]
 ARTIFACTS = Path(__file__).resolve().parents[2] / "test-artifacts" / "web"
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port: int = s.getsockname()[1]
+        return port
 
 
 @pytest.fixture
@@ -42,7 +50,9 @@ def serve(make_trainer: Callable[..., Trainer]) -> Iterator[Callable[..., tuple[
 
     def start(scenario: str = "servo", *, token: str | None = None, **kw: Any) -> tuple[Trainer, str]:
         trainer = make_trainer(scenario, **kw)
-        server = ServerThread(create_app(trainer, token=token))
+        port = free_port()
+        # As hitab serve does on loopback: only requests naming this machine get in.
+        server = ServerThread(create_app(trainer, token=token, hosts=loopback_hosts(port)), port=port)
         url = server.__enter__()
         servers.append(server)
         return trainer, url

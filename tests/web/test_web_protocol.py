@@ -1,0 +1,285 @@
+"""The WebSocket protocol and HTTP reads, through FastAPI's own test client.
+
+Every bad message gets an error reply that names what was expected and what
+came; the connection and the session go on (each test ends by showing that
+the same socket still gets answers).
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Callable, Iterator
+from typing import Any
+
+import pytest
+from fastapi.testclient import TestClient
+
+from hitab.web.frames import decode_frame
+from hitab.web.protocol import MAX_MESSAGE_BYTES, PROTOCOL_VERSION
+from hitab.web.server import Trainer, create_app
+
+
+class Page:
+    """One page's socket: send commands, wait for the reply with the same id (frames and events are kept)."""
+
+    def __init__(self, ws: Any) -> None:
+        self.ws = ws
+        self.next_id = 1
+        self.events: list[dict[str, Any]] = []
+        self.frames: list[dict[str, Any]] = []
+        self.other: list[dict[str, Any]] = []
+
+    def raw(self, text: str | bytes) -> None:
+        if isinstance(text, bytes):
+            self.ws.send_bytes(text)
+        else:
+            self.ws.send_text(text)
+
+    def receive(self) -> dict[str, Any]:
+        """The next text message (frames are decoded and kept on the way)."""
+        while True:
+            m = self.ws.receive()
+            if m.get("bytes") is not None:
+                self.frames.append(decode_frame(m["bytes"]))
+                continue
+            if m["type"] == "websocket.close":
+                raise ConnectionError(f"closed: {m.get('code')} {m.get('reason')}")
+            doc: dict[str, Any] = json.loads(m["text"])
+            return doc
+
+    def reply(self, id: int | None = None) -> dict[str, Any]:
+        """The next reply (to ``id``, or any reply without an id); events and control messages are kept."""
+        while True:
+            doc = self.receive()
+            if doc["type"] == "event":
+                self.events.append(doc)
+            elif doc["type"] in ("control", "scene"):
+                self.other.append(doc)
+            elif id is None or doc.get("id") == id:
+                return doc
+
+    def send(self, cmd: str, **fields: Any) -> dict[str, Any]:
+        mid = self.next_id
+        self.next_id += 1
+        self.ws.send_text(json.dumps({"cmd": cmd, "id": mid, **fields}))
+        return self.reply(mid)
+
+    def ok(self, cmd: str, **fields: Any) -> dict[str, Any]:
+        r = self.send(cmd, **fields)
+        assert r["type"] in ("ok", "welcome", "pong"), r
+        return r
+
+    def error(self, cmd: str, **fields: Any) -> str:
+        r = self.send(cmd, **fields)
+        assert r["type"] == "error", r
+        assert r["cmd"] == cmd and r["id"] == self.next_id - 1
+        text: str = r["error"]
+        return text
+
+    def alive(self) -> None:
+        assert self.ok("ping")["type"] == "pong"
+
+
+@pytest.fixture
+def client(make_trainer: Callable[..., Trainer]) -> Iterator[tuple[TestClient, Trainer]]:
+    trainer = make_trainer("servo", tps=50)
+    with TestClient(create_app(trainer)) as c:
+        yield c, trainer
+
+
+@pytest.fixture
+def page(client: tuple[TestClient, Trainer]) -> Iterator[Page]:
+    c, _ = client
+    with c.websocket_connect("/ws") as ws:
+        p = Page(ws)
+        welcome = p.ok("hello", drive=True)
+        assert welcome["type"] == "welcome" and welcome["you_drive"] is True
+        assert welcome["protocol"] == PROTOCOL_VERSION and welcome["scene"]["world"] == "arena"
+        yield p
+
+
+APPROACH = {
+    "name": "approach_ball",
+    "states": [{"name": "search", "behaviour": "turn_left"},
+               {"name": "approach", "behaviour": "goto", "bindings": {"T": "ball"}},
+               {"name": "done", "behaviour": "done"}],
+    "features": [{"feature": "visible", "bindings": {"T": "ball"}}, {"feature": "done"}],
+}
+
+
+# ----------------------------------------------------------------------------- malformed messages
+
+
+def test_malformed_json_is_named_and_the_session_goes_on(page: Page) -> None:
+    page.raw('{"cmd": "ping", ')
+    r = page.reply()
+    assert r["type"] == "error"
+    assert r["error"].startswith("expected JSON, got malformed text: Expecting property name") and "column" in r["error"]
+    page.raw("[1, 2]")
+    assert page.reply()["error"] == "expected a JSON object with a 'cmd' field, got an array"
+    page.raw('{"id": 7}')
+    r = page.reply()
+    assert r == {"type": "error", "error": "expected a 'cmd' field naming the command, got none", "id": 7}
+    page.raw(b"\x00\x01")
+    assert page.reply()["error"] == "expected a JSON text message, got a binary one"
+    page.alive()
+
+
+def test_unknown_command(page: Page) -> None:
+    text = page.error("fly", to="the moon")
+    assert text.startswith("expected a command (hello, ping, take_control") and text.endswith("got unknown command 'fly'")
+    page.alive()
+
+
+@pytest.mark.parametrize(("fields", "message"), [
+    ({"cmd": "step", "n": 0}, "step: field 'n' expected a number greater than or equal to 1, got 0"),
+    ({"cmd": "step", "n": "3"}, "step: field 'n' expected a valid integer, got \"3\""),
+    ({"cmd": "speed"}, "speed: expected a field 'tps', got none"),
+    ({"cmd": "choose", "state": "stop", "why": 1}, "choose: expected no field 'why', got one (the fields of choose are id, state)"),
+    ({"cmd": "choose", "state": "1st"}, "choose: field 'state' expected a name (letters, digits, _ and -, not starting with a digit), got \"1st\""),
+    ({"cmd": "mode", "mode": "sleeping"}, "mode: field 'mode' expected 'training' or 'testing', got \"sleeping\""),
+    ({"cmd": "new_hfa", "name": "x", "states": [{"name": "a", "behaviour": "goto", "bindings": {"T": 3}}]},
+     "new_hfa: field 'states.0.bindings.T' expected a target name or {\"param\": NAME}, got 3"),
+])
+def test_fields_are_validated(page: Page, fields: dict[str, Any], message: str) -> None:
+    cmd = fields.pop("cmd")
+    assert page.error(cmd, **fields) == message
+    page.alive()
+
+
+def test_oversized_message_gets_an_error_reply(page: Page) -> None:
+    big = json.dumps({"cmd": "new_hfa", "name": "big", "doc": "x" * (MAX_MESSAGE_BYTES + 10), "states": []})
+    page.raw(big)
+    r = page.reply()
+    assert r["error"] == f"expected a message of at most {MAX_MESSAGE_BYTES} bytes, got {len(big)} bytes"
+    page.alive()
+
+
+# ----------------------------------------------------------------------------- order
+
+
+def test_hello_comes_first_and_only_once(client: tuple[TestClient, Trainer]) -> None:
+    c, _ = client
+    with c.websocket_connect("/ws") as ws:
+        p = Page(ws)
+        assert p.error("choose", state="search") == "expected hello first, got choose"
+        assert p.error("ping") == "expected hello first, got ping"
+        assert p.error("hello", protocol=99) == f"expected protocol {PROTOCOL_VERSION}, got 99"
+        assert p.ok("hello")["you_drive"] is False  # a page drives only when it asks to
+        assert p.error("hello") == "expected a command, got a second hello (this page already said hello)"
+        p.alive()
+
+
+def test_one_page_drives_the_others_watch(client: tuple[TestClient, Trainer]) -> None:
+    c, trainer = client
+    with c.websocket_connect("/ws") as a_ws, c.websocket_connect("/ws") as b_ws:
+        a, b = Page(a_ws), Page(b_ws)
+        assert a.ok("hello", drive=True)["you_drive"] is True
+        assert b.ok("hello", drive=True)["you_drive"] is False  # someone drives already
+        assert b.error("pause").startswith("expected take_control first, got pause (only the driving page")
+        assert b.error("release") == "expected take_control before release, got release (this page is not driving)"
+        assert b.error("take_control").startswith("expected no other page driving, got one")
+        b.ok("take_control", force=True)
+        a.alive()
+        assert any(e["event"] == "control" and "another page took control" in e["text"] for e in a.events)
+        assert a.error("pause").startswith("expected take_control first")
+        b.ok("pause")
+        assert trainer.session.paused
+        b.ok("release")
+        assert a.ok("take_control")["type"] == "ok"
+        a.ok("resume")
+        assert not trainer.session.paused
+
+
+def test_session_errors_name_the_problem(page: Page) -> None:
+    assert page.error("choose", state="search") == "no HFA is being trained: call new_hfa(...) or train(name) first"
+    assert page.error("train", name="nothing") == "no HFA 'nothing' in the library; HFAs are []"
+    page.ok("new_hfa", **APPROACH)
+    err = page.error("choose", state="fly")
+    assert "fly" in err and "approach_ball" in err
+    assert page.error("undo") == "nothing to undo: 'approach_ball' has no active examples"
+    assert page.error("redo") == "nothing to redo"
+    assert "already in the library" in page.error("new_hfa", **APPROACH)
+    assert page.error("select", level=1, index=0) == "there are no coordinators: attach a team first"
+    assert page.error("select", index=5) == "there is no agent 5; agents are 0..0"
+    page.alive()
+
+
+# ----------------------------------------------------------------------------- a whole lesson over the socket
+
+
+def test_train_test_correct_undo_save_over_the_socket(page: Page, client: tuple[TestClient, Trainer]) -> None:
+    c, trainer = client
+    page.ok("pause")
+    assert page.ok("new_hfa", **APPROACH)["text"] == "new HFA approach_ball: choose its states"
+    assert page.ok("choose", state="search")["text"] == "recorded start → search"
+    assert page.ok("step", n=3)["text"] == "stepped 3 ticks"
+    assert page.ok("choose", state="approach")["text"] == "recorded search → approach"
+    r = page.ok("toggle")
+    assert r["text"].startswith("learned 2 states of approach_ball in ") and r["text"].endswith(" ms")
+    assert [e["event"] for e in page.events][-3:] == ["recorded", "learned", "mode"]
+    assert page.ok("correct", state="search")["text"] == "recorded approach → search (correction)"
+    assert trainer.session.mode.value == "training"
+    assert page.ok("undo")["text"] == "undid approach → search (correction)"
+    assert page.ok("redo")["text"] == "redid approach → search (correction)"
+
+    ex = c.get("/api/examples", params={"hfa": "approach_ball"}).json()
+    assert ex["total"] == 6 and ex["columns"] == ["done", "visible(ball)"]
+    only = c.get("/api/examples", params={"hfa": "approach_ball", "state": "approach"}).json()
+    assert {r["from"] for r in only["rows"]} == {"approach"} and only["total"] == 2
+    victim = only["rows"][0]["id"]
+    assert page.ok("delete_example", example=victim)["text"].startswith(f"deleted example #{victim} (approach → ")
+    assert c.get("/api/examples", params={"hfa": "approach_ball"}).json()["total"] == 5
+
+    page.ok("mode", mode="testing")
+    # Nothing moved while paused, so search's examples cannot be told apart: its tree is one leaf.
+    rules = c.get("/api/rules", params={"state": "search"}).json()["rules"]
+    assert rules == trainer.session.describe("search") and "search (3.0/1.0)" in rules
+    doc = c.get("/api/hfa/approach_ball").json()
+    assert {(e["from"], e["to"]) for e in doc["edges"]} >= {("start", "search"), ("search", "approach")}
+    assert [s["name"] for s in doc["states"]] == ["start", "search", "approach", "done"]
+
+    r = page.ok("save", name="approach", parameters={"ball": "T"})
+    assert r["text"] == "saved approach(T) to the library" and r["name"] == "approach"
+    lib = c.get("/api/library").json()
+    h = {x["name"]: x for x in lib["hfas"]}
+    assert "approach_ball" not in h and h["approach"]["parameters"] == ["T"]
+    assert h["approach"]["states"][2]["bindings"] == {"T": {"param": "T"}}
+    assert {b["name"]: b["used_by"] for b in lib["basics"]}["goto"] == ["approach"]
+    assert any(e["event"] == "saved" for e in page.events)
+    # A frame after all this says what the trained agent does.
+    page.ok("step")
+    f = page.frames[-1]
+    assert f["hfa"] == "approach" and f["robots"].shape == (1, 5) and f["objects"].shape == (1, 3)
+
+
+def test_reset_and_speed(page: Page, client: tuple[TestClient, Trainer]) -> None:
+    _, trainer = client
+    r = page.ok("reset", seed=42)
+    assert r["text"] == "episode 1 (seed 42)" and r["seed"] == 42
+    assert page.ok("reset")["text"].startswith("episode 2 (seed ")
+    assert page.ok("speed", tps=25)["text"] == "25 ticks/s" and trainer.tps == 25
+    assert page.error("speed", tps=0.1) == "speed: field 'tps' expected a number greater than or equal to 0.5, got 0.1"
+
+
+# ----------------------------------------------------------------------------- HTTP
+
+
+def test_http_reads(client: tuple[TestClient, Trainer]) -> None:
+    c, _ = client
+    index = c.get("/")
+    assert index.status_code == 200 and '<script src="/static/app.js">' in index.text
+    for asset in ("app.js", "style.css", "favicon.svg"):
+        assert c.get(f"/static/{asset}").status_code == 200, asset
+    assert c.get("/favicon.ico").status_code == 200
+    info = c.get("/api/info").json()
+    assert info["scenario"] == "servo" and info["agents"] == 1 and info["levels"] == 1
+    lib = c.get("/api/library").json()
+    assert [t["name"] for t in lib["templates"]] == ["approach_ball", "servo"]
+    assert {t["name"]: t["missing"] for t in lib["templates"]} == {"approach_ball": [], "servo": ["approach_ball"]}
+    assert lib["targets"] == ["ball", "nearest(ball)"]
+    r = c.get("/api/hfa/nothing")
+    assert r.status_code == 404 and "nothing" in r.json()["detail"]
+    assert c.get("/api/rules", params={"state": "x"}).status_code == 404
+    assert c.get("/api/examples").json() == {"hfa": None, "rows": [], "total": 0, "columns": []}
+    assert c.get("/api/examples", params={"limit": 0}).status_code == 422
