@@ -45,7 +45,12 @@ def run_demo(
         lessons: list[LessonResult] = teacher.teach(session)
         taught = time.perf_counter() - t0
         top = teacher.lessons()[-1]
-        result = evaluate(sc, session.library, lesson=top.name, episodes=episodes, first_seed=1_000_000 + seed * 1000)
+        if progress is not None:
+            progress(f"evaluating {top.name} on {episodes} episodes")
+        result = evaluate(
+            sc, session.library, lesson=top.name, episodes=episodes, first_seed=1_000_000 + seed * 1000,
+            progress=None if progress is None else (lambda k: progress(f"{k}/{episodes} episodes judged")),
+        )
         if on_episode is not None:
             for i, ok in enumerate(result.successes):
                 on_episode(i, ok)

@@ -47,6 +47,10 @@ that touches a ``base`` delivers it. After moving, every robot within the
 (``captures``, ``delivered``, ``violations``, ``bumps``, ``first_delivery``)
 are what scenarios judge success on.
 
+Random obstacles (``random_obstacles``) are placed ``obstacle_gap`` apart from
+each other and from the walls (default: the widest robot's diameter plus
+0.3 m), so that no crevice traps a robot or a walking visitor.
+
 Objects do not block robots (a robot drives over a home base, through an
 intruder it captures); obstacles, walls and other robots do. Sensor noise
 is drawn from a generator keyed by (seed, tick, what is read), so readings do
@@ -196,7 +200,7 @@ class Sighting(NamedTuple):
     uy: np.ndarray
     """The sensed direction toward the target in the arena's frame (unit vector; the heading when absent)."""
     true_distance: np.ndarray
-    index: np.ndarray
+    slot: np.ndarray
     """The object's index in the robot's copy, -1 when absent."""
 
 
@@ -234,6 +238,7 @@ class Arena(World):
         obstacles: Sequence[tuple[float, float, float]] = (),
         random_obstacles: int = 0,
         obstacle_radius: tuple[float, float] = (0.3, 0.8),
+        obstacle_gap: float | None = None,
         copies: int = 1,
         dt: float = 0.1,
         occlusion: bool = True,
@@ -267,6 +272,20 @@ class Arena(World):
         self.fixed_obstacles = np.asarray(obstacles, dtype=float).reshape(-1, 3)
         self.random_obstacles = int(random_obstacles)
         self.obstacle_radius = (float(obstacle_radius[0]), float(obstacle_radius[1]))
+        lo, hi = self.obstacle_radius
+        if self.random_obstacles and not 0 < lo <= hi:
+            raise WorldError(f"obstacle_radius must be a range 0 < lo <= hi. Got {obstacle_radius!r}.")
+        # Random obstacles leave room for the widest robot to pass between them and
+        # along the walls: crevices narrower than a body trap robots and visitors.
+        widest = 2.0 * max(s.radius for s in specs)
+        self.obstacle_gap = widest + 0.3 if obstacle_gap is None else float(obstacle_gap)
+        if self.obstacle_gap < 0:
+            raise WorldError(f"obstacle_gap must be >= 0. Got {obstacle_gap!r}.")
+        if self.random_obstacles and min(self.width, self.height) <= 2 * (hi + self.obstacle_gap):
+            raise WorldError(
+                f"a {self.width:g} x {self.height:g} arena is too small for random obstacles of radius up to "
+                f"{hi:g} kept {self.obstacle_gap:g} m from the walls; make it larger or the obstacles smaller."
+            )
 
         def col(f: str) -> np.ndarray:
             return np.array([getattr(s, f) for s in specs], dtype=float)
@@ -316,11 +335,7 @@ class Arena(World):
         m = self.random_obstacles
         fixed = np.broadcast_to(self.fixed_obstacles, (W, *self.fixed_obstacles.shape))
         if m:
-            lo, hi = self.obstacle_radius
-            r = rng.uniform(lo, hi, (W, m))
-            x = rng.uniform(hi + 0.5, self.width - hi - 0.5, (W, m))
-            y = rng.uniform(hi + 0.5, self.height - hi - 0.5, (W, m))
-            self.obstacles = np.concatenate([fixed, np.stack([x, y, r], axis=-1)], axis=1)
+            self.obstacles = np.concatenate([fixed, self._random_obstacles(m, fixed)], axis=1)
         else:
             self.obstacles = np.array(fixed, dtype=float)
         cp = self.copy_of
@@ -376,6 +391,30 @@ class Arena(World):
         self.first_delivery = np.full(N, -1, dtype=np.int64)
         self.bumped = np.zeros(N, dtype=bool)
         self._cache: dict[str, object] = {}
+
+    def _random_obstacles(self, m: int, fixed: np.ndarray, tries: int = 32) -> np.ndarray:
+        """``m`` random obstacles per copy, ``obstacle_gap`` clear of the walls, of each other and of ``fixed``.
+
+        Each is the first of ``tries`` candidates that fits; when none fits, the one with most room.
+        """
+        W, gap = self.copies, self.obstacle_gap
+        lo, hi = self.obstacle_radius
+        out = np.zeros((W, m, 3))
+        others = [fixed[:, j] for j in range(fixed.shape[1])]
+        i = np.arange(W)
+        for j in range(m):
+            r = self.rng.uniform(lo, hi, (W, tries))
+            x = r + gap + self.rng.uniform(0.0, 1.0, (W, tries)) * (self.width - 2 * (r + gap))
+            y = r + gap + self.rng.uniform(0.0, 1.0, (W, tries)) * (self.height - 2 * (r + gap))
+            slack = np.full((W, tries), np.inf)
+            for ob in others:
+                d = np.sqrt((x - ob[:, 0:1]) ** 2 + (y - ob[:, 1:2]) ** 2)
+                slack = np.minimum(slack, d - ob[:, 2:3] - r - gap)
+            ok = slack >= 0
+            pick = np.where(ok.any(axis=1), ok.argmax(axis=1), slack.argmax(axis=1))
+            out[:, j] = np.stack([x[i, pick], y[i, pick], r[i, pick]], axis=-1)
+            others.append(out[:, j])
+        return out
 
     def _free_points(
         self,
@@ -522,7 +561,7 @@ class Arena(World):
             ux=self.hc + present * (ux - self.hc),
             uy=self.hs + present * (uy - self.hs),
             true_distance=d,
-            index=idx,
+            slot=idx,
         )
         self._cache[key] = s
         return s
@@ -537,7 +576,7 @@ class Arena(World):
         vis = s.present & (s.true_distance <= self.camera_range) & (np.abs(s.bearing) <= self.fov / 2 + 1e-9)
         if self.occlusion and self._robot_obstacles and vis.any():
             who = np.flatnonzero(vis)
-            q = self.obj_pos[self.copy_of[who], s.index[who]]
+            q = self.obj_pos[self.copy_of[who], s.slot[who]]
             cols = [(ox[who], oy[who], r[who]) for ox, oy, r in self._robot_obstacles]
             vis[who] = ~_blocked(self.x[who], self.y[who], q[:, 0], q[:, 1], cols)
         self._cache[key] = vis
@@ -570,7 +609,7 @@ class Arena(World):
             if need.size:
                 full[need, j] = self._cast(need, j)
                 have[j, need] = True
-        return full[np.ix_(idx, list(rays))] if len(rays) < 4 else full[idx]
+        return full[np.ix_(idx, np.asarray(rays, dtype=np.int64))] if len(rays) < 4 else full[idx]
 
     def proximity(self, agents: np.ndarray, rays: Sequence[int], cap: float) -> np.ndarray:
         """Sonar readings of ``agents`` for ``rays`` clipped at ``cap`` metres: cheaper than ``sonar``.
@@ -751,10 +790,10 @@ class Arena(World):
                 dy = self.obj_pos[cp, k, 1] - self.y
                 reach = self.radius + self.obj_radius[k] + CONTACT
                 at |= self.present[cp, k] & (dx * dx + dy * dy <= reach * reach)
-            who = at & (self.carrying > 0)
-            self.delivered[who] += self.carrying[who]
-            self.carrying[who] = 0
-            self.first_delivery[who & (self.first_delivery < 0)] = self.tick
+            home = at & (self.carrying > 0)
+            self.delivered[home] += self.carrying[home]
+            self.carrying[home] = 0
+            self.first_delivery[home & (self.first_delivery < 0)] = self.tick
         for k in self._kickable:
             dx = self.obj_pos[cp, k, 0] - self.x
             dy = self.obj_pos[cp, k, 1] - self.y
@@ -764,8 +803,8 @@ class Arena(World):
             if hit.any():
                 i = np.flatnonzero(hit)
                 speed = 2.0 * self.v[i] / np.maximum(d[i], 1e-9)
-                np.add.at(self.obj_vel, (cp[i], k, 0), speed * dx[i])
-                np.add.at(self.obj_vel, (cp[i], k, 1), speed * dy[i])
+                np.add.at(self.obj_vel[:, k, 0], cp[i], speed * dx[i])
+                np.add.at(self.obj_vel[:, k, 1], cp[i], speed * dy[i])
 
     def _move_objects(self) -> None:
         if not self._moving:

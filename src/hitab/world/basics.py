@@ -6,7 +6,8 @@ robots at once, within each robot's own limits:
 * ``forward``, ``backward`` (half speed), ``turn_left``, ``turn_right`` (in
   place, full turn rate), ``stop``;
 * ``wander``: a seeded random walk at 80% speed that turns away from walls,
-  obstacles and robots its sonars see, committing to one side until clear;
+  obstacles and robots its sonars see, committing to one side until
+  ``WANDER_CLEAR`` metres ahead are free;
 * ``goto(T)``: drive to T around obstacles, slowing near it; raises ``done``
   when touching T, ``failed`` when T is absent;
 * ``face(T)``: turn in place toward T; ``done`` when within ``FACING`` of it,
@@ -34,6 +35,7 @@ __all__ = [
     "BEHAVIOURS",
     "FACING",
     "FEATURES",
+    "WANDER_CLEAR",
     "Backward",
     "Face",
     "Flee",
@@ -48,6 +50,8 @@ __all__ = [
 
 FACING = 0.1
 """``face(T)`` is done when T is within this many radians of the heading."""
+WANDER_CLEAR = 1.5
+"""``wander``, turning away from something, turns until this many metres ahead are free."""
 TURN_GAIN = 3.0
 """Angular velocity per radian of heading error (1/s), before the turn limit."""
 
@@ -136,14 +140,17 @@ class Wander(Behaviour):
         m = ctx.memory
         if "turn" not in m:
             self.start(ctx, agents)
-        s = w.proximity(agents, (0, 1, 2), 0.7 + float(w.radius.max()))
+        s = w.proximity(agents, (0, 1, 2), WANDER_CLEAR + float(w.radius.max()))
         front, left, right = s[:, 0], s[:, 1], s[:, 2]
         r = w.radius[agents]
         blocked = (front < 0.6 + r) | (left < 0.3 + r) | (right < 0.3 + r)
         side = m["side"][agents]
         fresh = blocked & (side == 0)
         side = side + fresh * ((2.0 * (left >= right) - 1.0) - side)  # newly blocked: turn to the freer side
-        side = side * blocked
+        # Keep turning until the way ahead is clear for a while: a robot that stops turning as
+        # soon as it is unblocked runs along the wall it met and never looks across the room.
+        side = side * (blocked | (front < WANDER_CLEAR))
+        blocked = side != 0
         m["side"][agents] = side
         # A slowly drifting turn rate (about 0.25 rad/s typical): long curving runs across the arena.
         turn = 0.95 * m["turn"][agents] + ctx.rng.normal(0.0, 0.05, len(agents))

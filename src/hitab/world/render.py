@@ -113,7 +113,7 @@ def draw(frame: Frame, *, size: int = 480, labels: bool = True) -> Image.Image:
     d.rectangle([10, 10, W - 10, H - 10], outline=_WALL, width=2)
     for x, y, r in frame.obstacles:
         disc(d, x, y, r, fill=_OBSTACLE)
-    for x, y, heading, r, fov, rng in frame.robots:
+    for x, y, heading, _r, fov, rng in frame.robots:
         cx, cy = px(x, y)
         R = rng * scale
         # PIL measures angles clockwise from +x on screen: negate the arena's counter-clockwise heading.

@@ -18,6 +18,7 @@ a whole batch of agents at once; any other callable is asked agent by agent.
 
 from __future__ import annotations
 
+import inspect
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -40,7 +41,9 @@ __all__ = [
     "RulePolicy",
     "Scenario",
     "evaluate",
+    "lesson_world",
     "oracle_library",
+    "takes_copies",
 ]
 
 _FLAGS = ("done", "failed")
@@ -174,7 +177,8 @@ class Lesson:
     ``hfa`` has its states (bound to library behaviours and to earlier
     lessons' HFAs by name) and features, and no transitions. ``bindings`` are
     targets for its own parameters when it is trained or tested alone;
-    ``make_world`` is the lesson's own world (None: the scenario's), and
+    ``make_world(seed, copies=1)`` is the lesson's own world (None: the
+    scenario's; a factory taking only a seed runs one episode at a time), and
     ``success`` judges one agent at the end of a lesson's episode.
     """
 
@@ -183,7 +187,7 @@ class Lesson:
     episode_ticks: int
     bindings: Mapping[str, str] = field(default_factory=dict)
     success: Callable[[World, Runtime, int], bool] | None = None
-    make_world: Callable[[int], World] | None = None
+    make_world: Callable[..., World] | None = None
 
     @property
     def name(self) -> str:
@@ -214,6 +218,13 @@ class Scenario(ABC):
     @abstractmethod
     def success(self, world: World, runtime: Runtime, agent: int = 0) -> bool:
         """Whether ``agent`` accomplished the whole task, judged at the end of an episode."""
+
+    def episode_done(self, world: World) -> np.ndarray:
+        """Per copy of ``world`` (see ``Arena.copies``): whether that episode's task is over.
+
+        The default says so for every copy at once, when ``step_done`` does.
+        """
+        return np.full(int(getattr(world, "copies", 1)), self.step_done(world), dtype=bool)
 
     def step_done(self, world: World) -> bool:
         """Whether the episode may end early (the task is over for every agent)."""
@@ -256,12 +267,18 @@ def oracle_library(scenario: Scenario, *, monolithic: bool = True) -> Library:
 
 @dataclass(frozen=True)
 class Evaluation:
-    """Seeded episodes of one behaviour: which succeeded, and after how many ticks each ended."""
+    """Seeded episodes of one behaviour: which succeeded, and after how many ticks each ended.
+
+    Episodes run side by side as copies of one world: episode ``i`` is copy
+    ``copies[i]`` of the world made from seed ``seeds[i]`` (a world that
+    cannot hold copies runs one episode per seed, all copies 0).
+    """
 
     behaviour: str
     seeds: tuple[int, ...]
     successes: tuple[bool, ...]
     ticks: tuple[int, ...]
+    copies: tuple[int, ...] = ()
 
     @property
     def rate(self) -> float:
@@ -271,8 +288,34 @@ class Evaluation:
     def failed_seeds(self) -> tuple[int, ...]:
         return tuple(s for s, ok in zip(self.seeds, self.successes, strict=True) if not ok)
 
+    @property
+    def failed(self) -> tuple[tuple[int, int], ...]:
+        """(seed, copy) of every failed episode."""
+        cps = self.copies or (0,) * len(self.seeds)
+        return tuple((s, c) for s, c, ok in zip(self.seeds, cps, self.successes, strict=True) if not ok)
+
     def __str__(self) -> str:
         return f"{self.behaviour}: {sum(self.successes)}/{len(self.successes)} = {self.rate:.2f}"
+
+
+def takes_copies(make: Callable[..., World]) -> bool:
+    """Whether a world factory accepts ``copies=`` (many episodes in one world)."""
+    try:
+        sig = inspect.signature(make)
+    except (TypeError, ValueError):
+        return False
+    return "copies" in sig.parameters or any(p.kind is p.VAR_KEYWORD for p in sig.parameters.values())
+
+
+def lesson_world(scenario: Scenario, lesson: Lesson, seed: int, *, copies: int = 1) -> World:
+    """The world a lesson's episode runs in (its own, or the scenario's), with ``copies`` episodes if it can."""
+    whole = lesson is scenario.task or lesson is scenario.monolithic
+    make = scenario.make_world if whole or lesson.make_world is None else lesson.make_world
+    if copies == 1:
+        return make(seed)
+    if not takes_copies(make):
+        raise DefinitionError(f"the world of lesson {lesson.name!r} cannot hold copies", hfa=lesson.name)
+    return make(seed, copies=copies)
 
 
 def evaluate(
@@ -282,31 +325,84 @@ def evaluate(
     lesson: str | None = None,
     episodes: int = 100,
     first_seed: int = 0,
+    batch: int = 100,
+    progress: Callable[[int], None] | None = None,
 ) -> Evaluation:
     """Run ``episodes`` seeded episodes of a lesson (default: the whole task) and judge each.
 
     ``library`` defaults to ``oracle_library(scenario)``. A lesson of the
-    curriculum is judged by its own ``success`` over ``episode_ticks`` in its
-    own world; the whole task (and the monolithic lesson) by the scenario's
-    ``success`` over ``max_ticks``, ending early when ``step_done``.
+    curriculum is judged by its own ``success`` at the end of
+    ``episode_ticks`` in its own world; the whole task (and the monolithic
+    lesson) by the scenario's ``success`` over ``max_ticks``, each episode
+    judged as soon as its copy is over (``Scenario.episode_done``).
+
+    Episodes run ``batch`` at a time as copies of one world, vectorised: the
+    ``b``-th batch is the world of seed ``first_seed + b``. ``progress`` is
+    called with the number of episodes judged so far after each batch.
     """
+    if episodes < 1:
+        raise DefinitionError(f"evaluate needs at least one episode. Got episodes={episodes}.")
+    if batch < 1:
+        raise DefinitionError(f"evaluate's batch must be positive. Got batch={batch}.")
     lib = library if library is not None else oracle_library(scenario)
     les = scenario.task if lesson is None else scenario.lesson(lesson)
     whole = les is scenario.task or les is scenario.monolithic
-    ticks_max = scenario.max_ticks if whole else les.episode_ticks
-    seeds = tuple(range(first_seed, first_seed + episodes))
+    make = scenario.make_world if whole or les.make_world is None else les.make_world
+    size = batch if takes_copies(make) else 1
+    seeds: list[int] = []
+    copies: list[int] = []
     ok: list[bool] = []
     used: list[int] = []
-    for seed in seeds:
-        world = scenario.make_world(seed) if whole or les.make_world is None else les.make_world(seed)
-        rt = Runtime(lib, world, behaviour=les.name, bindings=dict(les.bindings), seed=seed)
-        t = 0
-        while t < ticks_max:
-            rt.step()
-            t += 1
-            if whole and scenario.step_done(world):
-                break
-        judge = scenario.success if whole or les.success is None else les.success
-        ok.append(bool(all(judge(world, rt, a) for a in range(world.n_agents))))
-        used.append(t)
-    return Evaluation(les.name, seeds, tuple(ok), tuple(used))
+    left, b = episodes, 0
+    while left > 0:
+        n = min(size, left)
+        seed = first_seed + b
+        world = lesson_world(scenario, les, seed, copies=n)
+        s, t = _run_batch(scenario, les, lib, world, seed, n, whole)
+        seeds += [seed] * n
+        copies += list(range(n))
+        ok += s
+        used += t
+        left -= n
+        b += 1
+        if progress is not None:
+            progress(len(ok))
+    return Evaluation(les.name, tuple(seeds), tuple(ok), tuple(used), tuple(copies))
+
+
+def _run_batch(
+    scenario: Scenario, les: Lesson, lib: Library, world: World, seed: int, n: int, whole: bool
+) -> tuple[list[bool], list[int]]:
+    """Run ``n`` episodes held as copies of ``world``; each copy's success and length."""
+    per = world.n_agents // n
+    if per * n != world.n_agents:
+        raise DefinitionError(f"{n} episodes in one world need a multiple of {n} agents; the world has {world.n_agents}")
+    rt = Runtime(lib, world, behaviour=les.name, bindings=dict(les.bindings), seed=seed)
+    judge = scenario.success if whole or les.success is None else les.success
+    ticks_max = scenario.max_ticks if whole else les.episode_ticks
+    result: list[bool | None] = [None] * n
+    ended = np.full(n, ticks_max, dtype=np.int64)
+    open_ = np.ones(n, dtype=bool)
+
+    def settle(cs: np.ndarray) -> None:
+        for c in cs.tolist():
+            result[c] = all(bool(judge(world, rt, a)) for a in range(c * per, (c + 1) * per))
+
+    t = 0
+    while t < ticks_max:
+        rt.step()
+        t += 1
+        if whole:
+            done = np.asarray(scenario.episode_done(world), dtype=bool).reshape(-1)
+            if done.size == 1 and n > 1:
+                done = np.repeat(done, n)
+            fresh = np.flatnonzero(done & open_)
+            if fresh.size:
+                # The episode of this copy is over: judge it now, as if it had been stopped here.
+                settle(fresh)
+                ended[fresh] = t
+                open_[fresh] = False
+                if not open_.any():
+                    break
+    settle(np.flatnonzero(open_))
+    return [bool(r) for r in result], ended.tolist()

@@ -20,6 +20,8 @@ reach (1 m) while the boss was present.
 
 from __future__ import annotations
 
+import numpy as np
+
 from hitab.model.behaviours import Flag
 from hitab.model.features import FeatureUse
 from hitab.model.hfa import HFA, Rules, State
@@ -97,8 +99,8 @@ class PatrolScenario(Scenario):
         capture = Lesson(
             hfa=HFA(
                 "capture",
-                [State("wander", "wander"), State("approach", "goto", {"T": T}), State("done", "done")],
-                [FeatureUse("visible", {"T": T}), FeatureUse("done")],
+                (State("wander", "wander"), State("approach", "goto", {"T": T}), State("done", "done")),
+                (FeatureUse("visible", {"T": T}), FeatureUse("done")),
                 parameters=("T",),
                 doc="Wander until T is in view, then go to it; done when touching it.",
             ),
@@ -110,13 +112,13 @@ class PatrolScenario(Scenario):
             episode_ticks=1500,
             bindings={"T": "nearest(intruder)"},
             success=_captured,
-            make_world=lambda seed: patrol_arena(seed, boss=False),
+            make_world=lambda seed, copies=1: patrol_arena(seed, copies=copies, boss=False),
         )
         home = Lesson(
             hfa=HFA(
                 "return_home",
-                [State("face", "face", {"T": T}), State("go", "goto", {"T": T}), State("done", "done")],
-                [FeatureUse("done")],
+                (State("face", "face", {"T": T}), State("go", "goto", {"T": T}), State("done", "done")),
+                (FeatureUse("done"),),
                 parameters=("T",),
                 doc="Turn toward T, then go to it; done when there.",
             ),
@@ -128,35 +130,37 @@ class PatrolScenario(Scenario):
             episode_ticks=600,
             bindings={"T": "home"},
             success=_came_back,
-            make_world=lambda seed: patrol_arena(seed, boss=False),
+            make_world=lambda seed, copies=1: patrol_arena(seed, copies=copies, boss=False),
         )
         evade = Lesson(
             hfa=HFA(
                 "evade",
-                [State("run", "flee", {"T": T}), State("done", "done")],
-                [FeatureUse("present", {"T": T}), FeatureUse("done")],
+                (State("run", "flee", {"T": T}), State("done", "done")),
+                (FeatureUse("present", {"T": T}), FeatureUse("done")),
                 parameters=("T",),
                 doc="Run from T while it is present; done when it has gone.",
             ),
+            # Wait in start until T comes: saying "done" there before T has come would
+            # raise done, go back to start and say it again every tick.
             policy=RulePolicy({
-                "start": Rules([(("present(T)", "==", 0), "done")], otherwise="run"),
+                "start": Rules([("present(T)", "run")]),
                 "run": Rules([(("present(T)", "==", 0), "done")]),
             }),
             episode_ticks=900,
             bindings={"T": "boss"},
             success=_evaded,
-            make_world=lambda seed: patrol_arena(seed, intruders=0, boss_appear=(10, 60)),
+            make_world=lambda seed, copies=1: patrol_arena(seed, copies=copies, intruders=0, boss_appear=(10, 60)),
         )
         boss, carrying = "present(boss)", "carrying"
         patrol = Lesson(
             hfa=HFA(
                 "patrol",
-                [
+                (
                     State("capture", "capture", {"T": "nearest(intruder)"}),
                     State("go_home", "return_home", {"T": "home"}),
                     State("evade", "evade", {"T": "boss"}),
-                ],
-                [FeatureUse("present", {"T": "boss"}), FeatureUse("carrying"), FeatureUse("done")],
+                ),
+                (FeatureUse("present", {"T": "boss"}), FeatureUse("carrying"), FeatureUse("done")),
                 doc="Capture intruders and bring them home; evade the boss whenever it is present.",
             ),
             policy=RulePolicy({
@@ -172,18 +176,18 @@ class PatrolScenario(Scenario):
         self.monolithic = Lesson(
             hfa=HFA(
                 "patrol_flat",
-                [
+                (
                     State("wander", "wander"),
                     State("approach", "goto", {"T": "nearest(intruder)"}),
                     State("go_home", "goto", {"T": "home"}),
                     State("flee", "flee", {"T": "boss"}),
-                ],
-                [
+                ),
+                (
                     FeatureUse("visible", {"T": "nearest(intruder)"}),
                     FeatureUse("present", {"T": "boss"}),
                     FeatureUse("carrying"),
                     FeatureUse("done"),
-                ],
+                ),
                 doc="patrol as one flat HFA of basic behaviours.",
             ),
             policy=RulePolicy({
@@ -203,6 +207,10 @@ class PatrolScenario(Scenario):
         assert isinstance(world, Arena)
         return bool(world.delivered[agent] >= 1 and world.violations[agent] == 0)
 
-    def step_done(self, world: World) -> bool:
+    def episode_done(self, world: World) -> np.ndarray:
         assert isinstance(world, Arena)
-        return bool((world.delivered >= 1).all() and world.gone("boss").all())
+        delivered = (world.delivered >= 1).reshape(world.copies, -1).all(axis=1)
+        return delivered & world.gone("boss")
+
+    def step_done(self, world: World) -> bool:
+        return bool(self.episode_done(world).all())

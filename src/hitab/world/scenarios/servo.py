@@ -15,6 +15,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from hitab.model.behaviours import Flag
 from hitab.model.features import FeatureUse
 from hitab.model.hfa import HFA, Rules, State
@@ -56,8 +58,8 @@ class ServoScenario(Scenario):
         approach = Lesson(
             hfa=HFA(
                 "approach_ball",
-                [State("search", "turn_left"), State("approach", "goto", {"T": "ball"}), State("done", "done")],
-                [FeatureUse("visible", {"T": "ball"}), FeatureUse("done")],
+                (State("search", "turn_left"), State("approach", "goto", {"T": "ball"}), State("done", "done")),
+                (FeatureUse("visible", {"T": "ball"}), FeatureUse("done")),
                 doc="Turn on the spot until the ball is in view, then go to it; done when touching it.",
             ),
             policy=RulePolicy({
@@ -71,8 +73,8 @@ class ServoScenario(Scenario):
         servo = Lesson(
             hfa=HFA(
                 "servo",
-                [State("approach", "approach_ball"), State("stop", "stop")],
-                [FeatureUse("done")],
+                (State("approach", "approach_ball"), State("stop", "stop")),
+                (FeatureUse("done"),),
                 doc="Approach the ball, then stop.",
             ),
             policy=RulePolicy({
@@ -85,8 +87,8 @@ class ServoScenario(Scenario):
         self.monolithic = Lesson(
             hfa=HFA(
                 "servo_flat",
-                [State("search", "turn_left"), State("approach", "goto", {"T": "ball"}), State("stop", "stop")],
-                [FeatureUse("visible", {"T": "ball"}), FeatureUse("distance_to", {"T": "ball"}), FeatureUse("done")],
+                (State("search", "turn_left"), State("approach", "goto", {"T": "ball"}), State("stop", "stop")),
+                (FeatureUse("visible", {"T": "ball"}), FeatureUse("distance_to", {"T": "ball"}), FeatureUse("done")),
                 doc="servo as one flat HFA of basic behaviours.",
             ),
             policy=RulePolicy({
@@ -105,7 +107,13 @@ class ServoScenario(Scenario):
         d = float(world.sight("ball").true_distance[agent])
         return d <= REACH and _stopped(world, agent)
 
-    def step_done(self, world: World) -> bool:
+    def episode_done(self, world: World) -> np.ndarray:
         assert isinstance(world, Arena)
         d = world.sight("ball").true_distance
-        return bool(((d <= REACH) & (abs(world.v) < 1e-3) & (abs(world.w) < 1e-3)).all()) and world.tick > 0
+        here = (d <= REACH) & (np.abs(world.v) < 1e-3) & (np.abs(world.w) < 1e-3)
+        out = np.zeros(world.copies, dtype=bool)
+        out[:] = np.reshape(here, (world.copies, -1)).all(axis=1) & (world.tick > 0)
+        return out
+
+    def step_done(self, world: World) -> bool:
+        return bool(self.episode_done(world).all())
