@@ -33,7 +33,7 @@
     ws: null, connected: false, youDrive: false, driver: false, nextId: 1, pending: new Map(),
     scene: null, info: null, header: null, robots: null, objects: null, dirty: false,
     hfa: null, hfaDoc: null, library: null, picked: null, tab: "diagram",
-    framesSeen: 0, fpsShown: 0, fpsT0: performance.now(), lastTick: -1, retry: 500,
+    framesSeen: 0, painted: 0, fpsShown: 0, fpsT0: performance.now(), lastTick: -1, retry: 500,
     stateKeys: new Map(), currentState: null, mode: "training", lastLevel: 0,
   };
   window.hitabPage = app; // for a curious developer's console; the page itself never reads it back
@@ -216,7 +216,6 @@
     app.robots = new Float32Array(buf, 8 + size, n * 5);
     app.objects = new Float32Array(buf, 8 + size + n * 20, m * 3);
     app.header = head;
-    app.framesSeen++;
     app.dirty = true;
     onHeader(head);
   }
@@ -330,15 +329,12 @@
   const KIND = { ball: "#ff8c00", intruder: "#d72828", boss: "#8232aa", home: "#3caa50", box: "#966432" };
   const PALETTE = ["#3b5bdb", "#0c8599", "#e8590c", "#2f9e44", "#ae3ec9", "#f08c00", "#c2255c", "#1098ad",
     "#5c940d", "#6741d9", "#d9480f", "#495057"];
+  // Colours go to states in the order they first appear, so the few on screen never share one.
   const colourOf = new Map();
   function stateColour(label) {
-    if (!colourOf.has(label)) {
-      const leaf = label.split("/").pop();
-      let h = 0;
-      for (const c of leaf) h = (h * 31 + c.charCodeAt(0)) >>> 0;
-      colourOf.set(label, PALETTE[h % PALETTE.length]);
-    }
-    return colourOf.get(label);
+    const leaf = label.split("/").pop();
+    if (!colourOf.has(leaf)) colourOf.set(leaf, PALETTE[colourOf.size % PALETTE.length]);
+    return colourOf.get(leaf);
   }
 
   function setScene(scene) {
@@ -394,9 +390,12 @@
       app.framesSeen = 0;
       app.fpsT0 = now;
       $("#hud-fps").textContent = `${app.fpsShown.toFixed(0)} fps`;
+      $("#hud-fps").title = "frames painted per second";
     }
     if (!app.dirty || !app.scene || !app.view || !app.robots) return;
     app.dirty = false;
+    app.framesSeen++;
+    app.painted++;
     const v = app.view, s = app.scene;
     ctx.setTransform(v.dpr, 0, 0, v.dpr, 0, 0);
     ctx.clearRect(0, 0, v.cssW, v.cssH);
