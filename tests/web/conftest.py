@@ -29,6 +29,12 @@ def free_port() -> int:
 
 
 @pytest.fixture
+def port() -> int:
+    """A free port on 127.0.0.1."""
+    return free_port()
+
+
+@pytest.fixture
 def make_trainer(tmp_path: Path) -> Iterator[Callable[..., Trainer]]:
     """``make_trainer(scenario="servo", **options)``: a trainer over a new project in ``tmp_path``."""
     made: list[Trainer] = []

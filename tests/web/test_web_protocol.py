@@ -233,8 +233,9 @@ def test_train_test_correct_undo_save_over_the_socket(page: Page, client: tuple[
 
     page.ok("mode", mode="testing")
     # Nothing moved while paused, so search's examples cannot be told apart: its tree is one leaf.
-    rules = c.get("/api/rules", params={"state": "search"}).json()["rules"]
-    assert rules == trainer.session.describe("search") and "search (3.0/1.0)" in rules
+    rules = c.get("/api/rules", params={"state": "search"}).json()
+    assert rules["rules"] == "always search (3.0/1.0)"
+    assert rules["summary"] == "search → … learned from 3 examples with c45" and rules["learned"] is True
     doc = c.get("/api/hfa/approach_ball").json()
     assert {(e["from"], e["to"]) for e in doc["edges"]} >= {("start", "search"), ("search", "approach")}
     assert [s["name"] for s in doc["states"]] == ["start", "search", "approach", "done"]

@@ -4,8 +4,12 @@ from __future__ import annotations
 
 import asyncio
 import json
+import signal
+import subprocess
+import sys
 import time
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 import httpx
@@ -169,3 +173,28 @@ def test_other_hosts_and_origins_are_refused(serve: Serve) -> None:
                 pass
 
     asyncio.run(run())
+
+
+def test_hitab_serve_with_no_arguments_opens_servo(tmp_path: Path, port: int) -> None:
+    """The README's main command: a ready scenario and library, served on 127.0.0.1, in the current folder."""
+    exe = Path(sys.executable).with_name("hitab")
+    proc = subprocess.Popen([str(exe), "serve", "--port", str(port)], cwd=tmp_path, stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True)
+    try:
+        assert proc.stdout is not None
+        lines = [proc.stdout.readline(), proc.stdout.readline()]
+        assert lines[0].startswith("hitab trainer: scenario servo, project ") and "hitab-servo.hitab" in lines[0]
+        assert lines[1].strip() == f"open http://127.0.0.1:{port}/  (Ctrl+C to stop)"
+        for _ in range(100):
+            try:
+                r = httpx.get(f"http://127.0.0.1:{port}/api/library")
+                break
+            except httpx.ConnectError:
+                time.sleep(0.1)
+        assert r.status_code == 200
+        assert [t["name"] for t in r.json()["templates"]] == ["approach_ball", "servo"]
+        assert httpx.get(f"http://127.0.0.1:{port}/").text.count("/static/app.js") == 1
+        assert (tmp_path / "hitab-servo.hitab").exists()
+    finally:
+        proc.send_signal(signal.SIGINT)
+        assert proc.wait(timeout=20) in (0, 130)

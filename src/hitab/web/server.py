@@ -672,7 +672,14 @@ class Trainer:
         name = hfa or s.hfa
         if name is None:
             raise HitabError("no HFA is being trained: say which one (?hfa=NAME)")
-        return {"hfa": name, "state": state, "rules": s.describe(state, name)}
+        text = s.describe(state, name).strip("\n")
+        if text.startswith(": "):  # a tree that is one leaf: whatever the features say
+            text = "always" + text[1:]
+        n = len(s.examples(state, hfa=name))
+        learned = state in s.library.hfa(name).transitions
+        summary = (f"{state} → … learned from {n} example{'s' if n != 1 else ''} with {s.classifier_for(name)}"
+                   if learned else f"{state}: {n} example{'s' if n != 1 else ''}, nothing learned yet")
+        return {"hfa": name, "state": state, "rules": text, "summary": summary, "examples": n, "learned": learned}
 
 
 def _bindings(b: Mapping[str, Any]) -> dict[str, Any]:

@@ -32,7 +32,7 @@
   const app = {
     ws: null, connected: false, youDrive: false, driver: false, nextId: 1, pending: new Map(),
     scene: null, info: null, header: null, robots: null, objects: null, dirty: false,
-    hfa: null, hfaDoc: null, library: null, picked: null, tab: "diagram",
+    hfa: undefined, hfaDoc: null, library: null, picked: null, tab: "diagram",
     framesSeen: 0, painted: 0, fpsShown: 0, fpsT0: performance.now(), lastTick: -1, retry: 500,
     stateKeys: new Map(), currentState: null, mode: "training", lastLevel: 0,
   };
@@ -237,6 +237,7 @@
       app.hfa = h.hfa;
       $("#hfa-name").textContent = h.hfa || "nothing yet";
       setMode(h.mode);
+      for (const id of ["#btn-undo", "#btn-redo", "#btn-save", "#mode-training", "#mode-testing"]) $(id).disabled = !h.hfa;
       app.picked = null;
       $("#rules").textContent = "";
       $("#rules-state").textContent = "click a state";
@@ -432,10 +433,12 @@
       const [x0, y0] = toScreen(c, 0, s.height);
       ctx.save();
       ctx.beginPath(); ctx.rect(x0, y0, s.width * v.scale, s.height * v.scale); ctx.clip();
-      ctx.fillStyle = a === h.agent && h.level === 0 ? "rgba(59,91,219,0.13)" : "rgba(59,91,219,0.06)";
+      const mine = a === h.agent && h.level === 0;
+      ctx.fillStyle = mine ? "rgba(59,91,219,0.09)" : "rgba(59,91,219,0.05)";
       ctx.beginPath(); ctx.moveTo(px, py);
       ctx.arc(px, py, rng * v.scale, -hd - fov / 2, -hd + fov / 2);
       ctx.closePath(); ctx.fill();
+      if (mine && !many) { ctx.strokeStyle = "rgba(59,91,219,0.35)"; ctx.lineWidth = 1; ctx.stroke(); }
       ctx.restore();
     }
     for (let c = 0; c < copies; c++) {
@@ -773,6 +776,7 @@
     $("#rules-state").textContent = `${app.picked} →`;
     try {
       const r = await api(`/api/rules?hfa=${encodeURIComponent(app.hfa)}&state=${encodeURIComponent(app.picked)}`);
+      $("#rules-state").textContent = r.summary;
       $("#rules").textContent = r.rules;
     } catch (e) {
       $("#rules").textContent = e.message;
@@ -843,7 +847,7 @@
       return el("div", { class: "lib-item lesson", dataset: { name: t.name } },
         el("div", { class: "nm", text: t.name + (t.parameters.length ? `(${t.parameters.join(", ")})` : "") }),
         el("div", { class: "doc", text: t.doc }),
-        el("div", { class: "meta" }, el("b", { text: "states" }), ...t.states.map((s) => el("span", { class: "chip", text: `${s.name}: ${sig(s)}` }))),
+        el("div", { class: "meta" }, el("b", { text: "states" }), ...t.states.filter((s) => s.name !== "start").map((s) => el("span", { class: "chip", text: `${s.name}: ${sig(s)}` }))),
         el("div", { class: "meta" }, el("b", { text: "features" }), ...chipLinks(t.features.map(sig))),
         !ready ? el("div", { class: "doc", text: `needs ${t.missing.join(", ")} in the library first` }) : null,
         el("div", { class: "btns" }, btn, el("button", { class: "small", onclick: () => prefillNew(t) }, "Edit as new HFA…")));
@@ -957,6 +961,9 @@
     const name = el("input", { class: "nm", placeholder: "state name", value: spec.name || "", "aria-label": "state name", required: true });
     const beh = el("select", { "aria-label": "behaviour" }, ...behaviourOptions().map(([g, items]) =>
       el("optgroup", { label: g }, ...items.map(([n, ps]) => el("option", { value: n, text: ps.length ? `${n}(${ps.join(", ")})` : n })))));
+    if (spec.behaviour && !paramsOf(spec.behaviour).length && ![...beh.options].some((o) => o.value === spec.behaviour)) {
+      beh.append(el("option", { value: spec.behaviour, text: `${spec.behaviour} (not in the library yet)` }));
+    }
     if (spec.behaviour) beh.value = spec.behaviour;
     const binds = el("span", { class: "binds" });
     const fill = (values) => {
