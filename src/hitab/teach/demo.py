@@ -47,10 +47,15 @@ def run_demo(
         top = teacher.lessons()[-1]
         if progress is not None:
             progress(f"evaluating {top.name} on {episodes} episodes")
-        result = evaluate(
-            sc, session.library, lesson=top.name, episodes=episodes, first_seed=1_000_000 + seed * 1000,
-            progress=None if progress is None else (lambda k: progress(f"{k}/{episodes} episodes judged")),
-        )
+        # A team scenario judges its whole task itself: the agents run under their coordinators.
+        judge = None if monolithic else getattr(sc, "evaluate_library", None)
+        if judge is not None:
+            result = judge(session.library, episodes=episodes, first_seed=1_000_000 + seed * 1000)
+        else:
+            result = evaluate(
+                sc, session.library, lesson=top.name, episodes=episodes, first_seed=1_000_000 + seed * 1000,
+                progress=None if progress is None else (lambda k: progress(f"{k}/{episodes} episodes judged")),
+            )
         if on_episode is not None:
             for i, ok in enumerate(result.successes):
                 on_episode(i, ok)
@@ -90,7 +95,7 @@ def format_report(r: dict[str, Any]) -> str:
         f"  success rate: {r['success_rate']:.2f} over {r['episodes']} fresh episodes of {r['behaviour']}"
     )
     for k, v in r.items():
-        if k.startswith("without_") or k.startswith("compare"):
+        if k.startswith(("without_", "compare")) or k == "examples_per_level":
             lines.append(f"  {k}: {v}")
     s = r["seconds"]
     lines.append(f"  time: {s['teaching']:.1f} s teaching, {s['evaluation']:.1f} s evaluating")

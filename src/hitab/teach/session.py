@@ -603,12 +603,13 @@ class Session:
             level, self.level = self.level, 0
             if self.team_factory is not None:
                 self.attach_team(self.team_factory(self))
+            # The selected level stays selected in the new world, training or not.
+            rt = self.team.layer(level) if self.team is not None and level < self.team.levels else self.runtime
+            self.runtime, self.level = rt, (level if rt is not self.agents_runtime else 0)
             if self.agent >= self.runtime.n:
                 self.agent = 0
             t = self._training
             if t is not None:
-                rt = self.team.layer(level) if self.team is not None and level < self.team.levels else self.runtime
-                self.runtime, self.level = rt, (level if rt is not self.agents_runtime else 0)
                 self.runtime.assign([self.agent], t.hfa, t.bindings)
                 self.runtime.hold([self.agent], self.mode is Mode.TRAINING)
             self._emit(EpisodeReset(self.episode, seed))

@@ -53,10 +53,12 @@ def scenario_names() -> list[str]:
 
 def _register_builtin() -> None:
     from hitab.world.scenarios.patrol import PatrolScenario
+    from hitab.world.scenarios.patrol_swarm import PatrolSwarmScenario
     from hitab.world.scenarios.servo import ServoScenario
 
     register_scenario("servo", ServoScenario)
     register_scenario("patrol", PatrolScenario)
+    register_scenario("patrol-swarm", PatrolSwarmScenario)
 
 
 _register_builtin()
