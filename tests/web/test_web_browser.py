@@ -191,3 +191,119 @@ def test_train_servo_through_the_page(serve: Callable[..., tuple[Trainer, str]],
     assert "servo" in used_by
     page.screenshot(path=str(artifacts / "servo-4-library.png"), full_page=True)
     assert errors == []
+
+
+# ----------------------------------------------------------------------------- a coordinator
+
+
+def _swarm_wants(state: str | None, f: dict[str, float]) -> str:
+    """What the demonstrator wants the coordinator to do (the scenario's own rules, read off the page)."""
+    boss, large, carrying, home = (f[k] == 1 for k in ("boss_here", "intruder_at_large", "any_carrying", "all_home"))
+    caught = not large and not carrying
+    if boss:
+        return "evade"
+    if state == "regroup" and home:
+        return "rest"
+    if state == "rest":
+        return "rest" if home else "regroup"
+    if state in ("regroup", "rest"):
+        return state
+    return "regroup" if caught else "hunt"
+
+
+def _swarm_project(folder: Path) -> Path:
+    """A project whose library holds the robots' lessons (the scenario's own rules as their transitions)."""
+    from hitab.model.jsonfmt import hfa_to_json
+    from hitab.store.project import Project
+    from hitab.world.scenarios import oracle_library, scenario
+
+    sc = scenario("patrol-swarm")
+    lib = oracle_library(sc)
+    path = folder / "swarm.hitab"
+    with Project.open(path) as p:
+        p.set_meta("scenario", "patrol-swarm")
+        p.set_meta("basics", "patrol-swarm")
+        for les in sc.curriculum[:-1]:
+            p.put_definition(les.name, hfa_to_json(lib.hfa(les.name)))
+    return path
+
+
+def test_train_the_swarm_coordinator_through_the_page(
+    serve: Callable[..., tuple[Trainer, str]], browser: Any, artifacts: Path, tmp_path: Path,
+) -> None:
+    from hitab.world.scenarios import scenario_names
+
+    if "patrol-swarm" not in scenario_names():
+        pytest.skip("the patrol-swarm scenario is not registered")
+    trainer, url = serve("patrol-swarm", project=_swarm_project(tmp_path), tps=30)
+    page = browser.new_page(viewport={"width": 1400, "height": 1000})
+    errors: list[str] = []
+    page.on("pageerror", lambda e: errors.append(str(e)))
+    page.goto(url)
+    page.wait_for_selector("#drive-badge:text('driving')")
+    d = Demonstrator(page)
+
+    page.click(".tab[data-tab=library]")
+    for name in ("capture", "return_home", "evade", "patrol"):
+        assert page.locator(f'.lib-item.lesson[data-name="{name}"] button:text("Train again")').count() == 1
+    page.click('.lib-item.lesson[data-name="swarm"] button:text("Start lesson")')
+    page.wait_for_selector('#state-buttons .state-btn[data-state="evade"]')
+    assert page.locator("#agent-line").inner_text() == "on coordinator 0 (level 1)"
+    assert page.locator("#level-select").input_value() == "1"
+    assert page.locator("#coordinators .chip").count() == 1
+    page.locator("#speed").fill("300")
+    page.wait_for_function("() => document.querySelector('#status').textContent.includes('300 ticks/s')")
+
+    cols = ("boss_here", "intruder_at_large", "any_carrying", "all_home")
+
+    def run_episode(testing: bool, seconds: float = 60) -> tuple[list[str], int]:
+        """Drive (or watch and correct) until the team rests at home after the boss came and went."""
+        seen: list[str] = []
+        corrections = 0
+        boss_seen = False
+        deadline = time.monotonic() + seconds
+        while time.monotonic() < deadline:
+            state = d.current()
+            f = {c: d.feature(c) for c in cols}
+            boss_seen |= f["boss_here"] == 1
+            if state and (not seen or seen[-1] != state):
+                seen.append(state)
+            want = _swarm_wants(state, f)
+            if state == "rest" and want == "rest" and boss_seen and f["boss_here"] == 0:
+                return seen, corrections
+            if want != state and state != "start" or (state == "start" and not testing):
+                if testing:
+                    corrections += 1
+                d.choose(want)
+                if testing:
+                    # A correction goes back to training: test again at once.
+                    d.press("t")
+                    page.wait_for_selector("#mode-testing.on")
+            time.sleep(0.02)
+        raise AssertionError(f"the team did not come to rest at home; states {seen}; log:\n{d.log()}")
+
+    trained = run_episode(testing=False)[0]
+    assert trained[0] == "hunt" and "evade" in trained and trained[-1] == "rest", trained
+    d.press("t")
+    page.wait_for_selector("#mode-testing.on")
+    d.wait_log("of swarm in")
+    d.new_episode()
+    watched, corrections = run_episode(testing=True)
+    world: Any = trainer.session.world
+    assert int(world.delivered.sum()) >= 1
+    assert watched[-1] == "rest" and "hunt" in watched, watched
+    # The robots, commanded to rest, are shown running stop (not the team's wrapper state).
+    page.wait_for_function("() => [...document.querySelectorAll('#legend span')].some(s => s.textContent === 'stop')")
+    page.screenshot(path=str(artifacts / "swarm-1-tested.png"))
+
+    d.press("s")
+    page.wait_for_selector("#save-dialog[open]")
+    page.click("#save-confirm")
+    d.wait_log("saved swarm to the library")
+    page.click(".tab[data-tab=library]")
+    item = page.locator('#library .lib-item:not(.lesson)[data-name="swarm"]')
+    item.wait_for()
+    assert "patrol" in item.locator(".meta").nth(2).inner_text()
+    (artifacts / "swarm-run.txt").write_text(
+        f"trained: {' → '.join(trained)}\ntested: {' → '.join(watched)}\ncorrections while testing: {corrections}\n")
+    assert errors == []

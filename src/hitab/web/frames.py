@@ -116,6 +116,29 @@ def scene(world: World) -> dict[str, Any]:
     return out
 
 
+def _run_prefix() -> str | None:
+    try:
+        from hitab.team.command import RUN_PREFIX
+    except ImportError:  # pragma: no cover - teams are part of hitab; frames work without them
+        return None
+    return RUN_PREFIX
+
+
+_RUN_PREFIX = _run_prefix()
+
+
+def _shown(hfa: str, state: str) -> str:
+    """What one level of an agent's stack is called on the page.
+
+    A child commanded by its coordinator runs behaviour B inside a one-state
+    wrapper HFA (``hitab.team.command``); the page says B, not the wrapper's
+    state.
+    """
+    if _RUN_PREFIX and hfa.startswith(_RUN_PREFIX):
+        return hfa[len(_RUN_PREFIX):]
+    return state
+
+
 def labels(runtime: Runtime, depth: int = 3) -> tuple[list[str], np.ndarray]:
     """Each agent's current states (innermost ``depth`` levels, joined by '/') as a table and an index per agent.
 
@@ -128,7 +151,7 @@ def labels(runtime: Runtime, depth: int = 3) -> tuple[list[str], np.ndarray]:
     _, first, inverse = np.unique(key, axis=0, return_index=True, return_inverse=True)
     table = []
     for a in first:
-        parts = [s for _, s in runtime.stack(int(a))]
+        parts = [_shown(h, s) for h, s in runtime.stack(int(a))]
         table.append("/".join(parts[-depth:]))
     return table, np.asarray(inverse, dtype=np.int64).reshape(n)
 

@@ -617,7 +617,7 @@
     soon("speed", () => quiet(send("speed", { tps: Number($("#speed").value) })), 120);
   });
   function nudgeSpeed(factor) {
-    const v = Math.max(1, Math.min(120, Math.round(Number($("#speed").value) * factor) || 1));
+    const v = Math.max(1, Math.min(300, Math.round(Number($("#speed").value) * factor) || 1));
     $("#speed").value = String(v);
     $("#speed-out").textContent = String(v);
     quiet(send("speed", { tps: v }));
@@ -681,7 +681,8 @@
       for (const m of out.get(n) || []) if (!depth.has(m) && !FLAGS.has(m) && kind[m] !== "flag") { depth.set(m, depth.get(n) + 1); queue.push(m); }
     }
     const plain = names.filter((n) => n !== "start" && kind[n] !== "flag");
-    for (const n of plain) if (!depth.has(n)) depth.set(n, 1);
+    // At most two columns between start and the flags, so the diagram stays readable in its panel.
+    for (const n of plain) depth.set(n, Math.min(depth.get(n) || 1, 2));
     const maxD = Math.max(1, ...plain.map((n) => depth.get(n)));
     for (const n of names) if (kind[n] === "flag" && n !== "start") depth.set(n, maxD + 1);
     const cols = new Map();
@@ -697,7 +698,7 @@
     const box = $("#diagram");
     if (!doc) { box.replaceChildren(el("p", { class: "dim", text: "The HFA being trained is drawn here." })); return; }
     const { cols, ncols } = placeStates(doc);
-    const NW = 118, NH = 44, GX = 52, GY = 26;
+    const NW = 112, NH = 44, GX = 44, GY = 22;
     const maxRows = Math.max(...[...cols.values()].map((c) => c.length));
     const W = ncols * NW + (ncols - 1) * GX + 20, H = maxRows * NH + (maxRows - 1) * GY + 44;
     const pos = new Map();

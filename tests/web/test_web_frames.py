@@ -1,0 +1,69 @@
+"""Frames and scenes: what the page's canvas is sent, checked against the world it comes from."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from hitab.model.runtime import Runtime
+from hitab.web.frames import (
+    FLAG_CARRYING,
+    MAGIC,
+    decode_frame,
+    encode_frame,
+    labels,
+    naive_frame,
+    scene,
+)
+from hitab.world.scenarios import oracle_library, scenario
+
+
+@pytest.fixture
+def patrol() -> Runtime:
+    sc = scenario("patrol")
+    world = sc.make_world(3, copies=6)
+    rt = Runtime(oracle_library(sc), world, behaviour="patrol", seed=3)
+    rt.step(40)
+    return rt
+
+
+def test_a_frame_carries_every_robot_and_object(patrol: Runtime) -> None:
+    w: object = patrol.world
+    data = encode_frame(patrol.world, patrol, {"mode": "testing", "hfa": "patrol"})
+    assert data[:4] == MAGIC and (len(data) - 8) % 4 == 0
+    f = decode_frame(data)
+    assert f["tick"] == 40 and f["n"] == 6 and f["mode"] == "testing"
+    r = f["robots"]
+    np.testing.assert_allclose(r[:, 0], w.x, rtol=1e-6)  # type: ignore[attr-defined]
+    np.testing.assert_allclose(r[:, 1], w.y, rtol=1e-6)  # type: ignore[attr-defined]
+    np.testing.assert_allclose(r[:, 2], w.heading, rtol=1e-6)  # type: ignore[attr-defined]
+    assert [f["labels"][int(i)] for i in r[:, 3]] == ["/".join(s for _, s in patrol.stack(a)[-3:]) for a in range(6)]
+    carrying = np.asarray(w.carrying) > 0  # type: ignore[attr-defined]
+    assert ((r[:, 4].astype(int) & FLAG_CARRYING) > 0).tolist() == carrying.tolist()
+    k = len(w.object_specs)  # type: ignore[attr-defined]
+    assert f["objects"].shape == (6 * k, 3)
+    np.testing.assert_allclose(f["objects"][:, :2], np.asarray(w.obj_pos).reshape(-1, 2), rtol=1e-6)  # type: ignore[attr-defined]
+    assert len(data) < len(naive_frame(patrol.world, patrol))
+
+
+def test_labels_are_shared_by_agents_in_the_same_states(patrol: Runtime) -> None:
+    table, index = labels(patrol)
+    assert len(table) == len(set(table)) <= 6
+    for a in range(6):
+        assert table[index[a]] == "/".join(s for _, s in patrol.stack(a)[-3:])
+
+
+def test_a_scene_is_json_and_says_what_is_fixed(patrol: Runtime) -> None:
+    s = scene(patrol.world)
+    assert json.loads(json.dumps(s)) == s
+    assert s["world"] == "arena" and s["copies"] == 6 and s["per_copy"] == 1 and s["n"] == 6
+    assert [o["name"] for o in s["objects"]] == ["home", "intruder", "boss"]
+    assert len(s["obstacles"]) == 6 and all(len(o) == 3 for copy in s["obstacles"] for o in copy)
+    assert len(s["robots"]["fov"]) == 6
+
+
+def test_decode_refuses_what_is_not_a_frame() -> None:
+    with pytest.raises(ValueError, match="expected a frame starting with b'HTF1', got b'JSON'"):
+        decode_frame(b"JSON{}")
