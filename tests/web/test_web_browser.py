@@ -271,7 +271,7 @@ def test_train_the_swarm_coordinator_through_the_page(
             want = _swarm_wants(state, f)
             if state == "rest" and want == "rest" and boss_seen and f["boss_here"] == 0:
                 return seen, corrections
-            if want != state and state != "start" or (state == "start" and not testing):
+            if (want != state and state != "start") or (state == "start" and not testing):
                 if testing:
                     corrections += 1
                 d.choose(want)
