@@ -52,6 +52,7 @@ def scenario_names() -> list[str]:
 
 
 def _register_builtin() -> None:
+    from hitab.world.scenarios.forage import ForageScenario
     from hitab.world.scenarios.patrol import PatrolScenario
     from hitab.world.scenarios.patrol_swarm import PatrolSwarmScenario
     from hitab.world.scenarios.servo import ServoScenario
@@ -59,6 +60,7 @@ def _register_builtin() -> None:
     register_scenario("servo", ServoScenario)
     register_scenario("patrol", PatrolScenario)
     register_scenario("patrol-swarm", PatrolSwarmScenario)
+    register_scenario("forage", ForageScenario)
 
 
 _register_builtin()
