@@ -293,7 +293,15 @@ class Team:
 
     def stack(self, level: int, unit: int) -> list[tuple[str, str]]:
         """(behaviour, state) at each level of ``unit``'s stack, a command shown as the behaviour commanded."""
-        return [(b, st) for b, st in self.layer(level).stack(unit) if not is_wrapper(b)]
+        full = self.layer(level).stack(unit)
+        out = []
+        for i, (b, st) in enumerate(full):
+            if not is_wrapper(b):
+                out.append((b, st))
+            elif i == len(full) - 1:  # a commanded basic behaviour: shown as a basic top level is
+                name = b[len(RUN_PREFIX):]
+                out.append((name, name))
+        return out
 
     # ------------------------------------------------------------------ control
 
