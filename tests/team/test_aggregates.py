@@ -138,3 +138,23 @@ def test_a_coordinator_is_trained_through_the_session(tmp_path: Path) -> None:
     assert changes[:3] == ["recall", "work", "recall"], states
     saved = s.save()
     assert saved.name == "coach" and t.behaviour_level(s.library, "coach") == 1
+
+
+def test_children_running_a_commanded_basic_behaviour_are_counted_in_it() -> None:
+    lib = line_library()
+    lib.add_feature(t.in_behaviour("n_left", "left"))
+    lib.add_feature(t.in_state("n_left_state", "left", hfa="left"))
+    lib.add_feature(t.in_behaviour("n_fetch", "fetch"))
+    lib.add(m.HFA("steer", [m.State("west", "left"), m.State("fetch_b", "fetch", {"T": "b"})],
+                  ["n_left", "n_left_state", "n_fetch"],
+                  transitions={"start": m.Rules([], otherwise="west"),
+                               "west": m.Rules([(("n_left", ">=", 3), "fetch_b")])}))
+    world = m.LineWorld(3, start=[5.0, 5.0, 5.0])
+    team = t.Team(m.Runtime(lib, world, behaviour="idle"), [[0, 0, 0]])
+    team.assign(1, [0], "steer")
+    team.step()
+    assert [show(team, 0, a) for a in range(3)] == ["left:left"] * 3
+    assert team.layer(1).features(0) == {"n_left": 3.0, "n_left_state": 3.0, "n_fetch": 0.0}
+    team.step()
+    assert [show(team, 0, a) for a in range(3)] == ["fetch:go"] * 3
+    assert team.layer(1).features(0) == {"n_left": 0.0, "n_left_state": 0.0, "n_fetch": 3.0}

@@ -268,7 +268,8 @@ class Team:
         node = rt.node[0, units]
         state = rt.state[0, units]
         if rt.node.shape[0] > 1:
-            w = self._wrapped(rt, units)
+            # A command of an HFA: the HFA one level down; of a basic behaviour: the wrapper itself.
+            w = self._wrapped(rt, units) & (rt.node[1, units] >= 0)
             node = np.where(w, rt.node[1, units], node)
             state = np.where(w, rt.state[1, units], state)
         return node, state
@@ -277,19 +278,28 @@ class Team:
         """Whether each unit's top behaviour (its command, if commanded) is ``behaviour``."""
         rt = self.layer(level)
         node, _ = self.top(level, units)
-        table = np.array([n.name == behaviour for n in rt._nodes] + [False], dtype=bool)
+        names = (behaviour, RUN_PREFIX + behaviour)
+        table = np.array([n.name in names for n in rt._nodes] + [False], dtype=bool)
         return table[node]
 
     def in_state(self, level: int, units: np.ndarray, state: str, *, hfa: str | None = None) -> np.ndarray:
-        """Whether each unit's top behaviour (of ``hfa``, if given) is in ``state``."""
+        """Whether each unit's top behaviour (of ``hfa``, if given) is in ``state``.
+
+        A commanded basic behaviour's one state is named after it, as ``stack`` shows it.
+        """
         rt = self.layer(level)
         node, st = self.top(level, units)
-        index = np.array(
-            [n.state_names.index(state) if state in n.state_names and (hfa is None or n.name == hfa) else -2
-             for n in rt._nodes] + [-2],
-            dtype=np.int64,
-        )
-        return index[node] == st
+
+        def index(n: Any) -> int:
+            name, states = n.name, n.state_names
+            if is_wrapper(name):
+                name, states = name[len(RUN_PREFIX):], ["start", name[len(RUN_PREFIX):]]
+            if (hfa is not None and name != hfa) or state not in states:
+                return -2
+            return int(states.index(state))
+
+        table = np.array([index(n) for n in rt._nodes] + [-2], dtype=np.int64)
+        return table[node] == st
 
     def stack(self, level: int, unit: int) -> list[tuple[str, str]]:
         """(behaviour, state) at each level of ``unit``'s stack, a command shown as the behaviour commanded."""
