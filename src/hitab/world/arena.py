@@ -339,6 +339,10 @@ class Arena(World):
         else:
             self.obstacles = np.array(fixed, dtype=float)
         cp = self.copy_of
+        self._copy_obstacles: Circles = [
+            (self.obstacles[:, j, 0].copy(), self.obstacles[:, j, 1].copy(), self.obstacles[:, j, 2].copy())
+            for j in range(self.obstacles.shape[1])
+        ]
         self._robot_obstacles: Circles = [
             (self.obstacles[cp, j, 0].copy(), self.obstacles[cp, j, 1].copy(), self.obstacles[cp, j, 2].copy())
             for j in range(self.obstacles.shape[1])
@@ -501,13 +505,19 @@ class Arena(World):
         key = [self._noise_key, self.tick, *what.encode()]
         return np.random.default_rng(key).standard_normal(shape)
 
-    def resolve(self, target: str) -> tuple[np.ndarray, np.ndarray]:
-        """For every robot, the index of ``target`` in its copy (-1 when absent) and its true distance."""
-        key = "resolve:" + target
+    def _obj(self, k: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """x, y and presence of object ``k`` of each robot's copy (views when each copy has one robot)."""
+        if self.per_copy == 1:
+            return self.obj_pos[:, k, 0], self.obj_pos[:, k, 1], self.present[:, k]
+        cp = self.copy_of
+        return self.obj_pos[cp, k, 0], self.obj_pos[cp, k, 1], self.present[cp, k]
+
+    def _locate(self, target: str) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """For every robot: ``target``'s index in its copy (-1 when absent), true distance, x and y."""
+        key = "locate:" + target
         hit = self._cache.get(key)
         if hit is not None:
             return hit  # type: ignore[return-value]
-        cp = self.copy_of
         if target in self.object_names:
             ks = [self.object_names.index(target)]
         else:
@@ -515,19 +525,35 @@ class Arena(World):
             if not m or m.group(1) not in self._kind_index:
                 raise WorldError(f"unknown target {target!r}; this arena has {self._targets}")
             ks = self._kind_index[m.group(1)]
-        best = np.full(self.n_agents, _BIG)
-        idx = np.full(self.n_agents, -1, dtype=np.int64)
-        for k in ks:
-            dx = self.obj_pos[cp, k, 0] - self.x
-            dy = self.obj_pos[cp, k, 1] - self.y
-            d = np.sqrt(dx * dx + dy * dy) + ~self.present[cp, k] * _BIG
-            closer = d < best
-            best = np.minimum(best, d)
-            idx += closer * (k - idx)
+        if len(ks) == 1:
+            k = ks[0]
+            px, py, here = self._obj(k)
+            dx, dy = px - self.x, py - self.y
+            best = np.sqrt(dx * dx + dy * dy)
+            idx = here * (k + 1) - 1
+            best = best + ~here * (self.far - best)
+        else:
+            best = np.full(self.n_agents, _BIG)
+            idx = np.full(self.n_agents, -1, dtype=np.int64)
+            px, py = np.zeros(self.n_agents), np.zeros(self.n_agents)
+            for k in ks:
+                ox, oy, here = self._obj(k)
+                dx, dy = ox - self.x, oy - self.y
+                d = np.sqrt(dx * dx + dy * dy) + ~here * _BIG
+                closer = d < best
+                best = np.minimum(best, d)
+                idx += closer * (k - idx)
+                px += closer * (ox - px)
+                py += closer * (oy - py)
         # No true distance exceeds the diagonal: an absent target reads exactly ``far``.
-        out = (idx, np.minimum(best, self.far))
+        out = (idx, np.minimum(best, self.far), px, py)
         self._cache[key] = out
         return out
+
+    def resolve(self, target: str) -> tuple[np.ndarray, np.ndarray]:
+        """For every robot, the index of ``target`` in its copy (-1 when absent) and its true distance."""
+        idx, d, _, _ = self._locate(target)
+        return idx, d
 
     def sight(self, target: str) -> Sighting:
         """What every robot's sensors read of ``target`` this tick (computed once per tick)."""
@@ -535,11 +561,9 @@ class Arena(World):
         hit = self._cache.get(key)
         if hit is not None:
             return hit  # type: ignore[return-value]
-        idx, d = self.resolve(target)
+        idx, d, px, py = self._locate(target)
         present = idx >= 0
-        k = np.maximum(idx, 0)
-        p = self.obj_pos[self.copy_of, k]
-        dx, dy = p[:, 0] - self.x, p[:, 1] - self.y
+        dx, dy = px - self.x, py - self.y
         # The bearing is the angle of (dx, dy) in the robot's frame.
         fwd = dx * self.hc + dy * self.hs
         left = dy * self.hc - dx * self.hs
@@ -618,24 +642,16 @@ class Arena(World):
         not cached (the one user per tick is a behaviour).
         """
         agents = np.asarray(agents, dtype=np.int64)
-        out = np.empty((agents.size, len(rays)))
-        for col, j in enumerate(rays):
-            out[:, col] = np.minimum(self._cast(agents, j, cap), cap)
-        return out
+        return np.minimum(self._cast_rays(agents, rays, cap), cap)
 
     def _cast(self, idx: np.ndarray, ray: int, cap: float | None = None) -> np.ndarray:
+        return self._cast_rays(idx, (ray,), cap)[:, 0]
+
+    def _cast_rays(self, idx: np.ndarray, rays: Sequence[int], cap: float | None = None) -> np.ndarray:
+        """Sonar rays ``rays`` of the robots ``idx``, ``(len(idx), len(rays))``; circles looked at once for all rays."""
         every = idx.size == self.n_agents  # the runtime hands batches in ascending order
         x, y = (self.x, self.y) if every else (self.x[idx], self.y[idx])
         hc, hs = (self.hc, self.hs) if every else (self.hc[idx], self.hs[idx])
-        c, s = _SONAR_ROT[ray]
-        ux, uy = hc * c - hs * s, hs * c + hc * s
-        with np.errstate(divide="ignore"):
-            # abs() turns -0.0 into +0.0, so a ray along a wall reaches it at +inf.
-            t = np.minimum(
-                (x + (ux >= 0) * (self.width - 2 * x)) / np.abs(ux),
-                (y + (uy >= 0) * (self.height - 2 * y)) / np.abs(uy),
-            )
-        t = np.minimum(t, _BIG)
         circles = self._robot_obstacles if every else [(ox[idx], oy[idx], r[idx]) for ox, oy, r in self._robot_obstacles]
         if self.per_copy > 1:
             P = self.per_copy
@@ -647,23 +663,39 @@ class Arena(World):
         # Circles farther than the longest reading (noise included) cannot change it.
         longest = float(self.sonar_range.max()) if cap is None else cap
         reach = longest * (1.0 + 5.0 * float(self.sensor_noise.max())) + float(self.radius.max())
+        close = []
         for ox, oy, r in circles:
             rx, ry = ox - x, oy - y
             lim = reach + r
-            near = np.flatnonzero(rx * rx + ry * ry < lim * lim)
-            if not near.size:
-                continue
-            rxn, ryn, rn, uxn, uyn = rx[near], ry[near], r[near], ux[near], uy[near]
-            b = rxn * uxn + ryn * uyn  # how far along the ray the circle's centre lies
-            disc = b * b - (rxn * rxn + ryn * ryn - rn * rn)
-            hit = np.maximum(b - np.sqrt(np.maximum(disc, 0.0)), 0.0)  # inside a circle: 0
-            tn = t[near]
-            t[near] = np.where((disc >= 0) & (b >= 0) & (rn > 0) & (hit < tn), hit, tn)
+            d2 = rx * rx + ry * ry
+            near = np.flatnonzero(d2 < lim * lim)
+            if near.size:
+                rn = r[near]
+                close.append((near, rx[near], ry[near], d2[near] - rn * rn, rn > 0))
         rng = self.sonar_range[idx]
-        out = np.clip(t - self.radius[idx], 0.0, rng)
-        if self._noisy_sensors:
-            z = self._noise(f"sonar{ray}", (self.n_agents,))[idx]
-            out = np.clip(out * (1.0 + self.sensor_noise[idx] * z), 0.0, rng)
+        rad = self.radius[idx]
+        out = np.empty((idx.size, len(rays)))
+        for col, ray in enumerate(rays):
+            c, s = _SONAR_ROT[ray]
+            ux, uy = hc * c - hs * s, hs * c + hc * s
+            with np.errstate(divide="ignore"):
+                # abs() turns -0.0 into +0.0, so a ray along a wall reaches it at +inf.
+                t = np.minimum(
+                    (x + (ux >= 0) * (self.width - 2 * x)) / np.abs(ux),
+                    (y + (uy >= 0) * (self.height - 2 * y)) / np.abs(uy),
+                )
+            t = np.minimum(t, _BIG)
+            for near, rxn, ryn, cn, solid in close:
+                b = rxn * ux[near] + ryn * uy[near]  # how far along the ray the circle's centre lies
+                disc = b * b - cn
+                hit = np.maximum(b - np.sqrt(np.maximum(disc, 0.0)), 0.0)  # inside a circle: 0
+                tn = t[near]
+                t[near] = np.where((disc >= 0) & (b >= 0) & solid & (hit < tn), hit, tn)
+            o = np.clip(t - rad, 0.0, rng)
+            if self._noisy_sensors:
+                z = self._noise(f"sonar{ray}", (self.n_agents,))[idx]
+                o = np.clip(o * (1.0 + self.sensor_noise[idx] * z), 0.0, rng)
+            out[:, col] = o
         return out
 
     def gone(self, name: str) -> np.ndarray:
@@ -720,12 +752,11 @@ class Arena(World):
         self._cache = {}
         # Violations: robots within the reach of a present object, after everyone moved.
         if self._reaching:
-            cp = self.copy_of
             inside = np.zeros(self.n_agents, dtype=bool)
             for k in self._reaching:
-                dx = self.obj_pos[cp, k, 0] - self.x
-                dy = self.obj_pos[cp, k, 1] - self.y
-                inside |= self.present[cp, k] & (dx * dx + dy * dy <= self.obj_reach[k] ** 2)
+                ox, oy, here = self._obj(k)
+                dx, dy = ox - self.x, oy - self.y
+                inside |= here & (dx * dx + dy * dy <= self.obj_reach[k] ** 2)
             self.violations += inside
 
     def _collide(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -768,10 +799,10 @@ class Arena(World):
         """Captures, deliveries and kicks, judged on the positions the robots acted on."""
         cp = self.copy_of
         for k in self._capturable:
-            dx = self.obj_pos[cp, k, 0] - self.x
-            dy = self.obj_pos[cp, k, 1] - self.y
+            ox, oy, here = self._obj(k)
+            dx, dy = ox - self.x, oy - self.y
             reach = self.radius + self.obj_radius[k] + CONTACT
-            hit = self.present[cp, k] & (dx * dx + dy * dy <= reach * reach)
+            hit = here & (dx * dx + dy * dy <= reach * reach)
             if not hit.any():
                 continue
             who = np.flatnonzero(hit)
@@ -786,20 +817,20 @@ class Arena(World):
         if self._bases and (self.carrying > 0).any():
             at = np.zeros(self.n_agents, dtype=bool)
             for k in self._bases:
-                dx = self.obj_pos[cp, k, 0] - self.x
-                dy = self.obj_pos[cp, k, 1] - self.y
+                ox, oy, here = self._obj(k)
+                dx, dy = ox - self.x, oy - self.y
                 reach = self.radius + self.obj_radius[k] + CONTACT
-                at |= self.present[cp, k] & (dx * dx + dy * dy <= reach * reach)
+                at |= here & (dx * dx + dy * dy <= reach * reach)
             home = at & (self.carrying > 0)
             self.delivered[home] += self.carrying[home]
             self.carrying[home] = 0
             self.first_delivery[home & (self.first_delivery < 0)] = self.tick
         for k in self._kickable:
-            dx = self.obj_pos[cp, k, 0] - self.x
-            dy = self.obj_pos[cp, k, 1] - self.y
+            ox, oy, here = self._obj(k)
+            dx, dy = ox - self.x, oy - self.y
             d = np.sqrt(dx * dx + dy * dy)
             reach = self.radius + self.obj_radius[k] + CONTACT
-            hit = self.present[cp, k] & (d <= reach) & (dx * self.hc + dy * self.hs > 0) & (self.v > 0)
+            hit = here & (d <= reach) & (dx * self.hc + dy * self.hs > 0) & (self.v > 0)
             if hit.any():
                 i = np.flatnonzero(hit)
                 speed = 2.0 * self.v[i] / np.maximum(d[i], 1e-9)
@@ -846,6 +877,12 @@ class Arena(World):
         if due.any():
             self._appear(due)
 
+    def _obstacles_of(self, rows: np.ndarray) -> Circles:
+        """The obstacles of copies ``rows`` as columns (no copying when ``rows`` are all the copies)."""
+        if rows.size == self.copies:
+            return self._copy_obstacles
+        return [(ox[rows], oy[rows], r[rows]) for ox, oy, r in self._copy_obstacles]
+
     def _bounce(
         self, rows: np.ndarray, k: int, x: np.ndarray, y: np.ndarray, h: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -858,9 +895,8 @@ class Arena(World):
         x = np.clip(x, r, self.width - r)
         y = np.clip(y, r, self.height - r)
         x0, y0 = x, y
-        for j in range(self.obstacles.shape[1]):
-            ob = self.obstacles[rows, j]
-            x, y, _ = _push_out(x, y, r, ob[:, 0], ob[:, 1], ob[:, 2])
+        for ox, oy, orad in self._obstacles_of(rows):
+            x, y, _ = _push_out(x, y, r, ox, oy, orad)
         pushed = np.flatnonzero((x != x0) | (y != y0))
         if pushed.size:
             h = h.copy()
@@ -875,8 +911,7 @@ class Arena(World):
         dist = np.sqrt(tx * tx + ty * ty)
         safe = np.maximum(dist, 1e-9)
         r = float(self.obj_radius[k])
-        cols = [(self.obstacles[rows, j, 0], self.obstacles[rows, j, 1], self.obstacles[rows, j, 2])
-                for j in range(self.obstacles.shape[1])]
+        cols = self._obstacles_of(rows)
         hx, hy = _steer(px, py, tx / safe, ty / safe, dist, np.full(rows.size, r), cols)
         spd = self.obj_speed[k] * self.dt
         move = np.minimum(spd, dist)
