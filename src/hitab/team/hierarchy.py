@@ -91,6 +91,11 @@ class Team:
     ``roles[k]`` names a role per unit of level ``k`` (None: no role).
     Every coordinator starts ``idle``; ``assign`` gives them behaviours.
     ``Team.regular(agents, (10, 10, 100))`` builds a full tree.
+
+    The agents' runtime is taken over, not copied: its library becomes a
+    ``TeamLibrary`` view of the same library (so that it can run commands),
+    and whatever trains or steps that runtime trains and steps the team's
+    agents.
     """
 
     def __init__(
