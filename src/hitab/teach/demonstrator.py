@@ -59,7 +59,11 @@ class Demonstrator:
     ``rounds`` caps test-and-correct rounds; ``train_episodes`` are
     demonstrated before the first test; ``mistakes`` is the probability that
     a choice is deliberately wrong; ``clean_episodes`` is how many testing
-    episodes in a row must pass without a correction to finish a lesson.
+    episodes in a row must pass without a correction to finish a lesson;
+    ``linger`` is how many ticks it keeps watching (and correcting) after a
+    testing episode's task is over, since what the agent does next matters too (a
+    robot that stays evading after the boss has left would not be noticed
+    if the episode ended the moment the boss was gone).
     """
 
     scenario: Any
@@ -68,11 +72,20 @@ class Demonstrator:
     rounds: int = 30
     train_episodes: int = 2
     clean_episodes: int = 3
+    linger: int = 20
     mistakes: float = 0.0
     monolithic: bool = False
     progress: Callable[[str], None] | None = None
 
     def __post_init__(self) -> None:
+        for name in ("budget", "rounds", "clean_episodes"):
+            if getattr(self, name) < 1:
+                raise ValueError(f"the Demonstrator's {name!r} must be at least 1. Got {getattr(self, name)!r}.")
+        for name in ("train_episodes", "linger"):
+            if getattr(self, name) < 0:
+                raise ValueError(f"the Demonstrator's {name!r} must be >= 0. Got {getattr(self, name)!r}.")
+        if not 0.0 <= self.mistakes <= 1.0:
+            raise ValueError(f"the Demonstrator's mistake rate must be in [0, 1]. Got {self.mistakes!r}.")
         self.rng = np.random.default_rng(self.seed)
         self._episode_seed = self.seed * 100_003
 
@@ -149,6 +162,7 @@ class Demonstrator:
             session.testing()
             result.episodes += 1
             corrected = False
+            over = -1  # ticks watched since the task was over
             for _ in range(lesson.episode_ticks):
                 # Watch what the agent is about to do and correct it before it goes wrong,
                 # so the correction carries the features the agent decided on.
@@ -161,7 +175,8 @@ class Demonstrator:
                     if spent() >= self.budget:
                         break
                 session.step()
-                if self._finished(session, lesson):
+                over = over + 1 if over >= 0 or self._finished(session, lesson) else -1
+                if over >= self.linger:
                     break
             clean_run = 0 if corrected else clean_run + 1
             if self.progress:
