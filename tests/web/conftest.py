@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import shutil
 import socket
 from collections.abc import Callable, Iterator
@@ -81,6 +82,33 @@ def browser() -> Iterator[Any]:
             yield b
         finally:
             b.close()
+
+
+@pytest.hookimpl(wrapper=True)
+def pytest_runtest_makereport(item: pytest.Item, call: pytest.CallInfo[None]) -> Any:
+    report = yield
+    if report.when == "call":
+        item.stash[_FAILED] = report.failed
+    return report
+
+
+_FAILED = pytest.StashKey[bool]()
+
+
+@pytest.fixture
+def page(browser: Any, artifacts: Path, request: pytest.FixtureRequest) -> Iterator[Any]:
+    """A page 1400 x 1000; page errors fail the test; a failing test leaves a screenshot and the page's log."""
+    pg = browser.new_page(viewport={"width": 1400, "height": 1000})
+    errors: list[str] = []
+    pg.on("pageerror", lambda e: errors.append(str(e)))
+    yield pg
+    if request.node.stash.get(_FAILED, False):
+        name = request.node.name
+        with contextlib.suppress(Exception):
+            pg.screenshot(path=str(artifacts / f"FAILED-{name}.png"))
+            (artifacts / f"FAILED-{name}.log").write_text(pg.locator("#log").inner_text())
+    pg.close()
+    assert errors == [], f"the page raised: {errors}"
 
 
 @pytest.fixture

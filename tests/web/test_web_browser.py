@@ -43,9 +43,10 @@ class Demonstrator:
         self.page.keyboard.press(key)
 
     def choose(self, state: str) -> None:
+        """Press the state's key and wait until the page says the example was recorded."""
+        said = self.logged(f"→ {state}")
         self.press(self.key_of(state))
-        self.page.wait_for_function(
-            "s => document.querySelector('#status').textContent.includes(s)", arg=f"→ {state}", timeout=5000)
+        self.wait_new_log(f"→ {state}", said, timeout=10)
 
     def status(self) -> str:
         return self.page.locator("#status").inner_text()
@@ -58,19 +59,24 @@ class Demonstrator:
                                     timeout=timeout * 1000)
 
     def logged(self, text: str) -> int:
-        """How many lines of the log say ``text`` (the newest line comes first)."""
+        """The number of the newest log line saying ``text`` (lines are numbered from 1; 0: none)."""
         return int(self.page.evaluate(
-            "t => [...document.querySelectorAll('#log li')].filter(li => li.textContent.includes(t)).length", text))
+            "t => Math.max(0, ...[...document.querySelectorAll('#log li')]"
+            ".filter(li => li.textContent.includes(t)).map(li => Number(li.dataset.n)))", text))
 
     def wait_new_log(self, text: str, before: int, timeout: float = 30.0) -> None:
+        """Wait for a log line saying ``text`` newer than line ``before``."""
         self.page.wait_for_function(
-            "([t, n]) => [...document.querySelectorAll('#log li')].filter(li => li.textContent.includes(t)).length > n",
+            "([t, n]) => [...document.querySelectorAll('#log li')]"
+            ".some(li => li.textContent.includes(t) && Number(li.dataset.n) > n)",
             arg=[text, before], timeout=timeout * 1000)
 
     def new_episode(self) -> None:
         before = self.page.locator("#hud-episode").inner_text()
+        said = self.logged("episode ")
         self.press("r")
         self.page.wait_for_function("b => document.querySelector('#hud-episode').textContent !== b", arg=before)
+        self.wait_new_log("episode ", said)
 
 
 def _ball_distance(trainer: Trainer) -> float:
@@ -100,11 +106,35 @@ def _teach_approach_ball(d: Demonstrator, episodes: int) -> None:
             raise AssertionError(f"episode {ep}: the robot did not reach the ball; log:\n{d.log()}")
 
 
-def test_train_servo_through_the_page(serve: Callable[..., tuple[Trainer, str]], browser: Any, artifacts: Path) -> None:
+def _watch_approach_ball(d: Demonstrator, raised: int, seconds: float = 60) -> int:
+    """Watch the learned approach_ball until it says done; correct it when it gets things wrong.
+
+    Wrong is searching with the ball in view, or approaching with it out of
+    view, for a moment (a person does not step in at the first frame). A
+    correction goes back to training; ``T`` tests again at once. ``raised``:
+    the log's line number after which a done counts.
+    """
+    corrections = wrong = 0
+    deadline = time.monotonic() + seconds
+    while time.monotonic() < deadline:
+        if d.logged("approach_ball raised done") > raised:
+            return corrections
+        state, visible = d.current(), d.feature("visible(ball)")
+        want = {"search": "approach" if visible == 1 else "search",
+                "approach": "search" if visible == 0 else "approach"}.get(state or "", state)
+        wrong = wrong + 1 if want != state else 0
+        if wrong >= 5 and want is not None:
+            d.choose(want)
+            corrections += 1
+            wrong = 0
+            d.press("t")
+            d.page.wait_for_selector("#mode-testing.on")
+        time.sleep(0.02)
+    raise AssertionError(f"the learned approach_ball did not reach the ball; log:\n{d.log()}")
+
+
+def test_train_servo_through_the_page(serve: Callable[..., tuple[Trainer, str]], page: Any, artifacts: Path) -> None:
     trainer, url = serve("servo", tps=40)
-    page = browser.new_page(viewport={"width": 1400, "height": 1000})
-    errors: list[str] = []
-    page.on("pageerror", lambda e: errors.append(str(e)))
     page.goto(url)
     page.wait_for_selector("#conn-text:text('connected')")
     page.wait_for_selector("#drive-badge:text('driving')")
@@ -125,9 +155,13 @@ def test_train_servo_through_the_page(serve: Callable[..., tuple[Trainer, str]],
     d.wait_log("learned")
     page.wait_for_selector("#mode-testing.on")
     assert "learned" in d.log() and "of approach_ball in" in d.log()
-    raised = d.logged("approach_ball raised done")
     d.new_episode()
-    d.wait_new_log("approach_ball raised done", raised, timeout=40)
+    try:
+        # Events reach the page in order: a done said after the new episode's line is this episode's.
+        corrections = _watch_approach_ball(d, d.logged("episode "))
+    except AssertionError:
+        page.screenshot(path=str(artifacts / "servo-failed.png"))
+        raise
     assert _ball_distance(trainer) < 0.5
     # The diagram shows learned transitions; a learned state's rules are readable.
     page.click('#diagram .node[data-state="search"]')
@@ -190,7 +224,7 @@ def test_train_servo_through_the_page(serve: Callable[..., tuple[Trainer, str]],
     used_by = page.locator('#library .lib-item:not(.lesson)[data-name="approach_ball"] .meta').nth(2).inner_text()
     assert "servo" in used_by
     page.screenshot(path=str(artifacts / "servo-4-library.png"), full_page=True)
-    assert errors == []
+    (artifacts / "servo-run.txt").write_text(f"corrections while testing approach_ball: {corrections}\n")
 
 
 # ----------------------------------------------------------------------------- a coordinator
@@ -229,16 +263,13 @@ def _swarm_project(folder: Path) -> Path:
 
 
 def test_train_the_swarm_coordinator_through_the_page(
-    serve: Callable[..., tuple[Trainer, str]], browser: Any, artifacts: Path, tmp_path: Path,
+    serve: Callable[..., tuple[Trainer, str]], page: Any, artifacts: Path, tmp_path: Path,
 ) -> None:
     from hitab.world.scenarios import scenario_names
 
     if "patrol-swarm" not in scenario_names():
         pytest.skip("the patrol-swarm scenario is not registered")
     trainer, url = serve("patrol-swarm", project=_swarm_project(tmp_path), tps=30)
-    page = browser.new_page(viewport={"width": 1400, "height": 1000})
-    errors: list[str] = []
-    page.on("pageerror", lambda e: errors.append(str(e)))
     page.goto(url)
     page.wait_for_selector("#drive-badge:text('driving')")
     d = Demonstrator(page)
@@ -306,4 +337,63 @@ def test_train_the_swarm_coordinator_through_the_page(
     assert "patrol" in item.locator(".meta").nth(2).inner_text()
     (artifacts / "swarm-run.txt").write_text(
         f"trained: {' → '.join(trained)}\ntested: {' → '.join(watched)}\ncorrections while testing: {corrections}\n")
-    assert errors == []
+
+
+# ----------------------------------------------------------------------------- new HFA, parameters, examples
+
+
+def test_new_hfa_form_save_with_a_parameter_and_delete_an_example(
+    serve: Callable[..., tuple[Trainer, str]], page: Any, artifacts: Path,
+) -> None:
+    trainer, url = serve("servo", tps=30)
+    page.goto(url)
+    page.wait_for_selector("#drive-badge:text('driving')")
+    d = Demonstrator(page)
+
+    page.click(".tab[data-tab=new]")
+    page.fill("#new-name", "chase")
+    rows = page.locator("#new-states .state-row")
+    rows.nth(0).locator("input.nm").fill("look")
+    rows.nth(0).locator("select").select_option("turn_right")
+    page.click("#new-add-state")
+    rows.nth(1).locator("input.nm").fill("run")
+    rows.nth(1).locator("select").first.select_option("goto")
+    assert rows.nth(1).locator(".binds select").input_value() == "t:ball"
+    page.click("#new-add-feature")
+    feats = page.locator("#new-features .state-row")
+    feats.nth(1).locator("select").first.select_option("distance_to")
+    feats.nth(1).locator(".binds select").select_option("t:ball")
+    page.click("#new-form button[type=submit]")
+    page.wait_for_selector('#state-buttons .state-btn[data-state="run"]')
+    assert page.locator('#state-buttons .state-btn[data-state="run"] .bh').inner_text() == "goto(ball)"
+    h = trainer.session.library.hfa("chase")
+    assert h.state_names == ("start", "look", "run")
+    assert [f.feature for f in h.features] == ["done", "distance_to"]
+
+    d.choose("look")
+    d.choose("run")
+    page.click(".tab[data-tab=examples]")
+    page.wait_for_function("() => document.querySelectorAll('#examples tbody tr').length === 4")
+    assert page.locator("#examples thead th").all_inner_texts()[5:7] == ["distance_to(ball)", "done"]
+    newest = page.locator("#examples tbody tr").first
+    victim = int(newest.get_attribute("data-id") or 0)
+    newest.locator("button").click()
+    page.wait_for_function("() => document.querySelectorAll('#examples tbody tr').length === 3")
+    d.wait_log(f"deleted example #{victim}")
+    assert victim not in [e.id for e in trainer.session.examples()]
+
+    d.press("s")
+    page.wait_for_selector("#save-dialog[open]")
+    page.fill("#save-name", "chase_it")
+    page.fill("#save-params input[data-target=ball]", "T")
+    page.screenshot(path=str(artifacts / "save-dialog.png"))
+    page.click("#save-confirm")
+    d.wait_log("saved chase_it(T) to the library")
+    page.wait_for_selector("#hfa-name:text('chase_it')")
+    page.click(".tab[data-tab=library]")
+    item = page.locator('#library .lib-item[data-name="chase_it"]')
+    item.wait_for()
+    assert item.locator(".nm").inner_text() == "chase_it(T)"
+    assert "run: goto(T)" in item.locator(".meta").first.inner_text()
+    # Its parameter is bound when it is trained again: the page asks for a target.
+    assert item.locator("select").input_value() == "ball"

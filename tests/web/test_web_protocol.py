@@ -217,18 +217,26 @@ def test_train_test_correct_undo_save_over_the_socket(page: Page, client: tuple[
     assert page.ok("choose", state="approach")["text"] == "recorded search → approach"
     r = page.ok("toggle")
     assert r["text"].startswith("learned 2 states of approach_ball in ") and r["text"].endswith(" ms")
+    assert r["events"] == 2  # learned, then the mode: every page hears them
+    assert page.ok("step")["events"] == 0
     assert [e["event"] for e in page.events][-3:] == ["recorded", "learned", "mode"]
     assert page.ok("correct", state="search")["text"] == "recorded approach → search (correction)"
     assert trainer.session.mode.value == "training"
     assert page.ok("undo")["text"] == "undid approach → search (correction)"
     assert page.ok("redo")["text"] == "redid approach → search (correction)"
+    # The events say the same as the replies (the page logs each once).
+    assert [e["text"] for e in page.events if e["event"] == "examples"] == [
+        "undid approach → search (correction)", "redid approach → search (correction)"]
 
     ex = c.get("/api/examples", params={"hfa": "approach_ball"}).json()
     assert ex["total"] == 6 and ex["columns"] == ["done", "visible(ball)"]
     only = c.get("/api/examples", params={"hfa": "approach_ball", "state": "approach"}).json()
     assert {r["from"] for r in only["rows"]} == {"approach"} and only["total"] == 2
     victim = only["rows"][0]["id"]
-    assert page.ok("delete_example", example=victim)["text"].startswith(f"deleted example #{victim} (approach → ")
+    said = page.ok("delete_example", example=victim)["text"]
+    assert said.startswith(f"deleted example #{victim} (approach → ")
+    page.alive()
+    assert page.events[-1]["text"] == said
     assert c.get("/api/examples", params={"hfa": "approach_ball"}).json()["total"] == 5
 
     page.ok("mode", mode="testing")

@@ -119,7 +119,7 @@ def open_trainer(
         raise
     return Trainer(
         session, scenario=sc if sc is not None else _LineScenario(), templates=templates, tps=tps,
-        max_fps=max_fps, seed=seed, project_path=str(path), make_world=make, lesson_worlds=agents == 1,
+        max_fps=max_fps, seed=seed, project_path=str(path.resolve()), make_world=make, lesson_worlds=agents == 1,
     )
 
 

@@ -191,6 +191,8 @@ class Trainer:
         self._last_frame = b""
         self.ticks = 0
         self.frames = 0
+        self._events = 0
+        """Session events broadcast so far (a reply says how many its command caused)."""
         self._unsubscribe = session.subscribe(self._on_event)
 
     # ------------------------------------------------------------------ lifecycle
@@ -323,6 +325,7 @@ class Trainer:
     def _on_event(self, event: SessionEvent) -> None:
         msg = self._event_message(event)
         if msg is not None:
+            self._events += 1
             self._from_thread(msg)
 
     def _event_message(self, event: SessionEvent) -> dict[str, Any] | None:
@@ -331,13 +334,17 @@ class Trainer:
             return {"type": "event", "event": "recorded", "text": event.describe(),
                     "ids": [e.id for e in event.examples]}
         if isinstance(event, ExamplesChanged):
+            # The same words as the reply to the command that caused it, so the page says it once.
             verb = {"undo": "undid", "redo": "redid"}.get(event.why, "deleted")
-            shown = ""
+            text = verb
             with contextlib.suppress(HitabError):
                 rows = [s.project.example(i) for i in event.ids]
-                main = next((e for e in rows if e.kind is not ExampleKind.DEFAULT), rows[0])
-                shown = f" {main.from_state} → {main.to_state}" + (f" (#{main.id})" if verb == "deleted" else "")
-            return {"type": "event", "event": "examples", "text": f"{verb}{shown}", "ids": list(event.ids),
+                if verb == "deleted":
+                    e = rows[0]
+                    text = f"deleted example #{e.id} ({e.from_state} → {e.to_state})"
+                else:
+                    text = f"{verb} " + _pair_text([r.with_status(ExampleStatus.ACTIVE) for r in rows], verb="")
+            return {"type": "event", "event": "examples", "text": text, "ids": list(event.ids),
                     "status": event.status.value}
         if isinstance(event, ModeChanged):
             text = ("testing: the learned HFA runs on its own" if event.mode is Mode.TESTING
@@ -459,6 +466,7 @@ class Trainer:
         """Apply one driver command to the session (on the session's thread); the reply and a fresh frame."""
         s = self.session
         out: dict[str, Any] = {}
+        before = self._events
         match cmd:
             case P.Choose(state=state):
                 out["text"] = _pair_text(s.choose(state))
@@ -512,6 +520,8 @@ class Trainer:
                 out["text"] = f"deleted example #{e.id} ({e.from_state} → {e.to_state})"
             case _:  # pragma: no cover - the connection's own commands never get here
                 raise ProtocolError(f"expected a command that changes the session, got {cmd.cmd}")
+        # Every page hears of these events; the driving page need not show the reply's text again.
+        out["events"] = self._events - before
         return out, self._frame()
 
     def _next_seed(self) -> int:

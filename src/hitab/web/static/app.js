@@ -115,7 +115,8 @@
         setScene(m.scene);
         break;
       case "ok":
-        if (m.text) status(m.text);
+        // What the command caused, every page hears as events; the reply's words are for the rest.
+        if (m.text && !m.events) status(m.text);
         if (waiting) waiting.resolve(m);
         break;
       case "pong":
@@ -134,7 +135,7 @@
   }
 
   function onEvent(m) {
-    if (m.text) status(m.text, m.event === "error" ? "error" : "");
+    if (m.text) status(m.text, m.event === "error" ? "error" : "", m.event);
     switch (m.event) {
       case "recorded": case "examples":
         soon("examples", refreshExamples, 250);
@@ -183,23 +184,24 @@
 
   // ------------------------------------------------------------------ status line
 
-  // A command's reply and the events it caused often say the same thing: log it once.
-  let recent = [];
-  function status(text, kind = "") {
+  let lastEvent = { event: "", text: "", t: 0 };
+  function status(text, kind = "", event = "") {
     const s = $("#status");
-    s.textContent = text;
-    s.classList.toggle("error", kind === "error");
     const now = performance.now();
-    recent = recent.filter((r) => now - r.t < 1500);
-    if (!recent.some((r) => r.text === text)) log(text, kind);
-    recent.push({ text, t: now });
+    // Switching to testing says two things at once: what was learned, and the new mode.
+    const shown = event === "mode" && lastEvent.event === "learned" && now - lastEvent.t < 500 ? `${lastEvent.text}; ${text}` : text;
+    s.textContent = shown;
+    s.classList.toggle("error", kind === "error");
+    lastEvent = { event, text, t: now };
+    log(text, kind);
   }
 
   function log(text, kind = "") {
     const ol = $("#log");
     const t = new Date();
     const hh = t.toTimeString().slice(0, 8);
-    ol.prepend(el("li", { class: kind }, el("time", { text: hh }), el("span", { text })));
+    app.logged = (app.logged || 0) + 1;
+    ol.prepend(el("li", { class: kind, dataset: { n: app.logged } }, el("time", { text: hh }), el("span", { text })));
     while (ol.children.length > 60) ol.lastChild.remove();
   }
 
