@@ -166,8 +166,12 @@ def test_train_servo_through_the_page(serve: Callable[..., tuple[Trainer, str]],
     # The diagram shows learned transitions; a learned state's rules are readable.
     page.click('#diagram .node[data-state="search"]')
     page.wait_for_function("() => document.querySelector('#rules').textContent.includes('approach')")
+    # What a person taught is noisy (keys come a little late), so the tree is whatever C4.5 made of it:
+    # the page shows that tree, and a tree that splits at all splits on what the robot sees.
     rules = page.locator("#rules").inner_text()
-    assert "visible(ball)" in rules, rules
+    assert rules == trainer.rules_doc("approach_ball", "search")["rules"]
+    assert rules.startswith("always ") or "visible(ball)" in rules, rules
+    assert page.locator("#rules-state").inner_text().startswith("search → … learned from ")
     page.screenshot(path=str(artifacts / "servo-2-approach-tested.png"))
 
     d.press("s")

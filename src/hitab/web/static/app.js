@@ -201,7 +201,18 @@
     const t = new Date();
     const hh = t.toTimeString().slice(0, 8);
     app.logged = (app.logged || 0) + 1;
-    ol.prepend(el("li", { class: kind, dataset: { n: app.logged } }, el("time", { text: hh }), el("span", { text })));
+    const top = ol.firstElementChild;
+    if (top && top.dataset.text === text) {
+      // The same thing again (a flag raised every tick at the ball): one line, counted.
+      const times = Number(top.dataset.times) + 1;
+      top.dataset.times = String(times);
+      top.dataset.n = String(app.logged);
+      top.querySelector("time").textContent = hh;
+      top.querySelector(".times").textContent = `×${times}`;
+      return;
+    }
+    ol.prepend(el("li", { class: kind, dataset: { n: app.logged, text, times: 1 } },
+      el("time", { text: hh }), el("span", { text }), el("span", { class: "times" })));
     while (ol.children.length > 60) ol.lastChild.remove();
   }
 
@@ -702,11 +713,11 @@
     const { cols, ncols } = placeStates(doc);
     const NW = 112, NH = 44, GX = 44, GY = 22;
     const maxRows = Math.max(...[...cols.values()].map((c) => c.length));
-    const W = ncols * NW + (ncols - 1) * GX + 20, H = maxRows * NH + (maxRows - 1) * GY + 44;
+    const W = ncols * NW + (ncols - 1) * GX + 20, H = maxRows * NH + (maxRows - 1) * GY + 24;
     const pos = new Map();
     for (const [d, list] of cols) {
       const colH = list.length * NH + (list.length - 1) * GY;
-      list.forEach((n, i) => pos.set(n, { x: 10 + d * (NW + GX) + NW / 2, y: (H - 24 - colH) / 2 + i * (NH + GY) + NH / 2 }));
+      list.forEach((n, i) => pos.set(n, { x: 10 + d * (NW + GX) + NW / 2, y: (H - colH) / 2 + i * (NH + GY) + NH / 2 }));
     }
     const root = svg("svg", { viewBox: `0 0 ${W} ${H}`, role: "img", "aria-label": `diagram of ${doc.name}` });
     root.append(svg("defs", {},
@@ -754,9 +765,9 @@
       g.addEventListener("click", () => { app.picked = st.name; showRules(); markPicked(); });
       root.append(g);
     }
-    root.append(svg("text", { class: "legend-text", x: 10, y: H - 6 },
-      "solid: learned transition · dashed: demonstrated, not yet learned · n×: examples · dot: state has learned rules"));
-    box.replaceChildren(root);
+    root.style.maxWidth = `${Math.round(W * 1.15)}px`; // small HFAs are not blown up
+    box.replaceChildren(root, el("p", { class: "legend-text",
+      text: "solid: learned transition · dashed: demonstrated, not yet learned · n×: examples · green dot: the state has learned rules · click a state for its rules" }));
   }
 
   function clip(s, n) { return s.length > n ? s.slice(0, n - 1) + "…" : s; }
