@@ -315,7 +315,7 @@ class Arena(World):
         self._reaching = [k for k, o in enumerate(objs) if o.reach > 0]
         self._wanderers = [k for k, o in enumerate(objs) if o.motion == "wander"]
         self._visitors = [k for k, o in enumerate(objs) if o.motion == "visit"]
-        self._moving = [k for k, o in enumerate(objs) if o.motion != "still" or o.kickable]
+        self._moving = [k for k, o in enumerate(objs) if o.motion != "still" or o.kickable or o.respawn is not None]
         self._respawn = [None if o.respawn is None else int(o.respawn) for o in objs]
         self._targets = [*names, *(f"nearest({k})" for k in kinds)]
         self.tick = 0

@@ -1,0 +1,89 @@
+"""``hitab demo`` and ``hitab run``: a scenario taught by its scripted demonstrator, evaluated, run and rendered."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from PIL import Image
+
+from hitab.cli import main
+from hitab.teach.demo import format_report, run_demo
+from hitab.teach.demonstrator import Demonstrator
+from hitab.world.scenarios import scenario
+
+
+def test_demo_servo_json_through_the_cli(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    project = tmp_path / "servo.hitab"
+    assert main(["demo", "servo", "--json", "--seed", "1", "--project", str(project)]) == 0
+    r = json.loads(capsys.readouterr().out)
+    assert r["scenario"] == "servo" and r["episodes"] == 100 and r["monolithic"] is False
+    assert r["success_rate"] >= 0.95
+    assert list(r["per_hfa"]) == ["approach_ball", "servo"]
+    per = r["per_hfa"]
+    assert r["examples"] == sum(h["examples"] for h in per.values())
+    for h in per.values():
+        assert h["examples"] == h["demonstrations"] + h["corrections"] and h["learned"]
+        assert h["default_examples"] > 0  # recorded, not counted
+    assert r["examples"] < 30
+    # hitab run: the saved behaviour in fresh worlds, with a GIF and a PNG of the first episode.
+    gif = tmp_path / "servo.gif"
+    assert main(["run", str(project), "servo", "--scenario", "servo", "--episodes", "3", "--render", str(gif),
+                 "--every", "5", "--quiet"]) == 0
+    out = capsys.readouterr().out
+    assert "servo on servo: " in out and "episodes succeeded" in out
+    with Image.open(gif) as im:
+        assert im.format == "GIF" and im.n_frames > 3
+    with Image.open(gif.with_suffix(".png")) as im:
+        assert im.format == "PNG"
+
+
+def test_demo_monolithic_reports_its_own_figures(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["demo", "servo", "--monolithic", "--episodes", "40", "--quiet"]) == 0
+    out = capsys.readouterr().out
+    assert out.startswith("servo (monolithic, seed 0)")
+    assert "servo_flat" in out and "over 40 fresh episodes of servo_flat" in out
+
+
+def test_cli_errors_name_what_was_wrong(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["demo", "chess", "--quiet"]) == 1
+    assert "unknown scenario 'chess'" in capsys.readouterr().err
+    assert main(["run", str(tmp_path / "none.hitab"), "servo", "--scenario", "servo"]) == 1
+    assert "does not exist" in capsys.readouterr().err
+
+
+def test_demo_as_a_subprocess_prints_per_hfa_and_success() -> None:
+    p = subprocess.run([sys.executable, "-m", "hitab.cli", "demo", "servo", "--episodes", "20", "--quiet"],
+                       capture_output=True, text=True, timeout=300, check=False)
+    assert p.returncode == 0, p.stderr
+    assert "approach_ball" in p.stdout and "success rate: " in p.stdout and "total examples: " in p.stdout
+
+
+def test_format_report_lines() -> None:
+    r = {"scenario": "x", "monolithic": False, "seed": 3, "behaviour": "top", "success_rate": 0.5, "episodes": 2,
+         "examples": 7, "per_hfa": {"a": {"examples": 7, "demonstrations": 5, "corrections": 2, "rounds": 4,
+                                          "learned": True}},
+         "seconds": {"teaching": 1.0, "evaluation": 2.0}}
+    text = format_report(r)
+    assert text.splitlines()[0] == "x (hierarchical, seed 3)"
+    assert "success rate: 0.50 over 2 fresh episodes of top" in text and "total examples: 7" in text
+
+
+def test_demonstrator_settings_are_checked() -> None:
+    with pytest.raises(ValueError, match="'budget' must be at least 1"):
+        Demonstrator(scenario("servo"), budget=0)
+    with pytest.raises(ValueError, match="mistake rate must be in \\[0, 1\\]"):
+        Demonstrator(scenario("servo"), mistakes=1.5)
+
+
+@pytest.mark.slow
+def test_patrol_demo_reaches_095_and_the_evade_lesson_takes_few_examples(tmp_path: Path) -> None:
+    r = run_demo("patrol", seed=0, episodes=100, project=tmp_path / "patrol.hitab")
+    assert r["success_rate"] >= 0.95, r
+    per = r["per_hfa"]
+    assert list(per) == ["capture", "return_home", "evade", "patrol"]
+    assert per["evade"]["examples"] <= 10  # no oscillation between start and done
+    assert all(h["learned"] for h in per.values())
