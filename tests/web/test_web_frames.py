@@ -67,3 +67,23 @@ def test_a_scene_is_json_and_says_what_is_fixed(patrol: Runtime) -> None:
 def test_decode_refuses_what_is_not_a_frame() -> None:
     with pytest.raises(ValueError, match="expected a frame starting with b'HTF1', got b'JSON'"):
         decode_frame(b"JSON{}")
+
+
+def test_the_web_modules_public_names_are_pinned() -> None:
+    import importlib
+
+    expected = {
+        "hitab.web.server": ["Guard", "ServerThread", "Template", "Trainer", "create_app", "is_loopback",
+                             "loopback_hosts"],
+        "hitab.web.protocol": ["COMMANDS", "DRIVER_COMMANDS", "MAX_MESSAGE_BYTES", "PROTOCOL_VERSION", "Command",
+                               "Peer", "Phase", "ProtocolError", "error_reply", "parse"],
+        "hitab.web.frames": ["FLAG_BUMPED", "FLAG_CARRYING", "MAGIC", "OBJECT_COLUMNS", "ROBOT_COLUMNS",
+                             "decode_frame", "encode_frame", "labels", "naive_frame", "scene"],
+        "hitab.web.launch": ["DEFAULT_SCENARIO", "default_project_path", "open_trainer", "scenario_names"],
+        "hitab.web.cli": ["add_commands", "check_bind", "cmd_serve"],
+    }
+    for name, names in expected.items():
+        mod = importlib.import_module(name)
+        assert sorted(mod.__all__) == sorted(names), name
+        for n in names:
+            assert hasattr(mod, n), f"{name}.{n}"

@@ -254,6 +254,7 @@ def test_train_test_correct_undo_save_over_the_socket(page: Page, client: tuple[
     h = {x["name"]: x for x in lib["hfas"]}
     assert "approach_ball" not in h and h["approach"]["parameters"] == ["T"]
     assert h["approach"]["states"][2]["bindings"] == {"T": {"param": "T"}}
+    assert h["approach"]["uses"] == ["goto", "turn_left", "visible"] and h["approach"]["used_by"] == []
     assert {b["name"]: b["used_by"] for b in lib["basics"]}["goto"] == ["approach"]
     assert any(e["event"] == "saved" for e in page.events)
     # A frame after all this says what the trained agent does.

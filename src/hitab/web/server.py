@@ -596,7 +596,9 @@ class Trainer:
                 "features": [f.column(lib.feature(f.feature).parameters) for f in h.features],
                 "feature_uses": [{"feature": f.feature, "bindings": {k: _binding_json(v) for k, v in f.bindings.items()}}
                                  for f in h.features],
-                "uses": sorted(lib.uses(name)),
+                # What it is built from; the flags and the built-in done/failed features every HFA has are left out.
+                "uses": sorted(u for u in lib.uses(name)
+                               if u not in _FLAGS and not (u in lib.features and lib.feature(u).builtin)),
                 "used_by": sorted(lib.used_by(name)),
                 "learned": sorted(h.transitions),
                 "examples": s.project.count(name),

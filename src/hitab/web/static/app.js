@@ -499,10 +499,12 @@
         ctx.font = chosen ? "600 13px system-ui, sans-serif" : "12px system-ui, sans-serif";
         const text = lab;
         const tw = ctx.measureText(text).width;
+        // Above and to the right, clear of what the robot is touching.
+        const lx = px + r * 0.7 + 4, ly = py - r - 10;
         ctx.fillStyle = "rgba(255,255,255,0.85)";
-        ctx.fillRect(px + r + 4, py - 9, tw + 6, 17);
+        ctx.fillRect(lx, ly - 9, tw + 6, 17);
         ctx.fillStyle = "#1f2328";
-        ctx.fillText(text, px + r + 7, py + 4);
+        ctx.fillText(text, lx + 3, ly + 4);
       }
     }
   }
