@@ -4,8 +4,8 @@ A 10 m x 10 m room with two obstacles, a home base in a corner and two
 boxes lying somewhere. Robots of two kinds share it: two **scouts** (fast,
 with a wide camera that sees 8 m) and four **pushers** (slow, short-sighted,
 strong). A box moves only while at least ``NEED`` pushers are at it: then it
-travels with them, and it is home once it comes within reach of the base. A
-box is *known* to the team once any robot has seen it.
+travels with them, and it is home once it comes within reach of the base,
+where it stays. A box is *known* to the team once any robot has seen it.
 
 The team is a hierarchy of three levels. At level 1, three coordinators per
 room: the ``pool`` (every robot at first) and one crew per box, whose role
@@ -70,13 +70,16 @@ _ROLES = ("pool", "box0", "box1")
 class ForageArena(Arena):
     """The arena with heavy boxes: a box moves with its pushers while ``need`` of them hold it.
 
-    Adds two features: ``known(T)`` (some robot of the copy has seen T)
-    and ``boxes_left`` (boxes not yet home in the copy). ``layout`` says
+    Adds three features: ``known(T)`` (some robot of the copy has seen T),
+    ``at_home(T)`` (box T has been brought home; it stays there, no longer
+    moving) and ``boxes_left`` (boxes not yet home in the copy). ``layout`` says
     how a team over this room starts: ``"pool"`` (every robot in the pool)
     or ``"crew"`` (pushers in the first box's crew).
     """
 
-    FEATURES: ClassVar[dict[str, tuple[str, ...]]] = {**Arena.FEATURES, "known": ("T",), "boxes_left": ()}
+    FEATURES: ClassVar[dict[str, tuple[str, ...]]] = {
+        **Arena.FEATURES, "known": ("T",), "at_home": ("T",), "boxes_left": (),
+    }
 
     def __init__(self, n_agents: int, *, need: int = NEED, layout: str = "pool", **kw: Any) -> None:
         if layout not in ("pool", "crew"):
@@ -91,6 +94,7 @@ class ForageArena(Arena):
         self._home = self.object_names.index("home")
         self.is_pusher = np.array([k == "pusher" for k in self.robot_kinds])
         self.found = np.zeros((self.copies, len(self.object_specs)), dtype=bool)
+        self.home = np.zeros((self.copies, len(self.object_specs)), dtype=bool)
         self.boxes_home = np.zeros(self.copies, dtype=np.int64)
         self._see()
 
@@ -102,17 +106,18 @@ class ForageArena(Arena):
     def compute(self, feature: str, agents: np.ndarray, args: Mapping[str, str]) -> np.ndarray:
         agents = np.asarray(agents, dtype=np.int64)
         if feature == "boxes_left":
-            left = self.present[:, self._boxes].sum(axis=1) if self._boxes else np.zeros(self.copies)
+            left = len(self._boxes) - self.boxes_home
             return np.asarray(left[self.copy_of[agents]], dtype=float)
-        if feature == "known":
+        if feature in ("known", "at_home"):
             if "T" not in args:
-                raise WorldError("feature 'known' needs its parameter 'T' bound to a target")
+                raise WorldError(f"feature {feature!r} needs its parameter 'T' bound to a target")
+            table = self.found if feature == "known" else self.home
             t = args["T"]
             if t in self.object_names:
-                return self.found[self.copy_of[agents], self.object_names.index(t)].astype(float)
+                return table[self.copy_of[agents], self.object_names.index(t)].astype(float)
             idx, _ = self.resolve(t)
             k = idx[agents]
-            return ((k >= 0) & self.found[self.copy_of[agents], np.maximum(k, 0)]).astype(float)
+            return ((k >= 0) & table[self.copy_of[agents], np.maximum(k, 0)]).astype(float)
         return super().compute(feature, agents, args)
 
     def apply(self, actions: np.ndarray) -> None:
@@ -123,7 +128,8 @@ class ForageArena(Arena):
             # Pushers that held the box as they moved carry it toward where they are now.
             bx, by = self.obj_pos[cp, k, 0], self.obj_pos[cp, k, 1]
             hold = self.obj_radius[k] + self.radius + _CARRY
-            held = self.is_pusher & self.present[cp, k] & ((x0 - bx) ** 2 + (y0 - by) ** 2 <= hold * hold)
+            free = self.present[cp, k] & ~self.home[cp, k]
+            held = self.is_pusher & free & ((x0 - bx) ** 2 + (y0 - by) ** 2 <= hold * hold)
             n = np.bincount(cp[held], minlength=self.copies)
             sx = np.bincount(cp[held], weights=self.x[held], minlength=self.copies)
             sy = np.bincount(cp[held], weights=self.y[held], minlength=self.copies)
@@ -138,10 +144,10 @@ class ForageArena(Arena):
                 self.obj_pos[moving, k, 1] = py + step * dy
             hx, hy = self.obj_pos[:, self._home, 0], self.obj_pos[:, self._home, 1]
             reach = self.obj_radius[self._home] + self.obj_radius[k] + _DELIVER
-            home = self.present[:, k] & ((self.obj_pos[:, k, 0] - hx) ** 2 + (self.obj_pos[:, k, 1] - hy) ** 2
-                                         <= reach * reach)
+            home = self.present[:, k] & ~self.home[:, k] & (
+                (self.obj_pos[:, k, 0] - hx) ** 2 + (self.obj_pos[:, k, 1] - hy) ** 2 <= reach * reach)
             if home.any():
-                self.present[home, k] = False
+                self.home[home, k] = True
                 self.boxes_home[home] += 1
         self._cache = {}
         self._see()
@@ -199,12 +205,13 @@ def forage_basics() -> Library:
     lib = arena_basics()
     lib.basics = "forage"
     lib.add_feature(Feature("known", FeatureKind.BOOLEAN, ("T",), doc="Some robot of the team has seen T."))
+    lib.add_feature(Feature("at_home", FeatureKind.BOOLEAN, ("T",), doc="Box T has been brought home."))
     lib.add_feature(Feature("boxes_left", FeatureKind.CONTINUOUS, doc="Boxes not yet home."))
     B = Param("B")
     lib.add_feature(count("n_holding", "touching", {"T": B}, role="pusher", doc="Pushers of the crew touching B."))
     lib.add_feature(size("n_pushers", role="pusher", doc="Pushers in the group."))
-    lib.add_feature(global_feature("box_out", "present", {"T": B}, kind=FeatureKind.BOOLEAN,
-                                   doc="B is not home yet."))
+    lib.add_feature(global_feature("box_home", "at_home", {"T": B}, kind=FeatureKind.BOOLEAN,
+                                   doc="B has been brought home."))
     lib.add_feature(size("members", doc="Robots in the group."))
     lib.add_feature(global_feature("box_known", "known", {"T": B}, kind=FeatureKind.BOOLEAN, level=2,
                                    doc="Some robot has seen B."))
@@ -276,21 +283,21 @@ class ForageScenario(Scenario):
             episode_ticks=100,
             level=1,
         )
-        hold, pushers, out = "n_holding(B)", "n_pushers", "box_out(B)"
+        hold, pushers, done = "n_holding(B)", "n_pushers", "box_home(B)"
         crew = TeamLesson(
             hfa=HFA("crew", (
                 State("wait", "stop"),
                 State("gather", "reach", {"T": B}),
                 State("carry", "reach", {"T": "home"}),
                 State("rest", "stop"),
-            ), (FeatureUse("n_holding", {"B": B}), FeatureUse("n_pushers"), FeatureUse("box_out", {"B": B})),
+            ), (FeatureUse("n_holding", {"B": B}), FeatureUse("n_pushers"), FeatureUse("box_home", {"B": B})),
                 parameters=("B",),
                 doc="Gather enough pushers at B, then carry it home together; rest when it is home."),
             policy=RulePolicy({
-                "start": Rules([((out, "==", 0), "rest"), ((pushers, ">=", NEED), "gather")], otherwise="wait"),
-                "wait": Rules([((out, "==", 0), "rest"), ((pushers, ">=", NEED), "gather")]),
-                "gather": Rules([((out, "==", 0), "rest"), ((hold, ">=", NEED), "carry")]),
-                "carry": Rules([((out, "==", 0), "rest"), ((hold, "<", NEED), "gather")]),
+                "start": Rules([(done, "rest"), ((pushers, ">=", NEED), "gather")], otherwise="wait"),
+                "wait": Rules([(done, "rest"), ((pushers, ">=", NEED), "gather")]),
+                "gather": Rules([(done, "rest"), ((hold, ">=", NEED), "carry")]),
+                "carry": Rules([(done, "rest"), ((hold, "<", NEED), "gather")]),
             }),
             episode_ticks=1500,
             bindings={"B": "box0"},
