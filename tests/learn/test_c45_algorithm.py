@@ -157,6 +157,41 @@ def test_arc_split_wraps_around_pi():
     assert tree.predict(probe).tolist() == ["behind", "behind", "behind", "behind", "behind", "ahead", "ahead", "ahead"]
 
 
+def test_arc_search_on_many_class_boundaries_finds_the_best_arc():
+    # 600 bearings, "front" inside [-0.8, 0.8) with a quarter of the labels flipped: far more
+    # class boundaries than the exhaustive pair search takes, so the grid-and-refine search runs.
+    rng = np.random.default_rng(7)
+    x = rng.uniform(-math.pi, math.pi, 600)
+    inside = (x >= -0.8) & (x < 0.8)
+    y = np.where(inside ^ (rng.random(600) < 0.25), "front", "other")
+    gain, _ratio, _ = scores(x[:, None], list(y), feature_kinds=["toroidal"])
+    # Brute force over every pair of cuts between sorted values, both arcs at least minSplit = 25.
+    order = np.argsort(x)
+    front = (y[order] == "front").astype(float)
+    n = x.size
+    changes = int((front[1:] != front[:-1]).sum())
+    assert changes > 128
+    cum = np.concatenate([[0.0], np.cumsum(front)])  # front cases among the first i sorted cases
+    i, j = np.triu_indices(n, 1)  # cuts before sorted cases i < j (cut 0 is the one across ±π)
+    a = (j - i).astype(float)
+    ok = (a >= 25) & (n - a >= 25)
+    i, j, a = i[ok], j[ok], a[ok]
+    fin = cum[j] - cum[i]
+    fout = cum[n] - fin
+
+    def h(p: np.ndarray) -> np.ndarray:
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return -np.nan_to_num(p * np.log2(p)) - np.nan_to_num((1 - p) * np.log2(1 - p))
+
+    before = h(np.array([cum[n] / n]))[0]
+    after = (a * h(fin / a) + (n - a) * h(fout / (n - a))) / n
+    best = float((before - after).max())
+    assert gain[0] == pytest.approx(best - math.log2(ok.sum()) / n, abs=1e-9)
+    tree = C45(feature_kinds=["toroidal"]).fit(x[:, None], y)
+    root = tree.tree_
+    assert root.kind == 3 and abs(root.lo + 0.8) < 0.1 and abs(root.hi - 0.8) < 0.1
+
+
 def test_arc_split_with_a_period_in_degrees():
     X = np.array([350, 355, 0, 5, 10, 90, 120, 150, 180, 200], dtype=float)[:, None]
     y = ["north"] * 5 + ["other"] * 5

@@ -1,0 +1,433 @@
+"""Compiled inner loops of the C4.5 builder: scoring every column's best test at one node.
+
+``evaluate_node`` is, per column, exactly the computation J48 performs for a
+node (``C45Split.handleNumericAttribute`` / ``handleEnumeratedAttribute`` and
+their entropy criteria), written as plain loops that Numba compiles: a
+sequential scan over the sorted values with J48's tolerances, so ties and
+near-ties resolve as they do there. Toroidal columns get hitab's arc test
+(two cuts on the circle, restricted to class boundaries, MDL counted over every
+admissible pair of cuts). ``select_split`` is J48's choice among the columns:
+the best gain ratio among tests whose information gain is at least the
+average.
+
+The functions take and return plain arrays only; ``_c45tree.Builder`` owns
+the tree. Compiled code is cached next to this file after the first use.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+SMALL = 1e-6  # Weka's Utils.SMALL
+DISTINCT = 1e-5  # values closer than this are one value
+AVERAGE_SLACK = 1e-3  # J48's slack in "gain at least the average"
+LN2 = math.log(2.0)
+CONT, CAT, TOR = 0, 1, 2
+ARC_EXACT_CUTS = 128  # arcs are searched over every pair of cuts up to this many class boundaries
+ARC_GRID = 64  # beyond that: a grid of this many cuts, then each cut refined
+
+
+@njit(cache=True, inline="always")
+def _lnf(x: float) -> float:
+    return 0.0 if x < 1e-6 else x * math.log(x)
+
+
+@njit(cache=True)
+def _min_split(known: float, n_classes: int, min_leaf: float) -> float:
+    ms = 0.1 * known / n_classes
+    if ms - min_leaf < SMALL:
+        return min_leaf
+    if ms - 25.0 > SMALL:
+        return 25.0
+    return ms
+
+
+@njit(cache=True)
+def _gain(old_ent: float, new_ent: float, known: float, total: float) -> float:
+    """J48's InfoGainSplitCrit: the gain on known cases, scaled by their share."""
+    unknown_rate = (total - known) / total
+    num = (1.0 - unknown_rate) * (old_ent - new_ent)
+    if abs(num) < SMALL:
+        return 0.0
+    return num / known
+
+
+@njit(cache=True)
+def _ratio(gain: float, bags: np.ndarray, known: float, total: float) -> float:
+    """J48's GainRatioSplitCrit over the known weight in each branch."""
+    ent = 0.0
+    if known > SMALL:
+        for b in range(bags.size):
+            ent -= _lnf(bags[b])
+        ent -= _lnf(total - known)
+        ent += _lnf(total)
+    ent /= LN2
+    if abs(ent) < SMALL:
+        return 0.0
+    return gain / (ent / total)
+
+
+@njit(cache=True)
+def _continuous(
+    v: np.ndarray, cls: np.ndarray, wt: np.ndarray, n_classes: int, min_leaf: float, total: float
+) -> tuple[bool, float, float, float]:
+    """Best threshold on sorted known values: (found, MDL-corrected gain, ratio, midpoint)."""
+    nk = v.size
+    C = n_classes
+    right = np.zeros(C)
+    known = 0.0
+    for i in range(nk):
+        right[cls[i]] += wt[i]
+        known += wt[i]
+    ms = _min_split(known, C, min_leaf)
+    if 2.0 * ms - nk > SMALL:  # J48 compares the number of known cases with 2·minSplit
+        return False, 0.0, 0.0, 0.0
+    old_ent = _lnf(known)
+    for c in range(C):
+        old_ent -= _lnf(right[c])
+    old_ent /= LN2
+    left = np.zeros(C)
+    lw = 0.0
+    best, split_at, n_index = 0.0, -1, 0
+    last = 0
+    for nxt in range(1, nk):
+        if v[nxt] > v[last] + DISTINCT:
+            for i in range(last, nxt):
+                left[cls[i]] += wt[i]
+                right[cls[i]] -= wt[i]
+                lw += wt[i]
+            rw = known - lw
+            if lw > ms - SMALL and rw > ms - SMALL:
+                s = 0.0
+                for c in range(C):
+                    s += _lnf(left[c]) + _lnf(right[c])
+                new_ent = -(s - _lnf(lw) - _lnf(rw)) / LN2
+                g = _gain(old_ent, new_ent, known, total)
+                if g - best > SMALL:
+                    best, split_at = g, nxt - 1
+                n_index += 1
+            last = nxt
+    if n_index == 0:
+        return False, 0.0, 0.0, 0.0
+    g = best - math.log(n_index) / LN2 / total
+    if g < SMALL:
+        return False, 0.0, 0.0, 0.0
+    mid = (v[split_at + 1] + v[split_at]) / 2.0
+    if mid == v[split_at + 1]:
+        mid = v[split_at]
+    lw = 0.0
+    for i in range(split_at + 1):
+        lw += wt[i]
+    bags = np.array([lw, known - lw])
+    return True, g, _ratio(g, bags, known, total), mid
+
+
+@njit(cache=True)
+def _categorical(
+    codes: np.ndarray, cls: np.ndarray, wt: np.ndarray, n_values: int, n_classes: int, min_leaf: float, total: float
+) -> tuple[bool, float, float]:
+    """Multiway test on a category: (admissible, gain, ratio)."""
+    C = n_classes
+    counts = np.zeros((n_values, C))
+    per_bag = np.zeros(n_values)
+    per_class = np.zeros(C)
+    known = 0.0
+    for i in range(codes.size):
+        k = codes[i]
+        if k < 0:
+            continue
+        counts[k, cls[i]] += wt[i]
+        per_bag[k] += wt[i]
+        per_class[cls[i]] += wt[i]
+        known += wt[i]
+    n_ok = 0
+    for k in range(n_values):
+        if per_bag[k] > min_leaf - SMALL:
+            n_ok += 1
+    if n_ok < 2:
+        return False, 0.0, 0.0
+    old_ent = _lnf(known)
+    for c in range(C):
+        old_ent -= _lnf(per_class[c])
+    old_ent /= LN2
+    s = 0.0
+    for k in range(n_values):
+        for c in range(C):
+            s += _lnf(counts[k, c])
+        s -= _lnf(per_bag[k])
+    new_ent = -s / LN2
+    g = _gain(old_ent, new_ent, known, total)
+    return True, g, _ratio(g, per_bag, known, total)
+
+
+@njit(cache=True)
+def _pair_gain(
+    ga: int, gb: int, S: np.ndarray, cum: np.ndarray, kt_vec: np.ndarray, kt: float, ms: float,
+    old_ent: float, known_frac: float,
+) -> float:
+    """Gain of the arc between cuts after groups ``ga`` < ``gb``; -inf where a side is below minSplit."""
+    A = S[gb] - S[ga]
+    if not (ms - SMALL < A and kt - A > ms - SMALL):
+        return -np.inf
+    s = 0.0
+    for c in range(kt_vec.size):
+        ain = cum[gb, c] - cum[ga, c]
+        s += _lnf(ain) + _lnf(kt_vec[c] - ain)
+    new_ent = -(s - _lnf(A) - _lnf(kt - A)) / LN2
+    num = known_frac * (old_ent - new_ent)
+    return 0.0 if abs(num) < SMALL else num / kt
+
+
+@njit(cache=True)
+def _arc(
+    v: np.ndarray, cls: np.ndarray, wt: np.ndarray, period: float, n_classes: int, min_leaf: float, total: float
+) -> tuple[int, float, float, int, int, float, float]:
+    """Best arc on sorted known angles in [-P/2, P/2).
+
+    Returns (status, gain, ratio, gap_i, gap_j, mid_i, mid_j): status 1 found,
+    0 none. Gap g lies after value group g; with wrap-around, gap
+    k-1 lies between the last group and the first.
+    """
+    nk = v.size
+    C = n_classes
+    if nk < 2:
+        return 0, 0.0, 0.0, 0, 0, 0.0, 0.0
+    # Value groups: values closer than DISTINCT are one.
+    gid = np.empty(nk, dtype=np.int64)
+    k = 0
+    gid[0] = 0
+    for i in range(1, nk):
+        if v[i - 1] + DISTINCT < v[i]:
+            k += 1
+        gid[i] = k
+    k += 1
+    wrap_ok = v[0] + period > v[nk - 1] + DISTINCT
+    if k < 2 or (k == 2 and not wrap_ok):
+        return 0, 0.0, 0.0, 0, 0, 0.0, 0.0
+    G = np.zeros((k, C))
+    firsts = np.empty(k, dtype=np.int64)
+    ends = np.empty(k, dtype=np.int64)
+    for i in range(nk):
+        G[gid[i], cls[i]] += wt[i]
+        if i == 0 or gid[i] != gid[i - 1]:
+            firsts[gid[i]] = i
+        ends[gid[i]] = i
+    kt_vec = np.zeros(C)
+    for g in range(k):
+        for c in range(C):
+            kt_vec[c] += G[g, c]
+    kt = 0.0
+    for c in range(C):
+        kt += kt_vec[c]
+    ms = _min_split(kt, C, min_leaf)
+    if 2.0 * ms - nk > SMALL:
+        return 0, 0.0, 0.0, 0, 0, 0.0, 0.0
+    cum = np.empty((k, C))  # class weights of groups 0..g
+    S = np.empty(k)
+    for g in range(k):
+        for c in range(C):
+            cum[g, c] = G[g, c] + (cum[g - 1, c] if g > 0 else 0.0)
+        s = 0.0
+        for c in range(C):
+            s += cum[g, c]
+        S[g] = s
+    n_gaps = k if wrap_ok else k - 1
+    # Every admissible pair of cuts (both arcs at least minSplit), for the MDL penalty.
+    Sg = S[:n_gaps]
+    n_index = 0
+    for g in range(n_gaps):
+        lo_b = np.searchsorted(Sg, Sg[g] + ms - SMALL, side="right")
+        hi_b = np.searchsorted(Sg, Sg[g] + kt - ms + SMALL, side="left")
+        if lo_b < g + 1:
+            lo_b = g + 1
+        if hi_b > lo_b:
+            n_index += hi_b - lo_b
+    if n_index == 0:
+        return 0, 0.0, 0.0, 0, 0, 0.0, 0.0
+    # Class boundaries: a gap between two groups pure in the same class is not one.
+    bg = np.empty(n_gaps, dtype=np.int64)
+    B = 0
+    for g in range(n_gaps):
+        h = (g + 1) % k
+        pg, ph, cg, ch = 0, 0, -1, -1
+        for c in range(C):
+            if G[g, c] > 0:
+                pg += 1
+                if cg < 0:
+                    cg = c
+            if G[h, c] > 0:
+                ph += 1
+                if ch < 0:
+                    ch = c
+        if not (pg == 1 and ph == 1 and cg == ch):
+            bg[B] = g
+            B += 1
+    if B < 2:
+        return 0, 0.0, 0.0, 0, 0, 0.0, 0.0
+    old_ent = _lnf(kt)
+    for c in range(C):
+        old_ent -= _lnf(kt_vec[c])
+    old_ent /= LN2
+    known_frac = kt / total
+    best, bi, bj = 0.0, -1, -1
+    if B <= ARC_EXACT_CUTS:
+        for a in range(B):
+            for b in range(a + 1, B):
+                gain = _pair_gain(bg[a], bg[b], S, cum, kt_vec, kt, ms, old_ent, known_frac)
+                if gain > best + SMALL:
+                    best, bi, bj = gain, a, b
+    else:
+        # Too many boundaries for every pair: the best pair on a grid of
+        # ARC_GRID cuts (nearest boundary, halves up), then each cut moved to
+        # its best place with the other held, until neither moves.
+        grid = np.empty(ARC_GRID, dtype=np.int64)
+        n_grid = 0
+        for t in range(ARC_GRID):
+            q = (2 * t * (B - 1) + ARC_GRID - 1) // (2 * (ARC_GRID - 1))
+            if n_grid == 0 or grid[n_grid - 1] != q:
+                grid[n_grid] = q
+                n_grid += 1
+        for a in range(n_grid):
+            for b in range(a + 1, n_grid):
+                gain = _pair_gain(bg[grid[a]], bg[grid[b]], S, cum, kt_vec, kt, ms, old_ent, known_frac)
+                if gain > best + SMALL:
+                    best, bi, bj = gain, grid[a], grid[b]
+        if bi >= 0:
+            for _ in range(20):
+                moved = False
+                for side in range(2):
+                    fixed = bj if side == 0 else bi
+                    rec, ri, rj = 0.0, -1, -1
+                    for o in range(B):
+                        if o == fixed:
+                            continue
+                        lo, hi = (o, fixed) if o < fixed else (fixed, o)
+                        gain = _pair_gain(bg[lo], bg[hi], S, cum, kt_vec, kt, ms, old_ent, known_frac)
+                        if gain > rec + SMALL:
+                            rec, ri, rj = gain, lo, hi
+                    if ri >= 0 and rec > best + SMALL:
+                        best, bi, bj, moved = rec, ri, rj, True
+                if not moved:
+                    break
+    if bi < 0:
+        return 0, 0.0, 0.0, 0, 0, 0.0, 0.0
+    g_mdl = best - math.log2(n_index) / total
+    if g_mdl < SMALL:
+        return 0, 0.0, 0.0, 0, 0, 0.0, 0.0
+    gi, gj = bg[bi], bg[bj]
+    A = S[gj] - S[gi]
+    mids = np.empty(2)
+    for t in range(2):
+        gap = gi if t == 0 else gj
+        below = v[ends[gap]]
+        above = v[firsts[(gap + 1) % k]] + (period if gap == k - 1 else 0.0)
+        m = (below + above) / 2.0
+        mids[t] = m - period if m >= period / 2.0 else m
+    bags = np.array([A, kt - A])
+    return 1, g_mdl, _ratio(g_mdl, bags, kt, total), gi, gj, mids[0], mids[1]
+
+
+@njit(cache=True)
+def evaluate_node(
+    X: np.ndarray,
+    y: np.ndarray,
+    codes: np.ndarray,
+    kinds: np.ndarray,
+    periods: np.ndarray,
+    n_values: np.ndarray,
+    idx: np.ndarray,
+    w: np.ndarray,
+    n_classes: int,
+    min_leaf: float,
+    total: float,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Every column's best test at the node holding cases ``idx`` with weights ``w``.
+
+    Returns per column: gain (MDL-corrected for thresholds and arcs), gain
+    ratio, status (1 admissible, 0 not), the
+    threshold midpoint, and for arcs the two gap indices and the two cut
+    midpoints.
+    """
+    m = X.shape[1]
+    n = idx.size
+    G = np.full(m, -np.inf)
+    R = np.zeros(m)
+    status = np.zeros(m, dtype=np.int64)
+    thr = np.zeros(m)
+    gaps = np.zeros((m, 2), dtype=np.int64)
+    mids = np.zeros((m, 2))
+    cls = np.empty(n, dtype=np.int64)
+    for i in range(n):
+        cls[i] = y[idx[i]]
+    vals = np.empty(n)
+    for j in range(m):
+        kd = kinds[j]
+        if kd == CAT:
+            if n_values[j] <= 0:
+                continue
+            col = np.empty(n, dtype=np.int64)
+            for i in range(n):
+                col[i] = codes[idx[i], j]
+            ok, g, r = _categorical(col, cls, w, n_values[j], n_classes, min_leaf, total)
+            if ok:
+                G[j], R[j], status[j] = g, r, 1
+            continue
+        nk = 0
+        for i in range(n):
+            x = X[idx[i], j]
+            vals[i] = x
+            if not math.isnan(x):
+                nk += 1
+        if nk < 2:
+            continue
+        kv = np.empty(nk)
+        kpos = np.empty(nk, dtype=np.int64)
+        t = 0
+        for i in range(n):
+            if not math.isnan(vals[i]):
+                kv[t] = vals[i]
+                kpos[t] = i
+                t += 1
+        order = np.argsort(kv, kind="mergesort")
+        sv = kv[order]
+        sc = np.empty(nk, dtype=np.int64)
+        sw = np.empty(nk)
+        for t in range(nk):
+            p = kpos[order[t]]
+            sc[t] = cls[p]
+            sw[t] = w[p]
+        if kd == CONT:
+            ok, g, r, mid = _continuous(sv, sc, sw, n_classes, min_leaf, total)
+            if ok:
+                G[j], R[j], status[j], thr[j] = g, r, 1, mid
+        else:
+            st, g, r, gi, gj, m0, m1 = _arc(sv, sc, sw, periods[j], n_classes, min_leaf, total)
+            status[j] = st
+            if st == 1:
+                G[j], R[j] = g, r
+                gaps[j, 0], gaps[j, 1] = gi, gj
+                mids[j, 0], mids[j, 1] = m0, m1
+    return G, R, status, thr, gaps, mids
+
+
+@njit(cache=True)
+def select_split(G: np.ndarray, R: np.ndarray, ok: np.ndarray, in_average: np.ndarray) -> int:
+    """J48's choice: best gain ratio among admissible tests with gain ≥ average − 1e-3; -1 for none."""
+    total, n = 0.0, 0
+    for j in range(G.size):
+        if ok[j] and in_average[j]:
+            total += G[j]
+            n += 1
+    if n == 0:
+        return -1
+    avg = total / n
+    best_f, best_r = -1, 0.0
+    for j in range(G.size):
+        if ok[j] and G[j] >= avg - AVERAGE_SLACK and R[j] - best_r > SMALL:
+            best_f, best_r = j, R[j]
+    if best_f < 0 or abs(best_r) < SMALL:
+        return -1
+    return best_f
