@@ -346,8 +346,8 @@ def test_train_the_swarm_coordinator_through_the_page(
 # ----------------------------------------------------------------------------- new HFA, parameters, examples
 
 
-def test_new_hfa_form_save_with_a_parameter_and_delete_an_example(
-    serve: Callable[..., tuple[Trainer, str]], page: Any, artifacts: Path,
+def test_new_hfa_save_with_a_parameter_delete_an_example_and_a_second_page(
+    serve: Callable[..., tuple[Trainer, str]], page: Any, browser: Any, artifacts: Path,
 ) -> None:
     trainer, url = serve("servo", tps=30)
     page.goto(url)
@@ -401,3 +401,20 @@ def test_new_hfa_form_save_with_a_parameter_and_delete_an_example(
     assert "run: goto(T)" in item.locator(".meta").first.inner_text()
     # Its parameter is bound when it is trained again: the page asks for a target.
     assert item.locator("select").input_value() == "ball"
+
+    # A second page watches; its keys are refused until it takes control, and then the first one watches.
+    other = browser.new_page(viewport={"width": 1400, "height": 1000})
+    other.goto(url)
+    other.wait_for_selector("#drive-badge:text('watching')")
+    other.wait_for_selector('#state-buttons .state-btn[data-state="run"]')
+    other.keyboard.press("1")
+    other.wait_for_selector("#status.error")
+    assert "expected take_control first, got choose" in other.locator("#status").inner_text()
+    other.click("#take-control")
+    other.wait_for_selector("#drive-badge:text('driving')")
+    page.wait_for_selector("#drive-badge:text('watching')")
+    assert page.locator("#take-control").is_visible()
+    other.keyboard.press("1")
+    other.wait_for_function("() => document.querySelector('#status').textContent.includes('→ look')")
+    page.wait_for_function("() => document.querySelector('#log').textContent.includes('→ look')")
+    other.close()
