@@ -235,3 +235,22 @@ def test_bad_definitions_and_requests_are_refused_with_names() -> None:
         team.layer(1).library.add(lib.hfa("boss"))
     with pytest.raises(DefinitionError, match="needs 4 agents"):
         t.Team.regular(m.Runtime(lib, m.LineWorld(3), behaviour="idle"), (2, 2))
+
+
+def test_a_new_episode_restarts_every_level_from_its_start() -> None:
+    lib = line_library()
+    world = m.LineWorld(2, start=[5.0, 6.0])
+    team = t.Team(m.Runtime(lib, world, behaviour="idle"), [[0, 0]])
+    team.assign(1, [0], "boss")
+    team.step(12)
+    assert show(team, 1, 0) == "boss:recall"
+    team.move(0, [1], -1)
+    team.reset(3)
+    assert world.tick == 0 and world.pos.tolist() == [5.0, 6.0]
+    assert team.parent(0).tolist() == [0, 0]
+    # the coordinator is back in start; its children restart their last command until it commands again
+    assert show(team, 1, 0) == "boss:start"
+    assert [show(team, 0, a) for a in range(2)] == ["fetch:start"] * 2
+    team.step()
+    assert show(team, 1, 0) == "boss:work"
+    assert [show(team, 0, a) for a in range(2)] == ["shuttle:to_a / fetch:go"] * 2
