@@ -99,6 +99,7 @@
         app.info = m.info;
         setConn(true, "connected");
         $("#scenario-name").textContent = m.info.scenario || m.info.title;
+        document.title = `hitab · ${m.info.scenario || m.info.title}`;
         $("#scenario-name").title = m.info.description || "";
         $("#project-path").textContent = m.info.project;
         $("#project-path").title = m.info.project;
