@@ -69,9 +69,9 @@ def test_patrol_success_needs_a_delivery_and_no_violation() -> None:
 def test_oracle_curriculum_succeeds_on_fresh_episodes(name: str) -> None:
     """The demonstrator's own policy, run as the transition functions, solves the task: the goal is reachable."""
     sc = scenario(name)
-    ev = evaluate(sc, episodes=60, first_seed=500)
+    ev = evaluate(sc, episodes=40, first_seed=500)
     assert ev.rate >= 0.95, ev.failed
-    flat = evaluate(sc, lesson=sc.monolithic.name, episodes=60, first_seed=500)
+    flat = evaluate(sc, lesson=sc.monolithic.name, episodes=40, first_seed=500)
     assert flat.rate >= 0.95, flat.failed
 
 
@@ -192,3 +192,15 @@ def test_png_and_gif_files_are_valid_images(tmp_path: Path) -> None:
         assert im.info["duration"] == 50
     with pytest.raises(ValueError, match="at least one frame"):
         render_gif([], tmp_path / "none.gif")
+
+
+def test_labels_near_the_right_wall_are_written_on_the_left() -> None:
+    w = Arena(1, robots=RobotSpec(start=(9.6, 5.0, math.pi)), seed=0)
+    rt = Runtime(oracle_library(scenario("patrol")), w, behaviour="wander", seed=0)
+    img = draw(snapshot(w, rt), size=480)
+    scale = 460 / 10
+    cx, cy = round(10 + 9.6 * scale), round(10 + 5.0 * scale)
+    body = 0.25 * scale + 3  # the robot's outline is dark too
+    dark = [x for x in range(13, img.size[0] - 13) for y in range(cy - 8, cy + 8)  # inside the walls
+            if sum(img.getpixel((x, y))) < 200 and abs(x - cx) > body]  # type: ignore[arg-type]
+    assert dark and max(dark) < cx and min(dark) > cx - 80

@@ -144,7 +144,12 @@ def draw(frame: Frame, *, size: int = 480, labels: bool = True) -> Image.Image:
         hx, hy = px(x + 1.6 * r * math.cos(heading), y + 1.6 * r * math.sin(heading))
         d.line([cx, cy, hx, hy], fill=(255, 255, 255), width=2)
         if labels and i < len(frame.labels) and len(frame.robots) <= 20:
-            d.text((cx + r * scale + 3, cy - 6), frame.labels[i], fill=(0, 0, 0), font=font)
+            text = frame.labels[i]
+            tw = d.textlength(text, font=font)
+            tx = cx + r * scale + 3
+            if tx + tw > W - 2:  # near the right wall: write it on the robot's left
+                tx = max(2.0, cx - r * scale - 3 - tw)
+            d.text((tx, cy - 6), text, fill=(0, 0, 0), font=font)
     d.text((10, H - 2), f"tick {frame.tick}", fill=(0, 0, 0), font=font)
     return img.convert("RGB")
 
