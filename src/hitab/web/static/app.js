@@ -735,7 +735,9 @@
       const both = pairs.has(`${e.to}>${e.from}`);
       const dx = b.x - a.x, dy = b.y - a.y, len = Math.hypot(dx, dy) || 1;
       const nx = -dy / len, ny = dx / len;
-      const bend = both ? 18 : (Math.abs(dy) < 1 && Math.abs(dx) > NW + GX + 5 ? 40 : 0);
+      // Edges that would run through a node in between (same row or same column) arc around it.
+      const skips = (Math.abs(dy) < 1 && Math.abs(dx) > NW + GX + 5) || (Math.abs(dx) < 1 && Math.abs(dy) > NH + GY + 5);
+      const bend = (both ? 18 : 0) + (skips ? 70 : 0);
       const mx = (a.x + b.x) / 2 + nx * bend, my = (a.y + b.y) / 2 + ny * bend;
       const p0 = edgePoint(a, mx, my, kindOf[e.from], NW, NH), p1 = edgePoint(b, mx, my, kindOf[e.to], NW, NH);
       edgeLayer.append(svg("path", {
