@@ -77,24 +77,36 @@ def main() -> None:
               f"{len(s.library.hfa('tour').features)} features, classifier {s.classifier_for('tour')}")
         per_state = {st: len(s.examples(st)) for st in s.library.hfa("tour").state_names}
         print("examples per state:", per_state)
-        fast, full, touched = [], [], []
+        fast, full, touched, cpu = [], [], [], []
+        phases: dict[str, list[float]] = {"correct (example pair committed)": [], "testing (relearn, saved)": [],
+                                          "first step": []}
         states = ["shuttle", "home", "left", "right"]
         for i in range(args.repeats):
             s.step(3)
             wrong = [x for x in states if x != s.next_state()]
             target = wrong[i % len(wrong)]
+            c0 = time.process_time()
             t0 = time.perf_counter()
             s.correct(target)
+            t1 = time.perf_counter()
             report = s.testing()
+            t2 = time.perf_counter()
             s.step()
-            fast.append(time.perf_counter() - t0)
+            t3 = time.perf_counter()
+            cpu.append(time.process_time() - c0)
+            fast.append(t3 - t0)
+            for key, dt in zip(phases, (t1 - t0, t2 - t1, t3 - t2), strict=True):
+                phases[key].append(dt)
             touched.append(len(report.learned) + len(report.staying))
             t0 = time.perf_counter()
             s.learn(force=True)
             full.append(time.perf_counter() - t0)
         med_fast, med_full = statistics.median(fast), statistics.median(full)
         print(f"correct() → testing() → first step, median of {args.repeats}: {med_fast * 1000:.1f} ms "
-              f"(p90 {sorted(fast)[int(0.9 * len(fast))] * 1000:.1f} ms); states relearned each time: {set(touched)}")
+              f"(p90 {sorted(fast)[int(0.9 * len(fast))] * 1000:.1f} ms; CPU {statistics.median(cpu) * 1000:.1f} ms); "
+              f"states relearned each time: {set(touched)}")
+        for key, ts in phases.items():
+            print(f"  {key:<36}{statistics.median(ts) * 1000:7.1f} ms")
         print(f"baseline, relearning every state (force): {med_full * 1000:.1f} ms")
         print(f"ratio: {med_fast / med_full:.2f} of the baseline ({med_full / med_fast:.1f}x faster); target < 20 ms: "
               f"{'met' if med_fast < 0.020 else 'NOT met'}")

@@ -166,10 +166,31 @@ class C45(ClassifierMixin, BaseEstimator):
         self._finish()
         return self
 
+    def _fit_arrays(self, X: np.ndarray, y: np.ndarray) -> C45:
+        """``fit`` for callers that hand over a float64 matrix and integer labels already checked.
+
+        hitab's trainer relearns a state after every correction; this skips
+        scikit-learn's generic input validation (the costliest part of a small
+        fit) but not the checks of values that C4.5 itself needs.
+        """
+        if X.ndim != 2 or y.shape != (X.shape[0],) or X.shape[0] == 0 or y.dtype.kind not in "iu":
+            raise ValueError(f"expected a non-empty 2-D X and one integer label per row; got X {X.shape}, y {y.shape}")
+        if np.isinf(X).any():
+            raise ValueError("Input X contains infinity; C45 takes finite values, with NaN for missing ones.")
+        self.n_features_in_ = X.shape[1]
+        if hasattr(self, "feature_names_in_"):
+            del self.feature_names_in_
+        self.tree_ = self._prepare(X, y).build()
+        self._finish()
+        return self
+
     def _builder(self, X: Any, y: Any) -> Builder:
         """Validate the data and parameters, set the fitted column facts, and make the tree builder."""
         X, y = validate_data(self, X, y, dtype=np.float64, ensure_all_finite="allow-nan")
         check_classification_targets(y)
+        return self._prepare(X, y)
+
+    def _prepare(self, X: np.ndarray, y: np.ndarray) -> Builder:
         kinds, periods = self._check_params(X.shape[1])
         self.classes_, y_codes = np.unique(y, return_inverse=True)
         X = np.array(X, dtype=np.float64, copy=True)

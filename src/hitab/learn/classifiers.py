@@ -153,7 +153,7 @@ class C45Classifier(TransitionClassifier):
     ) -> Self:
         X, y, kinds, periods = _check_fit_args(X, y, kinds, periods)
         per = [p if k == "toroidal" else None for k, p in zip(kinds, periods, strict=True)]
-        self.estimator_ = C45(feature_kinds=kinds, periods=per, **self.params).fit(X, y)
+        self.estimator_ = C45(feature_kinds=kinds, periods=per, **self.params)._fit_arrays(X, y)
         self.classes_ = self.estimator_.classes_.astype(np.int64)
         return self
 

@@ -18,7 +18,7 @@ from hitab.model.library import Library
 if TYPE_CHECKING:
     from hitab.learn.classifiers import TransitionClassifier
 
-__all__ = ["LearnReport", "LearnedTransition", "column_kinds", "learn_state"]
+__all__ = ["ExampleCache", "LearnReport", "LearnedTransition", "column_kinds", "learn_state"]
 
 
 class LearnedTransition(TransitionFunction):
@@ -130,6 +130,18 @@ class LearnReport:
         return f"learned {n} state{'s' if n != 1 else ''} of {self.hfa} in {ms:.0f} ms"
 
 
+@dataclass
+class ExampleCache:
+    """Decoded examples and their feature rows, kept between relearns of one session.
+
+    An example never changes once recorded (only its status does, and the
+    store's ids say which are active), so what was decoded stays valid.
+    """
+
+    examples: dict[int, Example] = field(default_factory=dict)
+    rows: dict[tuple[str, ...], dict[int, np.ndarray]] = field(default_factory=dict)
+
+
 def learn_state(
     lib: Library,
     hfa: HFA,
@@ -138,8 +150,12 @@ def learn_state(
     make: Callable[[], TransitionClassifier],
     *,
     seed: int = 0,
+    cache: ExampleCache | None = None,
 ) -> LearnedTransition | None:
-    """T_s from the examples whose from-state is ``state``; None when the state should just stay."""
+    """T_s from the examples whose from-state is ``state``; None when the state should just stay.
+
+    With a ``cache``, each example's feature row is computed once per set of columns.
+    """
     mine = [e for e in examples if e.from_state == state and e.hfa == hfa.name]
     if not mine or all(e.to_state == state for e in mine):
         return None
@@ -151,7 +167,15 @@ def learn_state(
     # Classes in the HFA's state order, so labels and trees do not depend on example order.
     present = [s for s in names if any(e.to_state == s for e in mine)]
     label = {s: i for i, s in enumerate(present)}
-    X = np.array([e.vector(cols) for e in mine], dtype=float).reshape(len(mine), len(cols))
+    if cache is None or any(e.id is None for e in mine):
+        X = np.array([e.vector(cols) for e in mine], dtype=float).reshape(len(mine), len(cols))
+    else:
+        rows = cache.rows.setdefault(tuple(cols), {})
+        for e in mine:
+            assert e.id is not None
+            if e.id not in rows:
+                rows[e.id] = np.array(e.vector(cols), dtype=float)
+        X = np.stack([rows[e.id] for e in mine if e.id is not None]).reshape(len(mine), len(cols))
     y = np.array([label[e.to_state] for e in mine], dtype=np.int64)
     clf = make().fit(X, y, kinds=kinds, periods=periods, seed=seed)
     return LearnedTransition(clf, cols, present)

@@ -29,7 +29,7 @@ import secrets
 import sqlite3
 import threading
 import time
-from collections.abc import Callable, Collection, Iterable, Iterator, Sequence
+from collections.abc import Callable, Collection, Iterable, Iterator, Mapping, Sequence
 from dataclasses import replace
 from pathlib import Path
 from types import TracebackType
@@ -691,6 +691,54 @@ class Project:
                 "examples_digest = excluded.examples_digest, updated = excluded.updated",
                 (hfa, state, text, examples_digest, time.time()),
             )
+
+    def put_learning(
+        self,
+        hfa: str,
+        functions: Mapping[str, tuple[dict[str, Any], str]],
+        definition: dict[str, Any] | None = None,
+    ) -> None:
+        """Save several learned functions (state → (doc, examples digest)) and the HFA's new definition at once.
+
+        One transaction: after a relearn either every new function and the
+        definition that uses them are saved, or none is.
+        """
+        _check_name("HFA name", hfa)
+        rows = []
+        for state, (doc, digest) in functions.items():
+            _check_name("state name", state)
+            _check_name("examples digest", digest)
+            rows.append((hfa, state, _doc_text(f"learned function of {hfa}.{state}", doc), digest))
+        text = None if definition is None else _doc_text(f"definition {hfa!r}", definition)
+        now = time.time()
+        with self._write(f"save what was learned for {hfa!r}") as db:
+            db.executemany(
+                "INSERT INTO learned (hfa, state, doc, examples_digest, updated) VALUES (?, ?, ?, ?, ?) "
+                "ON CONFLICT (hfa, state) DO UPDATE SET doc = excluded.doc, "
+                "examples_digest = excluded.examples_digest, updated = excluded.updated",
+                [(*r, now) for r in rows],
+            )
+            if text is not None:
+                row = db.execute("SELECT version FROM definitions WHERE name = ?", (hfa,)).fetchone()
+                version = 1 if row is None else int(row[0]) + 1
+                db.execute(
+                    "INSERT INTO definitions (name, doc, updated, version, deleted) "
+                    "VALUES (?, ?, ?, ?, 0) ON CONFLICT (name) DO UPDATE SET doc = excluded.doc, "
+                    "updated = excluded.updated, version = excluded.version, deleted = 0",
+                    (hfa, text, now, version),
+                )
+                db.execute(
+                    "INSERT INTO definition_history (name, version, doc, saved) VALUES (?, ?, ?, ?)",
+                    (hfa, version, text, now),
+                )
+
+    def learned_digests(self, hfa: str) -> dict[str, str]:
+        """state → the examples digest its learned function was built from (without reading the functions)."""
+        with self._read(f"read the learned functions of {hfa!r}") as db:
+            rows = db.execute(
+                "SELECT state, examples_digest FROM learned WHERE hfa = ? ORDER BY state", (hfa,)
+            ).fetchall()
+        return {str(state): str(digest) for state, digest in rows}
 
     def learned(self, hfa: str) -> dict[str, tuple[dict[str, Any], str]]:
         """The learned functions of ``hfa``: state → (doc, the examples digest it was learned from)."""

@@ -24,7 +24,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from hitab.errors import DefinitionError, SessionError
-from hitab.learn.trainer import LearnedTransition, LearnReport, learn_state
+from hitab.learn.trainer import ExampleCache, LearnedTransition, LearnReport, learn_state
 from hitab.model.examples import Example, ExampleKind, ExampleStatus
 from hitab.model.features import FeatureUse
 from hitab.model.hfa import HFA, State, TransitionFunction
@@ -196,7 +196,7 @@ class Session:
         self._training: _Training | None = None
         self._redo: list[list[int]] = []
         self._correcting = False
-        self._examples: dict[int, Example] = {}
+        self._examples = ExampleCache()
 
     # ------------------------------------------------------------------ events
 
@@ -632,7 +632,7 @@ def relearn(
     classifier: str = "c45",
     seed: int = 0,
     force: bool = False,
-    cache: dict[int, Example] | None = None,
+    cache: ExampleCache | None = None,
 ) -> LearnReport:
     """Rebuild, in ``library`` and ``project``, the transition functions of ``name``'s changed states.
 
@@ -646,40 +646,41 @@ def relearn(
     t0 = time.perf_counter()
     h = library.hfa(name)
     report = LearnReport(name)
-    stored = project.learned(name)
+    stored = project.learned_digests(name)
     trans: dict[str, TransitionFunction] = dict(h.transitions)
+    saved: dict[str, tuple[dict[str, Any], str]] = {}
     for s in h.state_names:
         if h.state(s).behaviour in _FLAG_STATES:
             continue
         ids = project.active_ids(name, s)
         digest = f"{classifier}:{_digest(ids)}"
-        if not force and s in stored and stored[s][1] == digest:
+        if not force and stored.get(s) == digest:
             report.unchanged.append(s)
             continue
         if cache is None:
             exs = project.examples_by_id(ids)
         else:
             # Examples never change once recorded (only their status does), so decoded rows can be kept.
-            missing = [i for i in ids if i not in cache]
+            missing = [i for i in ids if i not in cache.examples]
             for e in project.examples_by_id(missing):
                 assert e.id is not None
-                cache[e.id] = e
-            exs = [cache[i] for i in ids]
+                cache.examples[e.id] = e
+            exs = [cache.examples[i] for i in ids]
         report.examples += len(exs)
-        fn = learn_state(library, h, s, exs, lambda: make_classifier(classifier), seed=seed)
+        fn = learn_state(library, h, s, exs, lambda: make_classifier(classifier), seed=seed, cache=cache)
         if fn is None:
             if isinstance(trans.get(s), LearnedTransition):
                 del trans[s]
             report.staying.append(s)
-            project.put_learned(name, s, {"kind": "stay"}, examples_digest=digest)
+            saved[s] = ({"kind": "stay"}, digest)
         else:
             trans[s] = fn
             report.learned.append(s)
-            project.put_learned(name, s, fn.to_json(), examples_digest=digest)
+            saved[s] = (fn.to_json(), digest)
     if report.learned or report.staying:
         new = h.with_transitions(trans)
         library.add(new)
-        project.put_definition(name, hfa_to_json(new))
+        project.put_learning(name, saved, hfa_to_json(new))
     report.seconds = time.perf_counter() - t0
     return report
 
