@@ -16,8 +16,10 @@ Measured in the same run:
 * a per-agent loop: the same learned HFAs, one Runtime per agent (a world
   of one), on a sample of agents, per agent-tick;
 * the coordinators' aggregate features, all of them for every coordinator
-  (what a tick computes when every coordinator decides), vectorised,
-  against a loop over coordinators that reads each child one at a time.
+  (what a tick computes when every coordinator decides), vectorised (with
+  membership looked up once and kept until it changes, and just after a
+  change), against a loop over coordinators that reads each child one at
+  a time. The two are checked to give the same numbers.
 
     python benchmarks/team.py [--shape 10 10 100] [--ticks 60] [--sample 200]
 """
@@ -212,6 +214,12 @@ def main() -> None:
 
     calls = aggregate_calls(team)
     agg_vec = timed(lambda: aggregates_vectorised(team, calls), 20)
+
+    def cold() -> None:
+        team._members.clear()  # as after a change of membership: every child looked up again
+        aggregates_vectorised(team, calls)
+
+    agg_cold = timed(cold, 20)
     loop_ticks = 1
     agg_loop = timed(lambda: aggregates_looped(team, calls), loop_ticks)
     want = aggregates_looped(team, calls)
@@ -231,6 +239,7 @@ def main() -> None:
     print(f"{'agent-ticks/s, per-agent loop (no coordinators)':<58} {loop_rate:>14,.0f} {1:>8.0f}x")
     print(f"{f'aggregates per tick, vectorised ({len(calls)} features, all coordinators) (ms)':<58} "
           f"{agg_vec * 1e3:>14.3f} {agg_loop / agg_vec:>8.0f}x")
+    print(f"{'  the same just after a change of membership (ms)':<58} {agg_cold * 1e3:>14.3f} {agg_loop / agg_cold:>8.0f}x")
     print(f"{'aggregates per tick, loop over coordinators and children (ms)':<58} {agg_loop * 1e3:>14.1f} {1:>8.0f}x")
     print(f"{'aggregates, share of a vectorised team tick':<58} {agg_vec / per_tick:>14.1%}")
     print()

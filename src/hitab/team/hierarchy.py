@@ -127,6 +127,7 @@ class Team:
             self._parent.append(arr.copy())
             counts.append(n_up)
         self._initial = [p.copy() for p in self._parent]
+        self._members: dict[tuple[int, str | None, bytes], tuple[np.ndarray, np.ndarray]] = {}
         self.role_names: list[str] = []
         self._role: list[np.ndarray] = []
         for k, n in enumerate(counts):
@@ -205,6 +206,7 @@ class Team:
         """Give ``units`` of ``level`` a role (None: none); it selects their part of the next command."""
         self._check_level(level)
         idx = self._units(level, units)
+        self._members.clear()
         if role is None:
             self._role[level][idx] = -1
             return
@@ -219,6 +221,14 @@ class Team:
         """
         self._check_coordinator_level(level)
         coords = np.asarray(coords, dtype=np.int64)
+        # Membership changes only by move, set_roles and reset, which clear this: every aggregate a
+        # coordinator reads in a tick (and in the ticks after) shares one look-up.
+        key = (level, role, coords.tobytes())
+        hit = self._members.get(key)
+        if hit is not None:
+            return hit
+        if len(self._members) > 256:
+            self._members.clear()
         n_up = self._layers[level].n
         where = np.full(n_up + 1, -1, dtype=np.int64)  # the extra slot takes parent -1
         where[coords] = np.arange(len(coords))
@@ -228,7 +238,11 @@ class Team:
             code = self.role_names.index(role) if role in self.role_names else -2
             keep &= self._role[level - 1] == code
         children = np.flatnonzero(keep)
-        return children, pos_all[children]
+        out = (children, pos_all[children])
+        for a in out:
+            a.setflags(write=False)
+        self._members[key] = out
+        return out
 
     def first_agent(self, level: int, coords: np.ndarray) -> np.ndarray:
         """For each coordinator of ``level`` in ``coords``, its lowest-numbered agent below it (-1: none)."""
@@ -373,6 +387,7 @@ class Team:
             raise DefinitionError(f"there is no coordinator {to} at level {level + 1}; it has 0..{n_up - 1}")
         moving = idx[self._parent[level][idx] != to]
         self._parent[level][moving] = to
+        self._members.clear()
         if adopt and to >= 0 and moving.size:
             cur = self._current[level + 1][to]
             if cur is not None:
@@ -395,6 +410,7 @@ class Team:
         """
         for k, p in enumerate(self._initial):
             self._parent[k][:] = p
+        self._members.clear()
         for k, rt in enumerate(self._layers):
             rt.reset(seed)
             self._current[k] = [None] * rt.n
