@@ -138,6 +138,18 @@ def test_a_coordinator_is_trained_through_the_session(tmp_path: Path) -> None:
     assert changes[:3] == ["recall", "work", "recall"], states
     saved = s.save()
     assert saved.name == "coach" and t.behaviour_level(s.library, "coach") == 1
+    s.close()
+    # the project holds the coordinator like any HFA: reopened, it runs a team again
+    again = Session(Project.open(tmp_path / "p.hitab"), m.LineWorld(3, start=[1.0, 9.0, 5.0]), basics=line_library())
+    team = t.Team(again.agents_runtime, [[0, 0, 0]])
+    again.attach_team(team)
+    team.assign(1, [0], "coach")
+    replay = []
+    for _ in range(40):
+        again.step()
+        replay.append(team.layer(1).state_of(0))
+    assert replay == states
+    again.close()
 
 
 def test_children_running_a_commanded_basic_behaviour_are_counted_in_it() -> None:
