@@ -333,7 +333,7 @@
       return el("button", {
         class: "chip link" + (on === "true" ? " on" : ""), title: `train coordinator ${a} of level ${lv}`,
         onclick: () => quiet(send("select", { level: Number(lv), index: Number(a) })),
-      }, `#${a} ${label}`);
+      }, levels.length > 1 ? `L${lv} #${a} ${label}` : `#${a} ${label}`);
     }));
   }
 
@@ -500,8 +500,9 @@
         ctx.font = chosen ? "600 13px system-ui, sans-serif" : "12px system-ui, sans-serif";
         const text = lab;
         const tw = ctx.measureText(text).width;
-        // Above and to the right, clear of what the robot is touching.
-        const lx = px + r * 0.7 + 4, ly = py - r - 10;
+        // Above and to the right, clear of what the robot is touching (to the left near the right wall).
+        const [wallX] = toScreen(c, s.width, 0);
+        const lx = px + r * 0.7 + 4 + tw + 8 > wallX ? px - r * 0.7 - 10 - tw : px + r * 0.7 + 4, ly = py - r - 10;
         ctx.fillStyle = "rgba(255,255,255,0.85)";
         ctx.fillRect(lx, ly - 9, tw + 6, 17);
         ctx.fillStyle = "#1f2328";
