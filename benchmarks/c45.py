@@ -6,7 +6,10 @@ For each data set: 10-fold accuracy of both learners on the same folds, the
 best-of-repeats fit time of each on the whole set and their ratio, then the
 relearn time of a typical state (200 examples, 8 features of mixed kinds).
 CART gets the same columns as plain numbers (angles raw, category codes as
-numbers, NaN left to its own missing-value support).
+numbers, NaN left to its own missing-value support). Each demonstration-like
+set is timed twice: with its bearings as toroidal columns (C45 also searches
+arcs, a test CART does not have: every pair of cuts between class
+boundaries), and with the bearings as plain numbers, like for like.
 """
 
 from __future__ import annotations
@@ -77,6 +80,9 @@ def main() -> None:
     for n, m, k in sizes:
         X, y, kinds = demonstration(n, m, k, seed=n + m)
         sets.append((f"demo {n}x{m}, {k} classes", X, y, kinds))
+        # Like for like with CART, which has no arc test: the bearings as plain numbers.
+        flat = ["continuous" if kd == "toroidal" else kd for kd in kinds]
+        sets.append(("  same, bearings as numbers", X, y, flat))
     header = f"{'data set':<28}{'rows':>6}{'cols':>5}  {'acc C45':>8}{'acc CART':>9}{'fit C45':>10}{'fit CART':>10}{'ratio':>7}"
     print(header)
     print("-" * len(header))

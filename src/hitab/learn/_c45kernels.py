@@ -431,3 +431,159 @@ def select_split(G: np.ndarray, R: np.ndarray, ok: np.ndarray, in_average: np.nd
     if best_f < 0 or abs(best_r) < SMALL:
         return -1
     return best_f
+
+
+LEAF, NUM, CATS, ARC = 0, 1, 2, 3  # node kinds, as in _c45tree
+
+
+@njit(cache=True)
+def route(
+    X: np.ndarray,
+    codes: np.ndarray,
+    y: np.ndarray,
+    idx: np.ndarray,
+    w: np.ndarray,
+    kind: int,
+    feature: int,
+    threshold: float,
+    lo: float,
+    width: float,
+    period: float,
+    nb: int,
+    n_classes: int,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Send the cases ``idx`` (weights ``w``) down a split's ``nb`` branches.
+
+    Returns the branch distribution (unknown-valued cases spread over the
+    branches by their known shares) and each branch's cases and weights,
+    concatenated with offsets: a case whose tested value is unknown goes down
+    every branch whose share is above 1e-6, weighted by that share.
+    """
+    n = idx.size
+    C = n_classes
+    b = np.empty(n, dtype=np.int64)
+    for i in range(n):
+        r = idx[i]
+        if kind == CATS:
+            b[i] = codes[r, feature]
+            continue
+        x = X[r, feature]
+        if math.isnan(x):
+            b[i] = -1
+        elif kind == NUM:
+            b[i] = 0 if (x - threshold < SMALL or x <= threshold) else 1
+        else:
+            b[i] = 0 if (x - lo) % period < width else 1
+    dist = np.zeros((nb, C))
+    mcounts = np.zeros(C)
+    sizes = np.zeros(nb, dtype=np.int64)
+    n_miss = 0
+    for i in range(n):
+        if b[i] >= 0:
+            dist[b[i], y[idx[i]]] += w[i]
+            sizes[b[i]] += 1
+        else:
+            mcounts[y[idx[i]]] += w[i]
+            n_miss += 1
+    per_bag = np.zeros(nb)
+    ktotal = 0.0
+    for k in range(nb):
+        for c in range(C):
+            per_bag[k] += dist[k, c]
+        ktotal += per_bag[k]
+    probs = np.empty(nb)
+    for k in range(nb):
+        probs[k] = per_bag[k] / ktotal if abs(ktotal) >= SMALL else 1.0 / nb
+    if n_miss:
+        for k in range(nb):
+            for c in range(C):
+                dist[k, c] += probs[k] * mcounts[c]
+    off = np.zeros(nb + 1, dtype=np.int64)
+    for k in range(nb):
+        off[k + 1] = off[k] + sizes[k] + (n_miss if (n_miss and probs[k] > SMALL) else 0)
+    out_idx = np.empty(off[nb], dtype=np.int64)
+    out_w = np.empty(off[nb])
+    fill = off[:nb].copy()
+    for i in range(n):
+        k = b[i]
+        if k >= 0:
+            out_idx[fill[k]] = idx[i]
+            out_w[fill[k]] = w[i]
+            fill[k] += 1
+    if n_miss:
+        for k in range(nb):
+            if probs[k] > SMALL:
+                for i in range(n):
+                    if b[i] < 0:
+                        out_idx[fill[k]] = idx[i]
+                        out_w[fill[k]] = w[i] * probs[k]
+                        fill[k] += 1
+    return dist, out_idx, out_w, off
+
+
+@njit(cache=True)
+def grow_node(
+    X: np.ndarray,
+    y: np.ndarray,
+    codes: np.ndarray,
+    kinds: np.ndarray,
+    periods: np.ndarray,
+    n_values: np.ndarray,
+    in_average: np.ndarray,
+    sorted_vals: np.ndarray,
+    n_sorted: np.ndarray,
+    idx: np.ndarray,
+    w: np.ndarray,
+    n_classes: int,
+    min_leaf: float,
+) -> tuple[np.ndarray, int, int, float, float, float, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Decide one node: its class counts and, if J48 would split it, the test and each branch's cases.
+
+    Returns (counts, kind, feature, threshold, lo, hi, dist, child_idx,
+    child_w, child_off); kind is LEAF when the node stays a leaf (too few
+    cases, one class, or no admissible test). A threshold is moved to the
+    largest training value not above the midpoint; an arc's bounds are the
+    first training values after its cuts, branch 0 the shorter arc.
+    """
+    C = n_classes
+    counts = np.zeros(C)
+    for i in range(idx.size):
+        counts[y[idx[i]]] += w[i]
+    total = 0.0
+    for c in range(C):
+        total += counts[c]
+    best, top = 0.0, 0
+    for c in range(C):
+        if counts[c] - best > SMALL:
+            best, top = counts[c], c
+    none_i = np.empty(0, dtype=np.int64)
+    none_w = np.empty(0)
+    none_off = np.zeros(1, dtype=np.int64)
+    leaf = (counts.reshape(1, C).copy(), LEAF, -1, 0.0, 0.0, 0.0, counts.reshape(1, C).copy(), none_i, none_w, none_off)
+    if total - 2 * min_leaf < -SMALL or abs(total - counts[top]) < SMALL:
+        return leaf
+    G, R, status, thr, _gaps, mids = evaluate_node(X, y, codes, kinds, periods, n_values, idx, w, C, min_leaf, total)
+    j = select_split(G, R, status == 1, in_average)
+    if j < 0:
+        return leaf
+    threshold, lo, hi, width, period = 0.0, 0.0, 0.0, 0.0, 1.0
+    if kinds[j] == CONT:
+        kind, nb = NUM, 2
+        z = sorted_vals[j, : n_sorted[j]]
+        mid = thr[j]
+        k = np.searchsorted(z, mid + SMALL, side="left") - 1
+        threshold = z[k] if k >= 0 else mid
+    elif kinds[j] == CAT:
+        kind, nb = CATS, n_values[j]
+    else:
+        kind, nb = ARC, 2
+        period = periods[j]
+        z = sorted_vals[j, : n_sorted[j]]
+        lo = z[np.searchsorted(z, mids[j, 0], side="right") % z.size]
+        hi = z[np.searchsorted(z, mids[j, 1], side="right") % z.size]
+        width = (hi - lo) % period
+        if width > period - width:
+            lo, hi = hi, lo
+            width = (hi - lo) % period
+    dist, ci, cw, off = route(X, codes, y, idx, w, kind, j, threshold, lo, width, period, nb, C)
+    return counts.reshape(1, C).copy(), kind, j, threshold, lo, hi, dist, ci, cw, off

@@ -102,17 +102,6 @@ class Node:
         return self.dist.sum(axis=0)
 
 
-@dataclass(slots=True)
-class _Candidate:
-    feature: int
-    kind: int
-    gain: float
-    ratio: float
-    threshold: float = 0.0  # NUM: midpoint, later the largest training value below it
-    cuts: tuple[int, int] = (0, 0)  # ARC: gap indices
-    mids: tuple[float, float] = (0.0, 0.0)
-
-
 class Builder:
     """Grows, collapses and prunes one C4.5 tree on validated arrays."""
 
@@ -166,6 +155,11 @@ class Builder:
         self._kinds_k = np.array(self.kinds, dtype=np.int64)
         self._periods_k = np.array(self.periods, dtype=np.float64)
         self._values_k = np.array(self.n_values, dtype=np.int64)
+        self._sorted_k = np.zeros((m, max(n, 1)))
+        self._n_sorted_k = np.zeros(m, dtype=np.int64)
+        for j, z in self.sorted_all.items():
+            self._sorted_k[j, : z.size] = z
+            self._n_sorted_k[j] = z.size
 
     # ------------------------------------------------------------------ growing
     def build(self) -> Node:
@@ -186,150 +180,62 @@ class Builder:
         case whose tested value is unknown goes down every branch with the
         branch's share of the known cases as its weight.
         """
+        from hitab.learn._c45kernels import grow_node  # Numba loads on first fit, not on import
+
         n = self.X.shape[0]
         root = Node(LEAF, np.zeros((1, self.C)))
-        stack: list[tuple[Node, np.ndarray, np.ndarray]] = [(root, np.arange(n), np.ones(n))]
+        stack: list[tuple[Node, np.ndarray, np.ndarray]] = [(root, np.arange(n, dtype=np.int64), np.ones(n))]
         while stack:
             nd, idx, w = stack.pop()
+            counts, kind, j, thr, lo, hi, dist, ci, cw, off = grow_node(
+                self._Xk, self._yk, self._codes_k, self._kinds_k, self._periods_k, self._values_k,
+                self.in_average, self._sorted_k, self._n_sorted_k, idx, w, self.C, self.min_leaf,
+            )
             nd.idx, nd.w = idx, w
-            counts = self._counts(idx, w)
-            total = float(counts.sum())
-            nd.dist = counts[None, :]
-            nd.empty = abs(total) < SMALL
-            if total - 2 * self.min_leaf < -SMALL or abs(total - float(counts[max_class(counts)])) < SMALL:
+            nd.empty = abs(float(counts.sum())) < SMALL
+            nd.dist = counts
+            if kind == LEAF:
                 continue
-            cand = self._choose(idx, w, total)
-            if cand is None:
-                continue
-            split = self._make_split(cand)
-            nd.kind, nd.feature, nd.threshold = split.kind, split.feature, split.threshold
-            nd.lo, nd.hi, nd.period = split.lo, split.hi, split.period
+            nd.kind, nd.feature, nd.threshold = int(kind), int(j), float(thr)
+            if kind == ARC:
+                nd.lo, nd.hi, nd.period = float(lo), float(hi), self.periods[j]
             nd.empty = False
-            nd.dist = split.dist
-            nd.children = [Node(LEAF, np.zeros((1, self.C))) for _ in range(split.dist.shape[0])]
-            parts, nd.dist = self._route(nd, idx, w)
-            for child, (ci, cw) in reversed(list(zip(nd.children, parts, strict=True))):
-                if ci.size == 0:
+            nd.dist = dist
+            nd.children = [Node(LEAF, np.zeros((1, self.C))) for _ in range(dist.shape[0])]
+            for k in range(len(nd.children) - 1, -1, -1):
+                child = nd.children[k]
+                a, b = int(off[k]), int(off[k + 1])
+                if a == b:
                     child.empty = True
-                    child.idx, child.w = ci, cw
+                    child.idx, child.w = ci[a:b], cw[a:b]
                 else:
-                    stack.append((child, ci, cw))
+                    stack.append((child, ci[a:b], cw[a:b]))
         return root
-
-    def _score(
-        self, idx: np.ndarray, w: np.ndarray, total: float
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[int, _Candidate]]:
-        """Gain, gain ratio, admissibility and threshold midpoint of each column's best test at a node."""
-        from hitab.learn._c45kernels import evaluate_node  # Numba loads on first fit, not on import
-
-        G, R, status, thr, gaps, mids = evaluate_node(
-            self._Xk, self._yk, self._codes_k, self._kinds_k, self._periods_k, self._values_k,
-            np.ascontiguousarray(idx, dtype=np.int64), np.ascontiguousarray(w, dtype=np.float64),
-            self.C, self.min_leaf, total,
-        )
-        arcs: dict[int, _Candidate] = {}
-        for j in self.tor:
-            if status[j] == 1:
-                arcs[j] = _Candidate(
-                    j, ARC, float(G[j]), float(R[j]), cuts=(int(gaps[j, 0]), int(gaps[j, 1])),
-                    mids=(float(mids[j, 0]), float(mids[j, 1])),
-                )
-        return G, R, status == 1, thr, arcs
-
-    def _choose(self, idx: np.ndarray, w: np.ndarray, total: float) -> _Candidate | None:
-        G, R, ok, thr, arcs = self._score(idx, w, total)
-        from hitab.learn._c45kernels import select_split
-
-        j = int(select_split(G, R, ok, self.in_average))
-        if j < 0:
-            return None
-        kind = self.kinds[j]
-        if kind == CONT:
-            return _Candidate(j, NUM, float(G[j]), float(R[j]), threshold=self._actual_value(j, float(thr[j])))
-        if kind == CAT:
-            return _Candidate(j, CATS, float(G[j]), float(R[j]))
-        return arcs[j]
 
     def score_root(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """(gain, gain ratio, admissible, midpoint cut) of each column's best test on all cases."""
+        from hitab.learn._c45kernels import evaluate_node
+
         n = self.X.shape[0]
-        G, R, ok, thr, _ = self._score(np.arange(n), np.ones(n), float(n))
-        return G, R, ok, thr
-
-    def _actual_value(self, j: int, mid: float) -> float:
-        """J48 moves a threshold to the largest training value not above it."""
-        z = self.sorted_all[j]
-        k = int(np.searchsorted(z, mid + SMALL, "left")) - 1
-        return float(z[k]) if k >= 0 else mid
-
-    def _split_ratio(self, gain: float, bags: np.ndarray, total: float) -> float:
-        known = float(bags.sum())
-        if not known > SMALL:
-            return 0.0
-        ent = _lnf1(total) - sum(_lnf1(float(v)) for v in bags) - _lnf1(total - known)
-        ent /= _LN2
-        if abs(ent) < SMALL:
-            return 0.0
-        return gain / (ent / total)
-
-    def _make_split(self, cand: _Candidate) -> Node:
-        j = cand.feature
-        if cand.kind == NUM:
-            return Node(NUM, np.zeros((2, self.C)), feature=j, threshold=cand.threshold)
-        if cand.kind == CATS:
-            return Node(CATS, np.zeros((self.n_values[j], self.C)), feature=j)
-        period = self.periods[j]
-        z = self.sorted_all[j]
-        # Each bound is the first training value after its cut, so that
-        # [lo, hi) holds exactly the cases between the two cuts.
-        lo_, hi_ = (float(z[np.searchsorted(z, mid, "right") % z.size]) for mid in cand.mids)
-        width = (hi_ - lo_) % period
-        if width > period - width:  # branch 0 is the shorter arc
-            lo_, hi_ = hi_, lo_
-        return Node(ARC, np.zeros((2, self.C)), feature=j, lo=lo_, hi=hi_, period=period)
-
-    def _branch_of(self, node: Node, idx: np.ndarray) -> np.ndarray:
-        """Branch of each case at ``node``, -1 where the tested value is missing."""
-        j = node.feature
-        if node.kind == CATS:
-            return self.codes[idx, j]
-        x = self.X[idx, j]
-        miss = np.isnan(x)
-        if node.kind == NUM:
-            right = ~((x - node.threshold < SMALL) | (x <= node.threshold))
-        else:
-            right = ~(np.mod(x - node.lo, node.period) < np.mod(node.hi - node.lo, node.period))
-        b = right.astype(np.int64)
-        b[miss] = -1
-        return b
+        G, R, status, thr, _gaps, _mids = evaluate_node(
+            self._Xk, self._yk, self._codes_k, self._kinds_k, self._periods_k, self._values_k,
+            np.arange(n, dtype=np.int64), np.ones(n), self.C, self.min_leaf, float(n),
+        )
+        return G, R, status == 1, thr
 
     def _route(
         self, node: Node, idx: np.ndarray, w: np.ndarray
     ) -> tuple[list[tuple[np.ndarray, np.ndarray]], np.ndarray]:
         """Cases of each branch (unknowns in every branch, weighted) and the branch distribution."""
-        nb = node.dist.shape[0]
-        b = self._branch_of(node, idx)
-        known = b >= 0
-        yk = self.y[idx[known]]
-        dist = np.bincount(b[known] * self.C + yk, weights=w[known], minlength=nb * self.C)
-        dist = dist.reshape(nb, self.C).astype(float)
-        per_bag = dist.sum(axis=1)
-        ktotal = float(per_bag.sum())
-        probs = per_bag / ktotal if abs(ktotal) >= SMALL else np.full(nb, 1.0 / nb)
-        miss = ~known
-        any_missing = bool(miss.any())
-        if any_missing:
-            mcounts = np.bincount(self.y[idx[miss]], weights=w[miss], minlength=self.C)
-            dist = dist + probs[:, None] * mcounts[None, :]
-        parts = []
-        for k in range(nb):
-            sel = b == k
-            if any_missing and probs[k] > SMALL:
-                parts.append(
-                    (np.concatenate([idx[sel], idx[miss]]), np.concatenate([w[sel], w[miss] * probs[k]]))
-                )
-            else:
-                parts.append((idx[sel], w[sel]))
+        from hitab.learn._c45kernels import route
+
+        width = (node.hi - node.lo) % node.period if node.kind == ARC else 0.0
+        dist, ci, cw, off = route(
+            self._Xk, self._codes_k, self._yk, np.ascontiguousarray(idx, dtype=np.int64),
+            np.ascontiguousarray(w, dtype=np.float64), node.kind, node.feature, node.threshold, node.lo, width,
+            node.period if node.kind == ARC else 1.0, len(node.children), self.C,
+        )
+        parts = [(ci[off[k] : off[k + 1]], cw[off[k] : off[k + 1]]) for k in range(len(node.children))]
         return parts, dist
 
     # ---------------------------------------------------- collapsing, pruning
@@ -374,12 +280,6 @@ class Builder:
             return 0.0
         if node.kind == LEAF:
             return self._errors_for(self._counts(idx, w))
-        b = self._branch_of(node, idx)
-        if bool(np.all(b >= 0)):
-            return sum(
-                self._errors_for_branch(c, idx[sel], w[sel])
-                for c, sel in ((c, b == k) for k, c in enumerate(node.children))
-            )
         parts, _ = self._route(node, idx, w)
         return sum(self._errors_for_branch(c, i, ww) for c, (i, ww) in zip(node.children, parts, strict=True))
 
