@@ -39,6 +39,14 @@ def test_demo_servo_json_through_the_cli(tmp_path: Path, capsys: pytest.CaptureF
         assert im.format == "GIF" and im.n_frames > 3
     with Image.open(gif.with_suffix(".png")) as im:
         assert im.format == "PNG"
+    # The project's library is on the arena's basics: export finds them in a fresh process too.
+    p = subprocess.run([sys.executable, "-m", "hitab.cli", "export", str(project), str(tmp_path / "lib.json")],
+                       capture_output=True, text=True, timeout=120, check=False)
+    assert p.returncode == 0, p.stderr
+    doc = json.loads((tmp_path / "lib.json").read_text())
+    assert doc["basics"] == "arena" and sorted(doc["behaviours"]) == ["approach_ball", "servo"]
+    assert main(["show", str(project), "servo"]) == 0
+    assert "HFA servo" in capsys.readouterr().out
 
 
 def test_demo_monolithic_reports_its_own_figures(capsys: pytest.CaptureFixture[str]) -> None:

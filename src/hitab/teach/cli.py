@@ -44,6 +44,8 @@ def project_library(project: Project) -> Library:
     if name is None:
         raise StoreError("the project names no basic behaviours (meta 'basics'); it holds no library yet",
                          file=str(project.path))
+    import hitab.world  # noqa: F401  (registers the arena's basics, "arena")
+
     return load_project_library(project, basics(name))
 
 
