@@ -305,3 +305,15 @@ def test_same_seed_same_world_different_seed_different_world() -> None:
         a.apply(m)
         b.apply(m)
     assert np.array_equal(a.obj_pos, b.obj_pos) and np.array_equal(a.heading, b.heading)
+
+
+def test_sonar_of_a_crowd_agrees_with_each_robot_alone() -> None:
+    """Rays cast for many robots at once (gathering the few near an obstacle) match rays cast one by one."""
+    w = patrol_arena(2, copies=400)
+    every = w.sonar()
+    prox = w.proximity(np.arange(400), (0, 1, 2), 1.2)
+    for i in range(0, 400, 7):
+        alone = np.array([w._cast(np.array([i]), j)[0] for j in range(4)])
+        assert np.allclose(alone, every[i]), i
+        assert np.allclose(np.minimum(alone[:3], 1.2), prox[i]), i
+    assert (every < 3.0 - 1e-9).any()  # some rays do meet obstacles and walls

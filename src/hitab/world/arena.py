@@ -664,12 +664,17 @@ class Arena(World):
         longest = float(self.sonar_range.max()) if cap is None else cap
         reach = longest * (1.0 + 5.0 * float(self.sensor_noise.max())) + float(self.radius.max())
         close = []
+        dense = []
         for ox, oy, r in circles:
             rx, ry = ox - x, oy - y
             lim = reach + r
             d2 = rx * rx + ry * ry
-            near = np.flatnonzero(d2 < lim * lim)
-            if near.size:
+            inside = d2 < lim * lim
+            near = np.flatnonzero(inside)
+            if 4 * near.size > idx.size:
+                # Near most robots: arithmetic over all of them beats gathering the near ones.
+                dense.append((rx, ry, d2 - r * r, inside & (r > 0)))
+            elif near.size:
                 rn = r[near]
                 close.append((near, rx[near], ry[near], d2[near] - rn * rn, rn > 0))
         rng = self.sonar_range[idx]
@@ -685,6 +690,11 @@ class Arena(World):
                     (y + (uy >= 0) * (self.height - 2 * y)) / np.abs(uy),
                 )
             t = np.minimum(t, _BIG)
+            for rx, ry, cn, solid in dense:
+                b = rx * ux + ry * uy
+                disc = b * b - cn
+                hit = np.maximum(b - np.sqrt(np.maximum(disc, 0.0)), 0.0)
+                t = np.minimum(t, hit + ~((disc >= 0) & (b >= 0) & solid) * _BIG)
             for near, rxn, ryn, cn, solid in close:
                 b = rxn * ux[near] + ryn * uy[near]  # how far along the ray the circle's centre lies
                 disc = b * b - cn
