@@ -587,3 +587,131 @@ def grow_node(
             width = (hi - lo) % period
     dist, ci, cw, off = route(X, codes, y, idx, w, kind, j, threshold, lo, width, period, nb, C)
     return counts.reshape(1, C).copy(), kind, j, threshold, lo, hi, dist, ci, cw, off
+
+
+@njit(cache=True)
+def _more_i(a: np.ndarray, size: int) -> np.ndarray:
+    out = np.empty(max(size, 2 * a.shape[0]), dtype=a.dtype)
+    out[: a.shape[0]] = a
+    return out
+
+
+@njit(cache=True)
+def _more_f(a: np.ndarray, size: int) -> np.ndarray:
+    out = np.empty(max(size, 2 * a.shape[0]), dtype=a.dtype)
+    out[: a.shape[0]] = a
+    return out
+
+
+@njit(cache=True)
+def _more_rows(a: np.ndarray, size: int) -> np.ndarray:
+    out = np.empty((max(size, 2 * a.shape[0]), a.shape[1]), dtype=a.dtype)
+    out[: a.shape[0]] = a
+    return out
+
+
+@njit(cache=True)
+def grow_tree(
+    X: np.ndarray,
+    y: np.ndarray,
+    codes: np.ndarray,
+    kinds: np.ndarray,
+    periods: np.ndarray,
+    n_values: np.ndarray,
+    in_average: np.ndarray,
+    sorted_vals: np.ndarray,
+    n_sorted: np.ndarray,
+    n_classes: int,
+    min_leaf: float,
+) -> tuple[np.ndarray, ...]:
+    """The unpruned tree, grown depth first as J48 grows it, as flat arrays.
+
+    Node ``q``: ``kind``, ``feature``, ``threshold``, ``lo``, ``hi``; its
+    children are nodes ``first[q] .. first[q] + n_children[q] - 1``; its class
+    counts are ``counts[q]`` and, for a split, its branch distribution is
+    rows ``dist_at[q] ..`` of ``dist``; the cases that reached it are
+    ``case_idx/case_w[case_at[q] : case_at[q] + n_cases[q]]``.
+    """
+    C = n_classes
+    n = X.shape[0]
+    cap = 64
+    kind = np.zeros(cap, dtype=np.int64)
+    feature = np.full(cap, -1, dtype=np.int64)
+    threshold = np.zeros(cap)
+    lo = np.zeros(cap)
+    hi = np.zeros(cap)
+    first = np.zeros(cap, dtype=np.int64)
+    n_children = np.zeros(cap, dtype=np.int64)
+    counts = np.zeros((cap, C))
+    dist_at = np.zeros(cap, dtype=np.int64)
+    case_at = np.zeros(cap, dtype=np.int64)
+    n_cases = np.zeros(cap, dtype=np.int64)
+    dist = np.zeros((cap, C))
+    n_dist = 0
+    case_idx = np.empty(4 * n + 16, dtype=np.int64)
+    case_w = np.empty(4 * n + 16)
+    for i in range(n):
+        case_idx[i] = i
+        case_w[i] = 1.0
+    n_case_entries = n
+    n_cases[0] = n
+    n_nodes = 1
+    stack = np.empty(64, dtype=np.int64)
+    stack[0] = 0
+    top = 1
+    while top > 0:
+        top -= 1
+        q = stack[top]
+        a = case_at[q]
+        m = n_cases[q]
+        if m == 0:
+            continue
+        idx = case_idx[a : a + m].copy()
+        w = case_w[a : a + m].copy()
+        cnt, kd, j, thr, l_, h_, dd, ci, cw, off = grow_node(
+            X, y, codes, kinds, periods, n_values, in_average, sorted_vals, n_sorted, idx, w, C, min_leaf
+        )
+        for c in range(C):
+            counts[q, c] = cnt[0, c]
+        if kd == LEAF:
+            continue
+        nb = dd.shape[0]
+        kind[q], feature[q], threshold[q], lo[q], hi[q] = kd, j, thr, l_, h_
+        if n_dist + nb > dist.shape[0]:
+            dist = _more_rows(dist, n_dist + nb)
+        dist[n_dist : n_dist + nb] = dd
+        dist_at[q] = n_dist
+        n_dist += nb
+        if n_nodes + nb > kind.shape[0]:
+            size = n_nodes + nb
+            kind, feature = _more_i(kind, size), _more_i(feature, size)
+            threshold, lo, hi = _more_f(threshold, size), _more_f(lo, size), _more_f(hi, size)
+            first, n_children = _more_i(first, size), _more_i(n_children, size)
+            counts = _more_rows(counts, size)
+            dist_at, case_at, n_cases = _more_i(dist_at, size), _more_i(case_at, size), _more_i(n_cases, size)
+        if n_case_entries + ci.size > case_idx.shape[0]:
+            case_idx = _more_i(case_idx, n_case_entries + ci.size)
+            case_w = _more_f(case_w, n_case_entries + ci.size)
+        first[q], n_children[q] = n_nodes, nb
+        for k in range(nb):
+            r = n_nodes + k
+            kind[r], feature[r], threshold[r], lo[r], hi[r] = LEAF, -1, 0.0, 0.0, 0.0
+            first[r], n_children[r], dist_at[r] = 0, 0, 0
+            for c in range(C):
+                counts[r, c] = 0.0
+            case_at[r] = n_case_entries + off[k]
+            n_cases[r] = off[k + 1] - off[k]
+        case_idx[n_case_entries : n_case_entries + ci.size] = ci
+        case_w[n_case_entries : n_case_entries + ci.size] = cw
+        n_case_entries += ci.size
+        if top + nb > stack.shape[0]:
+            stack = _more_i(stack, top + nb)
+        for k in range(nb - 1, -1, -1):
+            stack[top] = n_nodes + k
+            top += 1
+        n_nodes += nb
+    return (
+        kind[:n_nodes], feature[:n_nodes], threshold[:n_nodes], lo[:n_nodes], hi[:n_nodes],
+        first[:n_nodes], n_children[:n_nodes], counts[:n_nodes], dist_at[:n_nodes], dist[:n_dist],
+        case_at[:n_nodes], n_cases[:n_nodes], case_idx[:n_case_entries], case_w[:n_case_entries],
+    )

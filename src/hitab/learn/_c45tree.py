@@ -60,17 +60,19 @@ def add_errs(n: float, e: float, cf: float) -> float:
     return r * n - e
 
 
-def max_class(counts: np.ndarray) -> int:
+def max_class(counts: np.ndarray | list[float]) -> int:
     """First class whose count beats every earlier one by more than 1e-6 (J48's maxClass)."""
     best, idx = 0.0, 0
-    for i, c in enumerate(counts.tolist()):
+    for i, c in enumerate(counts.tolist() if isinstance(counts, np.ndarray) else counts):
         if c - best > SMALL:
             best, idx = c, i
     return idx
 
 
 def _num_incorrect(counts: np.ndarray) -> float:
-    return float(counts.sum() - counts[max_class(counts)])
+    """Weight of the cases not in the majority class (summed in class order, as J48 does)."""
+    c = counts.tolist()
+    return sum(c) - c[max_class(c)]
 
 
 @dataclass(slots=True)
@@ -180,37 +182,34 @@ class Builder:
         case whose tested value is unknown goes down every branch with the
         branch's share of the known cases as its weight.
         """
-        from hitab.learn._c45kernels import grow_node  # Numba loads on first fit, not on import
+        from hitab.learn._c45kernels import grow_tree  # Numba loads on first fit, not on import
 
-        n = self.X.shape[0]
-        root = Node(LEAF, np.zeros((1, self.C)))
-        stack: list[tuple[Node, np.ndarray, np.ndarray]] = [(root, np.arange(n, dtype=np.int64), np.ones(n))]
-        while stack:
-            nd, idx, w = stack.pop()
-            counts, kind, j, thr, lo, hi, dist, ci, cw, off = grow_node(
-                self._Xk, self._yk, self._codes_k, self._kinds_k, self._periods_k, self._values_k,
-                self.in_average, self._sorted_k, self._n_sorted_k, idx, w, self.C, self.min_leaf,
-            )
-            nd.idx, nd.w = idx, w
-            nd.empty = abs(float(counts.sum())) < SMALL
-            nd.dist = counts
-            if kind == LEAF:
-                continue
-            nd.kind, nd.feature, nd.threshold = int(kind), int(j), float(thr)
-            if kind == ARC:
-                nd.lo, nd.hi, nd.period = float(lo), float(hi), self.periods[j]
-            nd.empty = False
-            nd.dist = dist
-            nd.children = [Node(LEAF, np.zeros((1, self.C))) for _ in range(dist.shape[0])]
-            for k in range(len(nd.children) - 1, -1, -1):
-                child = nd.children[k]
-                a, b = int(off[k]), int(off[k + 1])
-                if a == b:
-                    child.empty = True
-                    child.idx, child.w = ci[a:b], cw[a:b]
-                else:
-                    stack.append((child, ci[a:b], cw[a:b]))
-        return root
+        (kind, feature, threshold, lo, hi, first, n_children, counts, dist_at, dist, case_at, n_cases,
+         case_idx, case_w) = grow_tree(
+            self._Xk, self._yk, self._codes_k, self._kinds_k, self._periods_k, self._values_k,
+            self.in_average, self._sorted_k, self._n_sorted_k, self.C, self.min_leaf,
+        )
+        nodes = []
+        for q, (kd, j, t, a, b, ncase) in enumerate(
+            zip(kind.tolist(), feature.tolist(), threshold.tolist(), lo.tolist(), hi.tolist(), n_cases.tolist(),
+                strict=True)
+        ):
+            s0 = int(case_at[q])
+            nd = Node(kd, counts[q : q + 1], feature=j, idx=case_idx[s0 : s0 + ncase], w=case_w[s0 : s0 + ncase])
+            if kd == LEAF:
+                nd.empty = ncase == 0 or abs(float(counts[q].sum())) < SMALL
+            else:
+                d0 = int(dist_at[q])
+                nd.dist = dist[d0 : d0 + int(n_children[q])]
+                nd.threshold = t
+                if kd == ARC:
+                    nd.lo, nd.hi, nd.period = a, b, self.periods[j]
+            nodes.append(nd)
+        for q, nd in enumerate(nodes):
+            if nd.kind != LEAF:
+                f0 = int(first[q])
+                nd.children = nodes[f0 : f0 + int(n_children[q])]
+        return nodes[0]
 
     def score_root(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """(gain, gain ratio, admissible, midpoint cut) of each column's best test on all cases."""
@@ -268,10 +267,11 @@ class Builder:
                 stack.extend(reversed(nd.children))
 
     def _errors_for(self, counts: np.ndarray) -> float:
-        total = float(counts.sum())
+        c = counts.tolist()
+        total = sum(c)
         if abs(total) < SMALL:
             return 0.0
-        e = _num_incorrect(counts)
+        e = total - c[max_class(c)]
         return e + add_errs(total, e, self.cf)
 
     def _errors_for_branch(self, node: Node, idx: np.ndarray, w: np.ndarray) -> float:
