@@ -5,7 +5,7 @@ PY ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 
-.PHONY: test install lint types demo serve
+.PHONY: test install browser lint types demo serve
 
 $(BIN)/hitab: pyproject.toml
 	$(PY) -m venv $(VENV)
@@ -33,3 +33,6 @@ test: install browser lint types
 
 demo: install
 	$(BIN)/hitab show
+
+serve: install
+	$(BIN)/hitab serve

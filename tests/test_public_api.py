@@ -37,3 +37,15 @@ def test_model_imports_nothing_else_of_hitab() -> None:
         for node in ast.walk(tree):
             if isinstance(node, ast.ImportFrom) and node.module and node.module.startswith("hitab."):
                 assert node.module.startswith(("hitab.model", "hitab.errors")), f"{f.name} imports {node.module}"
+
+
+def test_learn_exports() -> None:
+    import hitab.learn
+
+    assert sorted(hitab.learn.__all__) == sorted([
+        "C45", "FEATURE_KINDS", "C45Classifier", "C45NotFittedError", "ExampleCache", "LearnReport",
+        "LearnedTransition", "SklearnClassifier", "TransitionClassifier", "classifier_from_json",
+        "classifier_names", "column_kinds", "learn_state", "make_classifier", "register_classifier",
+    ])
+    for name in hitab.learn.__all__:
+        assert hasattr(hitab.learn, name), name
