@@ -32,7 +32,7 @@ test: install browser lint types
 	$(BIN)/pytest -q
 
 demo: install
-	$(BIN)/hitab show
+	$(BIN)/hitab demo servo
 
 serve: install
 	$(BIN)/hitab serve
