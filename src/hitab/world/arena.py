@@ -856,12 +856,13 @@ class Arena(World):
             rows = np.flatnonzero(self.present[:, k])
             if not rows.size:
                 continue
-            h = self.obj_heading[rows, k] + rng.normal(0.0, 0.3, rows.size)
+            sel: slice | np.ndarray = slice(None) if rows.size == self.copies else rows  # all: no gathers
+            h = self.obj_heading[sel, k] + rng.normal(0.0, 0.3, rows.size)
             c, s = cos_sin(h)
             step = self.obj_speed[k] * dt
-            x, y, h = self._bounce(rows, k, self.obj_pos[rows, k, 0] + step * c, self.obj_pos[rows, k, 1] + step * s, h)
-            self.obj_pos[rows, k, 0], self.obj_pos[rows, k, 1] = x, y
-            self.obj_heading[rows, k] = wrap_angle(h)
+            x, y, h = self._bounce(rows, k, self.obj_pos[sel, k, 0] + step * c, self.obj_pos[sel, k, 1] + step * s, h)
+            self.obj_pos[sel, k, 0], self.obj_pos[sel, k, 1] = x, y
+            self.obj_heading[sel, k] = wrap_angle(h)
         for k in self._kickable:
             # Kicked objects roll, slow down and bounce.
             rows = np.flatnonzero(self.present[:, k] & (self.obj_vel[:, k] != 0).any(axis=1))
