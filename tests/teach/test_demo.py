@@ -34,7 +34,9 @@ def test_demo_servo_json_through_the_cli(tmp_path: Path, capsys: pytest.CaptureF
     assert main(["run", str(project), "servo", "--scenario", "servo", "--episodes", "3", "--render", str(gif),
                  "--every", "5", "--quiet"]) == 0
     out = capsys.readouterr().out
-    assert "servo on servo: " in out and "episodes succeeded" in out
+    assert "servo on servo: 3/3 episodes succeeded" in out
+    assert "episode 2 (seed 0, copy 2): success after " in out  # three copies of one world
+    assert "alone in its world: success" in out
     with Image.open(gif) as im:
         assert im.format == "GIF" and im.n_frames > 3
     with Image.open(gif.with_suffix(".png")) as im:
@@ -61,6 +63,13 @@ def test_cli_errors_name_what_was_wrong(tmp_path: Path, capsys: pytest.CaptureFi
     assert "unknown scenario 'chess'" in capsys.readouterr().err
     assert main(["run", str(tmp_path / "none.hitab"), "servo", "--scenario", "servo"]) == 1
     assert "does not exist" in capsys.readouterr().err
+    project = tmp_path / "p.hitab"
+    assert main(["demo", "servo", "--episodes", "1", "--quiet", "--project", str(project)]) == 0
+    capsys.readouterr()
+    assert main(["run", str(project), "servo", "--scenario", "servo", "--bind", "T"]) == 1
+    assert "--bind takes PARAM=TARGET, such as T=home. Got 'T'." in capsys.readouterr().err
+    assert main(["run", str(project), "nothing", "--scenario", "servo"]) == 1
+    assert "nothing" in capsys.readouterr().err
 
 
 def test_demo_as_a_subprocess_prints_per_hfa_and_success() -> None:

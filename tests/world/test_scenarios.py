@@ -204,3 +204,16 @@ def test_labels_near_the_right_wall_are_written_on_the_left() -> None:
     dark = [x for x in range(13, img.size[0] - 13) for y in range(cy - 8, cy + 8)  # inside the walls
             if sum(img.getpixel((x, y))) < 200 and abs(x - cx) > body]  # type: ignore[arg-type]
     assert dark and max(dark) < cx and min(dark) > cx - 80
+
+
+def test_run_episodes_judges_any_behaviour_on_the_whole_task() -> None:
+    from hitab.world.scenarios.base import run_episodes
+
+    sc = scenario("servo")
+    lib = oracle_library(sc)
+    ev = run_episodes(sc, lib, "servo_flat", episodes=12, first_seed=3, batch=5)
+    assert ev.behaviour == "servo_flat" and ev.rate == 1.0 and ev.seeds == (3,) * 5 + (4,) * 5 + (5,) * 2
+    idle = run_episodes(sc, lib, "stop", episodes=4, ticks=20)
+    assert idle.rate == 0.0 and idle.ticks == (20, 20, 20, 20)
+    with pytest.raises(DefinitionError, match="at least one tick"):
+        run_episodes(sc, lib, "stop", episodes=1, ticks=0)

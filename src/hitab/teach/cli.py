@@ -177,40 +177,55 @@ def cmd_run(args: argparse.Namespace) -> int:
 
     from hitab.model.runtime import Runtime
     from hitab.world.scenarios import scenario as get_scenario
+    from hitab.world.scenarios.base import run_episodes
 
     sc = get_scenario(args.scenario)
     with _open(args.project, readonly=True) as p:
         lib = project_library(p)
     lib.hfa(args.behaviour)
+    bad = [kv for kv in args.bind if "=" not in kv]
+    if bad:
+        raise HitabError(f"--bind takes PARAM=TARGET, such as T=home. Got {bad[0]!r}.")
     bindings = dict(kv.split("=", 1) for kv in args.bind)
-    wins = 0
-    frames: list[Any] = []
-    for ep in tqdm(range(args.episodes), desc=f"running {args.behaviour}", unit=" episode",
-                   disable=args.episodes < 5 or args.quiet):
-        world = sc.make_world(args.seed + ep)
-        rt = Runtime(lib, world, behaviour=args.behaviour, bindings=bindings, seed=args.seed + ep)
-        record = args.render is not None and ep == 0
-        if record:
-            from hitab.world.render import snapshot
+    if args.episodes < 1 or args.every < 1:
+        raise HitabError(f"--episodes and --every must be positive. Got {args.episodes} and {args.every}.")
+    # The episodes run side by side as copies of one world per hundred, vectorised.
+    bar = tqdm(total=args.episodes, desc=f"running {args.behaviour}", unit=" episode",
+               disable=args.episodes < 5 or args.quiet)
+    done = [0]
 
-            frames.append(snapshot(world, rt))  # type: ignore[arg-type]
+    def progress(k: int) -> None:
+        bar.update(k - done[0])
+        done[0] = k
+
+    try:
+        ev = run_episodes(sc, lib, args.behaviour, bindings=bindings, episodes=args.episodes, first_seed=args.seed,
+                          ticks=args.ticks, progress=progress)
+    finally:
+        bar.close()
+    if args.episodes < 5:
+        for i, (seed, c, ok, t) in enumerate(zip(ev.seeds, ev.copies, ev.successes, ev.ticks, strict=True)):
+            print(f"episode {i} (seed {seed}, copy {c}): {'success' if ok else 'failure'} after {t} ticks")
+    print(f"{args.behaviour} on {args.scenario}: {sum(ev.successes)}/{args.episodes} episodes succeeded")
+    if args.render is not None:
+        from hitab.world.render import render_gif, render_png, snapshot
+
+        # One more episode, alone in its world, recorded frame by frame.
+        world = sc.make_world(args.seed)
+        rt = Runtime(lib, world, behaviour=args.behaviour, bindings=bindings, seed=args.seed)
+        frames = [snapshot(world, rt)]  # type: ignore[arg-type]
         for t in range(args.ticks or sc.max_ticks):
             rt.step()
-            if record and t % args.every == 0:
+            if (t + 1) % args.every == 0:
                 frames.append(snapshot(world, rt))  # type: ignore[arg-type]
             if sc.step_done(world):
+                frames.append(snapshot(world, rt))  # type: ignore[arg-type]
                 break
-        ok = bool(sc.success(world, rt, 0))
-        wins += ok
-        if args.episodes < 5:
-            print(f"episode {ep} (seed {args.seed + ep}): {'success' if ok else 'failure'} after {world.tick} ticks")
-    print(f"{args.behaviour} on {args.scenario}: {wins}/{args.episodes} episodes succeeded")
-    if args.render is not None:
-        from hitab.world.render import render_gif, render_png
-
+        ok = all(sc.success(world, rt, a) for a in range(world.n_agents))
         gif = render_gif(frames, args.render)
         png = render_png(frames[-1], Path(args.render).with_suffix(".png"))
-        print(f"wrote {gif} ({len(frames)} frames) and {png}")
+        print(f"wrote {gif} ({len(frames)} frames of the episode of seed {args.seed}, alone in its world: "
+              f"{'success' if ok else 'failure'} after {world.tick} ticks) and {png}")
     return 0
 
 
@@ -257,7 +272,8 @@ def add_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> No
     r.add_argument("--seed", type=int, default=0)
     r.add_argument("--ticks", type=int, help="ticks per episode (default: the scenario's time limit)")
     r.add_argument("--bind", action="append", default=[], metavar="PARAM=TARGET", help="bind a parameter")
-    r.add_argument("--render", metavar="OUT.gif", help="write the first episode as an animated GIF and a PNG")
+    r.add_argument("--render", metavar="OUT.gif", help="also run the episode of --seed alone and write it as an "
+                   "animated GIF and its last frame as a PNG")
     r.add_argument("--every", type=int, default=2, help="record every Nth tick (default 2)")
     r.add_argument("--quiet", action="store_true")
     r.set_defaults(fn=cmd_run)

@@ -43,6 +43,7 @@ __all__ = [
     "evaluate",
     "lesson_world",
     "oracle_library",
+    "run_episodes",
     "takes_copies",
 ]
 
@@ -358,7 +359,9 @@ def evaluate(
         n = min(size, left)
         seed = first_seed + b
         world = lesson_world(scenario, les, seed, copies=n)
-        s, t = _run_batch(scenario, les, lib, world, seed, n, whole)
+        judge = scenario.success if whole or les.success is None else les.success
+        ticks_max = scenario.max_ticks if whole else les.episode_ticks
+        s, t = _run_batch(scenario, les.name, dict(les.bindings), judge, ticks_max, whole, lib, world, seed, n)
         seeds += [seed] * n
         copies += list(range(n))
         ok += s
@@ -370,16 +373,73 @@ def evaluate(
     return Evaluation(les.name, tuple(seeds), tuple(ok), tuple(used), tuple(copies))
 
 
+def run_episodes(
+    scenario: Scenario,
+    library: Library,
+    behaviour: str,
+    *,
+    bindings: Mapping[str, str] | None = None,
+    episodes: int = 100,
+    first_seed: int = 0,
+    ticks: int | None = None,
+    batch: int = 100,
+    progress: Callable[[int], None] | None = None,
+) -> Evaluation:
+    """Run any ``behaviour`` of ``library`` on the scenario's whole task and judge it by the scenario's success.
+
+    Like ``evaluate`` for the task, but the behaviour and its ``bindings`` are
+    given (a saved HFA, say), as is the time limit (``ticks``, default the
+    scenario's ``max_ticks``).
+    """
+    if episodes < 1 or batch < 1:
+        raise DefinitionError(f"episodes and batch must be positive. Got episodes={episodes}, batch={batch}.")
+    size = batch if takes_copies(scenario.make_world) else 1
+    limit = scenario.max_ticks if ticks is None else int(ticks)
+    if limit < 1:
+        raise DefinitionError(f"episodes need at least one tick. Got ticks={ticks}.")
+    seeds: list[int] = []
+    copies: list[int] = []
+    ok: list[bool] = []
+    used: list[int] = []
+    left, b = episodes, 0
+    while left > 0:
+        n = min(size, left)
+        seed = first_seed + b
+        world = scenario.make_world(seed, copies=n) if n > 1 else scenario.make_world(seed)
+        s, t = _run_batch(scenario, behaviour, dict(bindings or {}), scenario.success, limit, True, library,
+                          world, seed, n)
+        seeds += [seed] * n
+        copies += list(range(n))
+        ok += s
+        used += t
+        left -= n
+        b += 1
+        if progress is not None:
+            progress(len(ok))
+    return Evaluation(behaviour, tuple(seeds), tuple(ok), tuple(used), tuple(copies))
+
+
 def _run_batch(
-    scenario: Scenario, les: Lesson, lib: Library, world: World, seed: int, n: int, whole: bool
+    scenario: Scenario,
+    behaviour: str,
+    bindings: dict[str, str],
+    judge: Callable[[World, Runtime, int], bool],
+    ticks_max: int,
+    whole: bool,
+    lib: Library,
+    world: World,
+    seed: int,
+    n: int,
 ) -> tuple[list[bool], list[int]]:
-    """Run ``n`` episodes held as copies of ``world``; each copy's success and length."""
+    """Run ``n`` episodes held as copies of ``world``; each copy's success and length.
+
+    ``whole``: the episodes are of the whole task, so each copy is judged as
+    soon as the scenario says it is over; otherwise all are judged at the end.
+    """
     per = world.n_agents // n
     if per * n != world.n_agents:
         raise DefinitionError(f"{n} episodes in one world need a multiple of {n} agents; the world has {world.n_agents}")
-    rt = Runtime(lib, world, behaviour=les.name, bindings=dict(les.bindings), seed=seed)
-    judge = scenario.success if whole or les.success is None else les.success
-    ticks_max = scenario.max_ticks if whole else les.episode_ticks
+    rt = Runtime(lib, world, behaviour=behaviour, bindings=bindings, seed=seed)
     result: list[bool | None] = [None] * n
     ended = np.full(n, ticks_max, dtype=np.int64)
     open_ = np.ones(n, dtype=bool)
