@@ -478,9 +478,9 @@ class Arena(World):
             if "T" not in args:
                 raise WorldError(f"feature {feature!r} needs its parameter 'T' bound to a target")
             t = args["T"]
+            if feature == "present":  # where T is does not matter: no need for a full sighting
+                return (self.resolve(t)[0][agents] >= 0).astype(float)
             s = self.sight(t)
-            if feature == "present":
-                return s.present[agents].astype(float)
             if feature == "visible":
                 return self.visible(t)[agents].astype(float)
             if feature == "distance_to":
