@@ -715,3 +715,96 @@ def grow_tree(
         first[:n_nodes], n_children[:n_nodes], counts[:n_nodes], dist_at[:n_nodes], dist[:n_dist],
         case_at[:n_nodes], n_cases[:n_nodes], case_idx[:n_case_entries], case_w[:n_case_entries],
     )
+
+
+@njit(cache=True)
+def predict_tree(
+    X: np.ndarray,
+    cats: np.ndarray,
+    n_cats: np.ndarray,
+    kind: np.ndarray,
+    feature: np.ndarray,
+    threshold: np.ndarray,
+    lo: np.ndarray,
+    width: np.ndarray,
+    period: np.ndarray,
+    first_child: np.ndarray,
+    frac: np.ndarray,
+    n_children: np.ndarray,
+    proba: np.ndarray,
+) -> np.ndarray:
+    """Class probabilities of each row of ``X`` through a flattened tree.
+
+    A categorical test reads the row's value and finds its branch among the
+    column's sorted training categories ``cats[j, :n_cats[j]]``. A row whose
+    tested value is unknown (NaN, or a category never seen in training) goes
+    down every branch, weighted by the branch's share of the training cases,
+    and its probabilities are the weighted sum of the leaves it reaches.
+    """
+    n = X.shape[0]
+    C = proba.shape[1]
+    out = np.zeros((n, C))
+    stack_q = np.empty(64, dtype=np.int64)
+    stack_w = np.empty(64)
+    for r in range(n):
+        stack_q[0] = 0
+        stack_w[0] = 1.0
+        top = 1
+        while top > 0:
+            top -= 1
+            q = stack_q[top]
+            wt = stack_w[top]
+            k = kind[q]
+            if k == LEAF:
+                for c in range(C):
+                    out[r, c] += wt * proba[q, c]
+                continue
+            j = feature[q]
+            x = X[r, j]
+            if math.isnan(x):
+                b = -1
+            elif k == CATS:
+                b = -1
+                lo_i, hi_i = 0, n_cats[j]
+                while lo_i < hi_i:  # binary search for the exact category
+                    mid = (lo_i + hi_i) // 2
+                    if cats[j, mid] < x:
+                        lo_i = mid + 1
+                    else:
+                        hi_i = mid
+                if lo_i < n_cats[j] and cats[j, lo_i] == x:
+                    b = lo_i
+            elif k == NUM:
+                b = 0 if (x - threshold[q] < SMALL or x <= threshold[q]) else 1
+            else:
+                b = 0 if (x - lo[q]) % period[q] < width[q] else 1
+            if top + n_children[q] > stack_q.shape[0]:
+                stack_q = _more_i(stack_q, top + n_children[q])
+                stack_w = _more_f(stack_w, top + n_children[q])
+            if b >= 0:
+                stack_q[top] = first_child[q] + b
+                stack_w[top] = wt
+                top += 1
+            else:
+                for t in range(n_children[q] - 1, -1, -1):
+                    ch = first_child[q] + t
+                    w2 = wt * frac[ch]
+                    if w2 > 0:
+                        stack_q[top] = ch
+                        stack_w[top] = w2
+                        top += 1
+    return out
+
+
+@njit(cache=True)
+def first_max(proba: np.ndarray) -> np.ndarray:
+    """Per row, the first column beating every earlier one by more than 1e-6 (J48's classifyInstance)."""
+    n, C = proba.shape
+    out = np.zeros(n, dtype=np.int64)
+    for r in range(n):
+        best = -1.0
+        for c in range(C):
+            if proba[r, c] > best + 1e-6:
+                best = proba[r, c]
+                out[r] = c
+    return out

@@ -348,75 +348,22 @@ class Compiled:
     depth: int
     n_leaves: int
 
-    def predict_proba(self, X: np.ndarray, cat_index: dict[int, np.ndarray]) -> np.ndarray:
+    def predict_proba(self, X: np.ndarray, cats: np.ndarray, n_cats: np.ndarray) -> np.ndarray:
         """Class probabilities for each row of ``X`` (toroidal columns reduced).
 
-        ``cat_index[j]`` holds each row's branch index for categorical column
-        ``j`` (-1 for missing or unseen). Rows move down the tree level by
-        level; a row whose tested value is unknown continues down every branch
-        with the branch's share of the training cases as its weight.
+        ``cats[j, :n_cats[j]]`` are the sorted training categories of
+        categorical column ``j``; a value among them takes its branch, any
+        other (or NaN) is unknown. A row whose tested value is unknown
+        continues down every branch with the branch's share of the training
+        cases as its weight.
         """
-        k = X.shape[0]
-        C = self.proba.shape[1]
-        out = np.zeros((k, C))
-        rows = np.arange(k)
-        nodes = np.zeros(k, dtype=np.int64)
-        wts = np.ones(k)
-        while rows.size:
-            kind = self.kind[nodes]
-            at_leaf = kind == LEAF
-            if at_leaf.any():
-                r, nd, ww = rows[at_leaf], nodes[at_leaf], wts[at_leaf]
-                contrib = self.proba[nd] * ww[:, None]
-                if r.size == np.unique(r).size:
-                    out[r] += contrib
-                else:
-                    np.add.at(out, r, contrib)
-                keep = ~at_leaf
-                rows, nodes, wts, kind = rows[keep], nodes[keep], wts[keep], kind[keep]
-                if not rows.size:
-                    break
-            b = np.full(rows.size, -1, dtype=np.int64)
-            feat = self.feature[nodes]
-            for kd in (NUM, CATS, ARC):
-                s = kind == kd
-                if not s.any():
-                    continue
-                rr, ff, nn = rows[s], feat[s], nodes[s]
-                if kd == CATS:
-                    bb = np.full(rr.size, -1, dtype=np.int64)
-                    for j in np.unique(ff).tolist():
-                        t = ff == j
-                        bb[t] = cat_index[j][rr[t]]
-                    b[s] = bb
-                    continue
-                x = X[rr, ff]
-                if kd == NUM:
-                    thr = self.threshold[nn]
-                    right = ~((x - thr < SMALL) | (x <= thr))
-                else:
-                    right = ~(np.mod(x - self.lo[nn], self.period[nn]) < self.width[nn])
-                bb = right.astype(np.int64)
-                bb[np.isnan(x)] = -1
-                b[s] = bb
-            known = b >= 0
-            new_nodes = self.first_child[nodes[known]] + b[known]
-            new_rows, new_w = rows[known], wts[known]
-            if not known.all():
-                mr, mn, mw = rows[~known], nodes[~known], wts[~known]
-                reps = self.n_children[mn]
-                er = np.repeat(mr, reps)
-                ew = np.repeat(mw, reps)
-                starts = np.repeat(self.first_child[mn], reps)
-                offs = np.arange(reps.sum()) - np.repeat(np.cumsum(reps) - reps, reps)
-                en = starts + offs
-                ew = ew * self.frac[en]
-                live = ew > 0
-                new_rows = np.concatenate([new_rows, er[live]])
-                new_nodes = np.concatenate([new_nodes, en[live]])
-                new_w = np.concatenate([new_w, ew[live]])
-            rows, nodes, wts = new_rows, new_nodes, new_w
-        return out
+        from hitab.learn._c45kernels import predict_tree
+
+        return predict_tree(
+            np.ascontiguousarray(X, dtype=np.float64), cats, n_cats,
+            self.kind, self.feature, self.threshold, self.lo, self.width, self.period, self.first_child,
+            self.frac, self.n_children, self.proba,
+        )
 
 
 def compile_tree(root: Node, n_classes: int) -> Compiled:

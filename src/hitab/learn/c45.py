@@ -234,6 +234,8 @@ class C45(ClassifierMixin, BaseEstimator):
         return builder
 
     def _finish(self) -> None:
+        self._cats_table: tuple[np.ndarray, np.ndarray] | None = None
+        self._category_table()  # built here: predicting must not change the estimator
         self._compiled: Compiled = compile_tree(self.tree_, len(self.classes_))
         self.node_count_ = int(self._compiled.kind.size)
 
@@ -259,6 +261,18 @@ class C45(ClassifierMixin, BaseEstimator):
         X = validate_data(self, X, dtype=np.float64, ensure_all_finite="allow-nan", reset=False, ensure_min_samples=0)
         return self._proba(np.asarray(X, dtype=np.float64))
 
+    def _proba_arrays(self, X: np.ndarray) -> np.ndarray:
+        """``predict_proba`` for callers that hand over a float64 matrix (hitab's runtime, every tick)."""
+        self._check_fitted()
+        if X.ndim != 2 or X.shape[1] != self.n_features_in_:
+            raise ValueError(f"X has shape {X.shape}; this C45 was fitted on {self.n_features_in_} columns")
+        return self._proba(X)
+
+    def _predict_arrays(self, X: np.ndarray) -> np.ndarray:
+        from hitab.learn._c45kernels import first_max
+
+        return self.classes_[first_max(self._proba_arrays(X))]
+
     def _proba(self, X: np.ndarray) -> np.ndarray:
         if X.shape[0] == 0:
             return np.zeros((0, len(self.classes_)))
@@ -269,10 +283,22 @@ class C45(ClassifierMixin, BaseEstimator):
                 p = self.periods_[j]
                 assert p is not None
                 X[:, j] = _reduce(X[:, j], p)
-        cat_index = {
-            j: _category_index(X[:, j], c) for j, c in enumerate(self.categories_) if c is not None
-        }
-        return self._compiled.predict_proba(X, cat_index)
+        return self._compiled.predict_proba(X, *self._category_table())
+
+    def _category_table(self) -> tuple[np.ndarray, np.ndarray]:
+        """Each categorical column's sorted training categories, padded into one matrix (built once)."""
+        table = self._cats_table
+        if table is None:
+            m = len(self.categories_)
+            width = max([c.size for c in self.categories_ if c is not None], default=0)
+            cats = np.full((m, max(width, 1)), np.inf)
+            n_cats = np.zeros(m, dtype=np.int64)
+            for j, c in enumerate(self.categories_):
+                if c is not None:
+                    cats[j, : c.size] = c
+                    n_cats[j] = c.size
+            table = self._cats_table = (cats, n_cats)
+        return table
 
     def predict(self, X: Any) -> np.ndarray:
         """The most probable class of each row; on a tie (within 1e-6, as J48 has it) the first."""

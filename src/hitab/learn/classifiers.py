@@ -163,10 +163,10 @@ class C45Classifier(TransitionClassifier):
         return self.estimator_
 
     def predict(self, X: np.ndarray) -> np.ndarray:
-        return self._est().predict(np.asarray(X, dtype=np.float64)).astype(np.int64)
+        return self._est()._predict_arrays(np.asarray(X, dtype=np.float64)).astype(np.int64)
 
     def predict_proba(self, X: np.ndarray) -> np.ndarray:
-        return self._est().predict_proba(np.asarray(X, dtype=np.float64))
+        return self._est()._proba_arrays(np.asarray(X, dtype=np.float64))
 
     def describe(self, feature_names: Sequence[str], class_names: Sequence[str]) -> str:
         est = self._est()
