@@ -161,3 +161,13 @@ def test_a_scripted_demonstrator_teaches_a_coordinator(tmp_path: Path) -> None:
         team2.step()
         assert team.layer(1).state_of(0) == team2.layer(1).state_of(0)
     assert world.pos.tolist() == world2.pos.tolist()
+
+
+def test_forage_says_it_has_no_monolithic_form() -> None:
+    import pytest
+
+    from hitab.errors import HitabError
+    from hitab.teach.demo import run_demo
+
+    with pytest.raises(HitabError, match="'forage' has no monolithic form: .*two kinds"):
+        run_demo("forage", monolithic=True)

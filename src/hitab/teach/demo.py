@@ -8,6 +8,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+from hitab.errors import HitabError
 from hitab.store.project import Project
 from hitab.teach.demonstrator import Demonstrator, LessonResult
 from hitab.teach.session import Session
@@ -31,6 +32,8 @@ def run_demo(
     from hitab.world.scenarios.base import evaluate
 
     sc = get_scenario(scenario_name)
+    if monolithic and sc.no_monolithic:
+        raise HitabError(f"scenario {scenario_name!r} has no monolithic form: {sc.no_monolithic}")
     t0 = time.perf_counter()
     tmp = None
     if project is None:

@@ -205,6 +205,8 @@ class Scenario(ABC):
     max_ticks: int = 1000
     curriculum: tuple[Lesson, ...] = ()
     monolithic: Lesson
+    no_monolithic: str = ""
+    """Why the task has no flat form to compare with (empty: ``monolithic`` is one)."""
 
     @abstractmethod
     def make_world(self, seed: int, *, copies: int = 1) -> World:

@@ -333,6 +333,11 @@ class ForageScenario(Scenario):
         )
         self.curriculum = (search, reach, explore, crew, forage)
         self.monolithic = forage
+        self.no_monolithic = (
+            "its top HFA coordinates crews of coordinators and its robots are of two kinds, so there is no "
+            "single flat HFA of basic behaviours to teach instead; compare hierarchical and flat on servo "
+            "or patrol, or with and without the coordinator on patrol-swarm"
+        )
 
     # ------------------------------------------------------------------ worlds and teams
 
