@@ -169,5 +169,5 @@ def test_forage_says_it_has_no_monolithic_form() -> None:
     from hitab.errors import HitabError
     from hitab.teach.demo import run_demo
 
-    with pytest.raises(HitabError, match="'forage' has no monolithic form: .*two kinds"):
+    with pytest.raises(HitabError, match=r"'forage' has no monolithic form: .*two kinds"):
         run_demo("forage", monolithic=True)
