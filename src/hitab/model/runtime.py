@@ -548,7 +548,13 @@ def _groups(keys: np.ndarray, items: np.ndarray) -> list[tuple[int, np.ndarray]]
     first = keys[0]
     if (keys == first).all():  # the common case: one group, no sort
         return [(int(first), items)]
-    order = np.argsort(keys, kind="stable")
+    lo, hi = int(keys.min()), int(keys.max())
+    if lo >= 0 and hi < 256:  # states and node ids are small: a stable sort of bytes is a radix sort
+        order = np.argsort(keys.astype(np.uint8), kind="stable")
+    elif lo >= -32768 and hi < 32768:
+        order = np.argsort(keys.astype(np.int16), kind="stable")
+    else:
+        order = np.argsort(keys, kind="stable")
     k = keys[order]
     cuts = np.flatnonzero(k[1:] != k[:-1]) + 1
     return [(int(k[c0]), items[order[c0:c1]]) for c0, c1 in zip(np.r_[0, cuts], np.r_[cuts, len(k)], strict=True)]
