@@ -744,8 +744,9 @@ def predict_tree(
     n = X.shape[0]
     C = proba.shape[1]
     out = np.zeros((n, C))
-    stack_q = np.empty(64, dtype=np.int64)
-    stack_w = np.empty(64)
+    # A row visits each node at most once, so the stack never holds more than every node.
+    stack_q = np.empty(kind.size + 1, dtype=np.int64)
+    stack_w = np.empty(kind.size + 1)
     for r in range(n):
         stack_q[0] = 0
         stack_w[0] = 1.0
@@ -778,9 +779,6 @@ def predict_tree(
                 b = 0 if (x - threshold[q] < SMALL or x <= threshold[q]) else 1
             else:
                 b = 0 if (x - lo[q]) % period[q] < width[q] else 1
-            if top + n_children[q] > stack_q.shape[0]:
-                stack_q = _more_i(stack_q, top + n_children[q])
-                stack_w = _more_f(stack_w, top + n_children[q])
             if b >= 0:
                 stack_q[top] = first_child[q] + b
                 stack_w[top] = wt
