@@ -15,11 +15,16 @@ $(BIN)/hitab: pyproject.toml
 
 install: $(BIN)/hitab
 
+# Debian packages the tests use: Chromium for the browser tests, Weka for the
+# live comparison of C45 with J48 (both skipped, with a reason, when absent).
 browser:
-	@if [ ! -x /usr/bin/chromium ]; then \
+	@missing=""; \
+	[ -x /usr/bin/chromium ] || missing="$$missing chromium"; \
+	[ -f /usr/share/java/weka.jar ] || missing="$$missing weka"; \
+	if [ -n "$$missing" ]; then \
 	  if [ "$$(id -u)" = 0 ]; then \
-	    apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null; \
-	  else echo "browser tests need Debian's chromium: sudo apt-get install chromium"; fi; \
+	    apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq $$missing >/dev/null; \
+	  else echo "some tests need Debian's$$missing: sudo apt-get install$$missing"; fi; \
 	fi
 
 lint: install
