@@ -171,3 +171,25 @@ def test_forage_says_it_has_no_monolithic_form() -> None:
 
     with pytest.raises(HitabError, match=r"'forage' has no monolithic form: .*two kinds"):
         run_demo("forage", monolithic=True)
+
+
+def test_hitab_run_runs_a_team_scenarios_coordinator(tmp_path, capsys) -> None:  # type: ignore[no-untyped-def]
+    import re
+
+    from hitab.cli import main
+    from hitab.model.jsonfmt import hfa_to_json
+    from hitab.store.project import Project
+    from hitab.world.scenarios import oracle_library, scenario
+
+    sc = scenario("patrol-swarm")
+    lib = oracle_library(sc)
+    path = tmp_path / "swarm.hitab"
+    with Project.open(path) as p:
+        p.set_meta("basics", "patrol-swarm")
+        for les in sc.curriculum:
+            p.put_definition(les.name, hfa_to_json(lib.hfa(les.name)))
+    assert main(["run", str(path), "swarm", "--scenario", "patrol-swarm", "--episodes", "6", "--quiet"]) == 0
+    m = re.search(r"swarm on patrol-swarm: (\d)/6 episodes succeeded", capsys.readouterr().out)
+    assert m is not None and int(m.group(1)) >= 5
+    assert main(["run", str(path), "swarm", "--scenario", "patrol-swarm", "--render", str(tmp_path / "x.gif")]) != 0
+    assert "coordinator of the patrol-swarm team" in capsys.readouterr().err

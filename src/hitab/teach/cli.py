@@ -198,9 +198,20 @@ def cmd_run(args: argparse.Namespace) -> int:
         bar.update(k - done[0])
         done[0] = k
 
+    # A team scenario's whole task is its top coordinator HFA over the whole team: the scenario runs it.
+    team_task = getattr(sc, "evaluate_library", None) is not None and args.behaviour == sc.task.name
+    if team_task and (bindings or args.ticks is not None or args.render is not None):
+        raise HitabError(
+            f"{args.behaviour!r} is the coordinator of the {args.scenario} team: it runs with the scenario's own "
+            "team and time limit, without --bind, --ticks or --render"
+        )
     try:
-        ev = run_episodes(sc, lib, args.behaviour, bindings=bindings, episodes=args.episodes, first_seed=args.seed,
-                          ticks=args.ticks, progress=progress)
+        if team_task:
+            ev = sc.evaluate_library(lib, episodes=args.episodes, first_seed=args.seed)  # type: ignore[attr-defined]
+            progress(args.episodes)
+        else:
+            ev = run_episodes(sc, lib, args.behaviour, bindings=bindings, episodes=args.episodes,
+                              first_seed=args.seed, ticks=args.ticks, progress=progress)
     finally:
         bar.close()
     if args.episodes < 5:
