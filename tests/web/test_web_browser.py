@@ -418,3 +418,37 @@ def test_new_hfa_save_with_a_parameter_delete_an_example_and_a_second_page(
     other.wait_for_function("() => document.querySelector('#status').textContent.includes('→ look')")
     page.wait_for_function("() => document.querySelector('#log').textContent.includes('→ look')")
     other.close()
+
+
+def test_new_hfa_form_gives_roles_their_own_behaviours(
+    serve: Callable[..., tuple[Trainer, str]], page: Any, artifacts: Path,
+) -> None:
+    from hitab.world.scenarios import oracle_library, scenario
+
+    trainer, url = serve("forage", tps=30)
+    rules = oracle_library(scenario("forage"))
+    for name in ("search", "reach"):  # the robots' lessons, as the scenario's rules
+        trainer.session.library.add(rules.hfa(name))
+    page.goto(url)
+    page.wait_for_selector("#drive-badge:text('driving')")
+    page.click(".tab[data-tab=library]")
+    lesson = page.locator('#library .lesson[data-name="explore"]')
+    assert "scout → search" in lesson.inner_text()
+    lesson.locator("button", has_text="Edit as new HFA").click()
+    scatter = page.locator("#new-states .state-row").filter(has=page.locator('input.nm[value="scatter"]'))
+    roles = scatter.locator(".role-row")
+    assert roles.count() == 2
+    assert [roles.nth(i).locator("input.nm").input_value() for i in range(2)] == ["scout", "pusher"]
+    # The pushers wander instead of waiting, then a third role is added and removed again.
+    roles.nth(1).locator("select").select_option("wander")
+    scatter.locator("button", has_text="+ role").click()
+    assert roles.count() == 3
+    roles.nth(2).locator("button", has_text="×").click()
+    assert roles.count() == 2
+    page.fill("#new-name", "explore_wide")
+    page.locator("#new-lesson").evaluate("e => e.value = ''")
+    page.screenshot(path=str(artifacts / "forage-roles-form.png"))
+    page.click("#new-form button[type=submit]")
+    page.wait_for_selector('#state-buttons .state-btn[data-state="scatter"]')
+    h = trainer.session.library.hfa("explore_wide")
+    assert dict(h.state("scatter").roles) == {"scout": ("search", {}), "pusher": ("wander", {})}

@@ -293,3 +293,34 @@ def test_http_reads(client: tuple[TestClient, Trainer]) -> None:
     assert c.get("/api/rules", params={"state": "x"}).status_code == 404
     assert c.get("/api/examples").json() == {"hfa": None, "rows": [], "total": 0, "columns": []}
     assert c.get("/api/examples", params={"limit": 0}).status_code == 422
+
+
+def test_a_heterogeneous_lesson_keeps_its_roles_from_the_library_to_a_new_hfa(
+    make_trainer: Callable[..., Trainer],
+) -> None:
+    from hitab.world.scenarios import oracle_library, scenario
+
+    trainer = make_trainer("forage", tps=50)
+    rules = oracle_library(scenario("forage"))
+    for name in ("search", "reach"):  # the robots' lessons, as the scenario's rules: explore commands them
+        trainer.session.library.add(rules.hfa(name))
+    with TestClient(create_app(trainer)) as c:
+        lib = c.get("/api/library").json()
+        explore = next(t for t in lib["templates"] if t["name"] == "explore")
+        scatter = next(st for st in explore["states"] if st["name"] == "scatter")
+        assert scatter["roles"] == {"scout": {"behaviour": "search", "bindings": {}},
+                                    "pusher": {"behaviour": "stop", "bindings": {}}}
+        with c.websocket_connect("/ws") as ws:
+            p = Page(ws)
+            p.ok("hello", drive=True)
+            # What the page sends for the lesson (its template, roles included) makes the same states.
+            states = [{k: st[k] for k in ("name", "behaviour", "bindings", "roles")}
+                      for st in explore["states"] if st["name"] != "start"]
+            p.ok("new_hfa", name="explore", lesson="explore", parameters=explore["parameters"], states=states,
+                 features=explore["features"], bindings=explore["bindings"])
+            h = trainer.session.library.hfa("explore")
+            assert dict(h.state("scatter").roles) == {"scout": ("search", {}), "pusher": ("stop", {})}
+            # A role naming a behaviour the library lacks is refused by name, and the session goes on.
+            bad = [dict(states[0], roles={"scout": {"behaviour": "fly", "bindings": {}}})]
+            assert "fly" in p.error("new_hfa", name="explore2", parameters=[], states=bad, features=[], bindings={})
+            p.alive()

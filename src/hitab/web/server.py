@@ -98,6 +98,11 @@ class Template:
     agent: int = 0
 
 
+def _template_bindings(doc: Mapping[str, Any]) -> dict[str, Any]:
+    """The ``bind`` object of a state, a role or a feature in the library JSON, as the page's bindings."""
+    return {k: (v.get("target") or {"param": v.get("param")}) for k, v in doc.get("bind", {}).items()}
+
+
 def _binding_json(b: Any) -> str | dict[str, str]:
     return {"param": b.name} if isinstance(b, Param) else str(b)
 
@@ -617,8 +622,9 @@ class Trainer:
             templates.append({
                 "name": name, "doc": t.doc or t.hfa.doc, "parameters": list(t.hfa.parameters),
                 "states": [{"name": st["name"], "behaviour": st["behaviour"],
-                            "bindings": {k: (v.get("target") or {"param": v.get("param")})
-                                         for k, v in st.get("bind", {}).items()}}
+                            "bindings": _template_bindings(st),
+                            "roles": {r: {"behaviour": use["behaviour"], "bindings": _template_bindings(use)}
+                                      for r, use in st.get("roles", {}).items()}}
                            for st in doc["states"]],
                 "features": [{"feature": f["feature"],
                               "bindings": {k: (v.get("target") or {"param": v.get("param")})

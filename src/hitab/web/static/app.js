@@ -897,6 +897,8 @@
   }
 
   function sig(s) {
+    const roles = Object.entries(s.roles || {});
+    if (roles.length) return roles.map(([r, use]) => `${r} → ${sig(use)}`).join(", ");
     const b = s.behaviour || s.feature;
     const vals = Object.values(s.bindings || {}).map((v) => (typeof v === "string" ? v : v.param));
     return vals.length ? `${b}(${vals.join(", ")})` : b;
@@ -924,7 +926,7 @@
   function templateSpec(t) {
     return {
       name: t.name, doc: t.doc, parameters: t.parameters, lesson: t.name,
-      states: t.states.filter((s) => s.name !== "start").map((s) => ({ name: s.name, behaviour: s.behaviour, bindings: s.bindings })),
+      states: t.states.filter((s) => s.name !== "start").map((s) => ({ name: s.name, behaviour: s.behaviour, bindings: s.bindings, roles: s.roles || {} })),
       features: t.features.map((f) => ({ feature: f.feature, bindings: f.bindings })),
       bindings: t.bindings,
     };
@@ -995,12 +997,47 @@
     };
     beh.addEventListener("change", () => fill());
     fill(spec.bindings);
+    // A coordinator's state may give each role of its children its own behaviour (a heterogeneous team).
+    const roles = el("div", { class: "roles" });
+    const addRole = (role = "", use = {}) => roles.append(roleRow(role, use));
+    for (const [r, use] of Object.entries(spec.roles || {})) addRole(r, use);
     const row = el("div", { class: "state-row" }, name, beh, binds,
-      el("button", { type: "button", class: "small", title: "remove this state", onclick: () => row.remove() }, "×"));
+      el("button", { type: "button", class: "small", title: "give a role of the children its own behaviour in this state",
+        onclick: () => addRole() }, "+ role"),
+      el("button", { type: "button", class: "small", title: "remove this state", onclick: () => row.remove() }, "×"),
+      roles);
     row.read = () => ({
       name: name.value.trim(), behaviour: beh.value,
-      bindings: Object.fromEntries([...binds.querySelectorAll("select")].map((s) => [s.dataset.param, readBinding(s)])),
+      bindings: Object.fromEntries([...binds.querySelectorAll(":scope > label > select")].map((s) => [s.dataset.param, readBinding(s)])),
+      roles: Object.fromEntries([...roles.children].map((r) => r.read()).filter(([r]) => r)),
     });
+    return row;
+  }
+
+  function roleRow(role, use) {
+    const name = el("input", { class: "nm", placeholder: "role", value: role, "aria-label": "role name" });
+    const beh = el("select", { "aria-label": "behaviour of the role" }, ...behaviourOptions().map(([g, items]) =>
+      el("optgroup", { label: g }, ...items.map(([n, ps]) => el("option", { value: n, text: ps.length ? `${n}(${ps.join(", ")})` : n })))));
+    if (use.behaviour && ![...beh.options].some((o) => o.value === use.behaviour)) {
+      beh.append(el("option", { value: use.behaviour, text: `${use.behaviour} (not in the library yet)` }));
+    }
+    if (use.behaviour) beh.value = use.behaviour;
+    const binds = el("span", { class: "binds" });
+    const fill = (values) => {
+      binds.replaceChildren(...paramsOf(beh.value).map((p) => {
+        const s = bindingSelect(`${p} of ${beh.value}`, values ? values[p] : undefined);
+        s.dataset.param = p;
+        return el("label", {}, `${p}=`, s);
+      }));
+    };
+    beh.addEventListener("change", () => fill());
+    fill(use.bindings);
+    const row = el("div", { class: "role-row" }, "role ", name, " runs ", beh, binds,
+      el("button", { type: "button", class: "small", title: "remove this role", onclick: () => row.remove() }, "×"));
+    row.read = () => [name.value.trim(), {
+      behaviour: beh.value,
+      bindings: Object.fromEntries([...binds.querySelectorAll("select")].map((s) => [s.dataset.param, readBinding(s)])),
+    }];
     return row;
   }
 
