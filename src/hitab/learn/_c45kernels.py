@@ -20,6 +20,7 @@ import math
 
 import numpy as np
 from numba import njit
+from numba.typed import List
 
 SMALL = 1e-6  # Weka's Utils.SMALL
 DISTINCT = 1e-5  # values closer than this are one value
@@ -806,3 +807,287 @@ def first_max(proba: np.ndarray) -> np.ndarray:
                 best = proba[r, c]
                 out[r] = c
     return out
+
+
+# ----------------------------------------------------------------------------- collapsing and pruning
+# On the grown tree's flat arrays (see grow_tree), changed in place: a node
+# that becomes a leaf gets kind LEAF and its class counts in ``leafc``; a node
+# a subtree is raised into takes over that node's test, children and branch
+# rows, and every node below gets the distribution of the cases that now
+# reach it. ``cases_i``/``cases_w`` hold each node's cases. Written without
+# recursion (compiled recursive functions cannot be cached), with every sum
+# taken in the order J48's recursion takes it.
+
+
+@njit(cache=True)
+def _max_class_row(c: np.ndarray) -> int:
+    best, idx = 0.0, 0
+    for i in range(c.size):
+        if c[i] - best > SMALL:
+            best, idx = c[i], i
+    return idx
+
+
+@njit(cache=True)
+def _add_errs_ge1(n: float, e: float, z: float) -> float:
+    if e + 0.5 >= n:
+        return max(n - e, 0.0)
+    f = (e + 0.5) / n
+    r = (f + (z * z) / (2 * n) + z * math.sqrt((f / n) - (f * f / n) + (z * z / (4 * n * n)))) / (1 + (z * z) / n)
+    return r * n - e
+
+
+@njit(cache=True)
+def _add_errs(n: float, e: float, cf: float, z: float) -> float:
+    """C4.5's extra errors at confidence ``cf`` for ``n`` cases with ``e`` wrong (``z`` its normal quantile)."""
+    if e < 1:
+        base = n * (1 - math.pow(cf, 1 / n))
+        if e == 0:
+            return base
+        return base + e * (_add_errs_ge1(n, 1.0, z) - base)
+    return _add_errs_ge1(n, e, z)
+
+
+@njit(cache=True)
+def _errors_for(c: np.ndarray, cf: float, z: float) -> float:
+    total = 0.0
+    for i in range(c.size):
+        total += c[i]
+    if abs(total) < SMALL:
+        return 0.0
+    e = total - c[_max_class_row(c)]
+    return e + _add_errs(total, e, cf, z)
+
+
+@njit(cache=True)
+def _num_incorrect(c: np.ndarray) -> float:
+    total = 0.0
+    for i in range(c.size):
+        total += c[i]
+    return total - c[_max_class_row(c)]
+
+
+@njit(cache=True)
+def _class_counts(q: int, dist: np.ndarray, dist_at: np.ndarray, n_children: np.ndarray) -> np.ndarray:
+    C = dist.shape[1]
+    out = np.zeros(C)
+    for k in range(n_children[q]):
+        for c in range(C):
+            out[c] += dist[dist_at[q] + k, c]
+    return out
+
+
+@njit(cache=True)
+def _case_counts(y: np.ndarray, idx: np.ndarray, w: np.ndarray, C: int) -> np.ndarray:
+    out = np.zeros(C)
+    for i in range(idx.size):
+        out[y[idx[i]]] += w[i]
+    return out
+
+
+@njit(cache=True)
+def _route_node(q, X, codes, y, kind, feature, threshold, lo, hi, periods, n_children, idx, w, C):
+    j = feature[q]
+    if kind[q] == ARC:
+        period = periods[j]
+        width = (hi[q] - lo[q]) % period
+    else:
+        period, width = 1.0, 0.0
+    return route(X, codes, y, idx, w, kind[q], j, threshold[q], lo[q], width, period, n_children[q], C)
+
+
+@njit(cache=True)
+def _errors_for_branch(q0, idx0, w0, X, codes, y, kind, feature, threshold, lo, hi, periods, first, n_children,
+                       C, cf, z):
+    """Estimated errors of the subtree at ``q0`` if the cases ``idx0`` (weights ``w0``) went through it."""
+    if idx0.size == 0:
+        return 0.0
+    if kind[q0] == LEAF:
+        return _errors_for(_case_counts(y, idx0, w0, C), cf, z)
+    f_node = np.empty(kind.size + 1, dtype=np.int64)
+    f_k = np.zeros(kind.size + 1, dtype=np.int64)
+    f_acc = np.zeros(kind.size + 1)
+    f_ci = List()
+    f_cw = List()
+    f_off = List()
+    _d, ci, cw, off = _route_node(q0, X, codes, y, kind, feature, threshold, lo, hi, periods, n_children, idx0, w0, C)
+    f_node[0], f_k[0], f_acc[0] = q0, 0, 0.0
+    f_ci.append(ci)
+    f_cw.append(cw)
+    f_off.append(off)
+    depth = 0
+    result = 0.0
+    while depth >= 0:
+        q = f_node[depth]
+        k = f_k[depth]
+        if k == n_children[q]:
+            val = f_acc[depth]
+            depth -= 1
+            if depth >= 0:
+                f_acc[depth] += val
+                f_k[depth] += 1
+            else:
+                result = val
+            continue
+        child = first[q] + k
+        a, b = f_off[depth][k], f_off[depth][k + 1]
+        cidx = f_ci[depth][a:b]
+        cwt = f_cw[depth][a:b]
+        if cidx.size == 0:
+            f_acc[depth] += 0.0
+            f_k[depth] += 1
+            continue
+        if kind[child] == LEAF:
+            f_acc[depth] += _errors_for(_case_counts(y, cidx, cwt, C), cf, z)
+            f_k[depth] += 1
+            continue
+        _d, ci, cw, off = _route_node(child, X, codes, y, kind, feature, threshold, lo, hi, periods, n_children,
+                                      cidx, cwt, C)
+        depth += 1
+        f_node[depth], f_k[depth], f_acc[depth] = child, 0, 0.0
+        if len(f_ci) > depth:
+            f_ci[depth] = ci
+            f_cw[depth] = cw
+            f_off[depth] = off
+        else:
+            f_ci.append(ci)
+            f_cw.append(cw)
+            f_off.append(off)
+    return result
+
+
+@njit(cache=True)
+def _new_distribution(q0, X, codes, y, kind, feature, threshold, lo, hi, periods, first, n_children,
+                      dist, dist_at, leafc, empty, cases_i, cases_w, C):
+    """Give every node of the subtree at ``q0`` the distribution of the cases now reaching it (q0's own)."""
+    todo = List()
+    todo.append(q0)
+    while len(todo):
+        q = todo.pop()
+        idx, w = cases_i[q], cases_w[q]
+        if kind[q] == LEAF:
+            leafc[q] = _case_counts(y, idx, w, C)
+            s = 0.0
+            for i in range(w.size):
+                s += w[i]
+            if abs(s) >= SMALL:
+                empty[q] = False
+            continue
+        d, ci, cw, off = _route_node(q, X, codes, y, kind, feature, threshold, lo, hi, periods, n_children, idx, w, C)
+        for k in range(n_children[q]):
+            dist[dist_at[q] + k] = d[k]
+            ch = first[q] + k
+            cases_i[ch] = ci[off[k] : off[k + 1]].copy()
+            cases_w[ch] = cw[off[k] : off[k + 1]].copy()
+            todo.append(ch)
+
+
+@njit(cache=True)
+def _make_leaf(q, kind, dist, dist_at, n_children, leafc, empty):
+    leafc[q] = _class_counts(q, dist, dist_at, n_children)
+    kind[q] = LEAF
+    n_children[q] = 0
+    empty[q] = False
+
+
+@njit(cache=True)
+def collapse_and_prune(X, codes, y, kind, feature, threshold, lo, hi, periods, first, n_children, counts,
+                       dist_at, dist, case_at, n_cases, case_idx, case_w, cf, z, prune, raising):
+    """J48's collapse, then (with ``prune``) its error-based pruning with subtree raising; in place.
+
+    Returns the class counts and the empty flag of every node (meaningful where the node is a leaf).
+    """
+    n_nodes = kind.size
+    C = counts.shape[1]
+    leafc = counts.copy()
+    empty = np.zeros(n_nodes, dtype=np.bool_)
+    for q in range(n_nodes):
+        if kind[q] == LEAF:
+            s = 0.0
+            for c in range(C):
+                s += counts[q, c]
+            empty[q] = n_cases[q] == 0 or abs(s) < SMALL
+    # Training errors of every subtree of the grown tree (children are numbered after their parent).
+    errs = np.zeros(n_nodes)
+    for q in range(n_nodes - 1, -1, -1):
+        if kind[q] == LEAF:
+            errs[q] = _num_incorrect(leafc[q])
+        else:
+            e = 0.0
+            for k in range(n_children[q]):
+                e += errs[first[q] + k]
+            errs[q] = e
+    stack = np.empty(n_nodes + 1, dtype=np.int64)
+    stack[0] = 0
+    top = 1
+    while top > 0:
+        top -= 1
+        q = stack[top]
+        if kind[q] == LEAF:
+            continue
+        if errs[q] >= _num_incorrect(_class_counts(q, dist, dist_at, n_children)) - 1e-3:
+            _make_leaf(q, kind, dist, dist_at, n_children, leafc, empty)
+        else:
+            for k in range(n_children[q] - 1, -1, -1):
+                stack[top] = first[q] + k
+                top += 1
+    if not prune:
+        return leafc, empty
+    cases_i = List()
+    cases_w = List()
+    for q in range(n_nodes):
+        cases_i.append(case_idx[case_at[q] : case_at[q] + n_cases[q]].copy())
+        cases_w.append(case_w[case_at[q] : case_at[q] + n_cases[q]].copy())
+    # Post-order over frames (node, next child, errors of the children so far), as J48's recursion.
+    f_node = np.empty(n_nodes + 1, dtype=np.int64)
+    f_k = np.zeros(n_nodes + 1, dtype=np.int64)
+    f_acc = np.zeros(n_nodes + 1)
+    f_node[0] = 0
+    depth = 0
+    while depth >= 0:
+        q = f_node[depth]
+        val = 0.0
+        done = False
+        if kind[q] == LEAF:
+            val, done = _errors_for(leafc[q], cf, z), True
+        elif f_k[depth] < n_children[q]:
+            child = first[q] + f_k[depth]
+            depth += 1
+            f_node[depth], f_k[depth], f_acc[depth] = child, 0, 0.0
+            continue
+        else:
+            err_tree = f_acc[depth]
+            largest, topw = -1, 0.0
+            for k in range(n_children[q]):
+                v = 0.0
+                for c in range(C):
+                    v += dist[dist_at[q] + k, c]
+                if v - topw > -SMALL:
+                    largest, topw = k, v
+            if raising:
+                err_branch = _errors_for_branch(first[q] + largest, cases_i[q], cases_w[q], X, codes, y, kind,
+                                                feature, threshold, lo, hi, periods, first, n_children, C, cf, z)
+            else:
+                err_branch = np.inf
+            err_leaf = _errors_for(_class_counts(q, dist, dist_at, n_children), cf, z)
+            if err_leaf - (err_tree + 0.1) < SMALL and err_leaf - (err_branch + 0.1) < SMALL:
+                _make_leaf(q, kind, dist, dist_at, n_children, leafc, empty)
+                val, done = err_leaf, True
+            elif err_branch - (err_tree + 0.1) < SMALL:
+                b = first[q] + largest
+                kind[q], feature[q], threshold[q], lo[q], hi[q] = kind[b], feature[b], threshold[b], lo[b], hi[b]
+                first[q], n_children[q], dist_at[q] = first[b], n_children[b], dist_at[b]
+                leafc[q] = leafc[b]
+                empty[q] = False
+                _new_distribution(q, X, codes, y, kind, feature, threshold, lo, hi, periods, first, n_children,
+                                  dist, dist_at, leafc, empty, cases_i, cases_w, C)
+                f_k[depth], f_acc[depth] = 0, 0.0  # and prune the raised subtree again, from here
+                continue
+            else:
+                val, done = err_tree, True
+        if done:
+            depth -= 1
+            if depth >= 0:
+                f_acc[depth] += val
+                f_k[depth] += 1
+    return leafc, empty

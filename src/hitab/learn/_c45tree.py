@@ -17,7 +17,6 @@ since the receiver of the tree does not know where the class boundaries are.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -28,14 +27,9 @@ from scipy.special import ndtri
 __all__ = ["ARC", "CAT", "CATS", "CONT", "LEAF", "NUM", "TOR", "Builder", "Compiled", "Node", "compile_tree"]
 
 SMALL = 1e-6  # Weka's Utils.SMALL: every "greater"/"equal" between weights goes through it
-_LN2 = math.log(2.0)
 
 CONT, CAT, TOR = 0, 1, 2  # column kinds (booleans are two-valued categories)
 LEAF, NUM, CATS, ARC = 0, 1, 2, 3  # node kinds
-
-
-def _lnf1(x: float) -> float:
-    return 0.0 if x < 1e-6 else x * math.log(x)
 
 
 def add_errs(n: float, e: float, cf: float) -> float:
@@ -43,21 +37,11 @@ def add_errs(n: float, e: float, cf: float) -> float:
 
     The upper limit of the binomial confidence interval (normal approximation
     with continuity correction), with C4.5's special cases below one error and
-    near ``n``.
+    near ``n`` — the compiled function the pruner uses.
     """
-    if e < 1:
-        base = n * (1 - math.pow(cf, 1 / n))
-        if e == 0:
-            return base
-        return base + e * (add_errs(n, 1, cf) - base)
-    if e + 0.5 >= n:
-        return max(n - e, 0.0)
-    z = float(ndtri(1 - cf))
-    f = (e + 0.5) / n
-    r = (f + (z * z) / (2 * n) + z * math.sqrt((f / n) - (f * f / n) + (z * z / (4 * n * n)))) / (
-        1 + (z * z) / n
-    )
-    return r * n - e
+    from hitab.learn._c45kernels import _add_errs
+
+    return float(_add_errs(float(n), float(e), float(cf), float(ndtri(1 - cf))))
 
 
 def max_class(counts: np.ndarray | list[float]) -> int:
@@ -67,12 +51,6 @@ def max_class(counts: np.ndarray | list[float]) -> int:
         if c - best > SMALL:
             best, idx = c, i
     return idx
-
-
-def _num_incorrect(counts: np.ndarray) -> float:
-    """Weight of the cases not in the majority class (summed in class order, as J48 does)."""
-    c = counts.tolist()
-    return sum(c) - c[max_class(c)]
 
 
 @dataclass(slots=True)
@@ -93,8 +71,6 @@ class Node:
     period: float = 0.0
     children: list[Node] = field(default_factory=list)
     empty: bool = False
-    idx: np.ndarray | None = None
-    w: np.ndarray | None = None
 
     @property
     def n_branches(self) -> int:
@@ -165,51 +141,36 @@ class Builder:
 
     # ------------------------------------------------------------------ growing
     def build(self) -> Node:
-        root = self._grow()
-        self._collapse(root)
-        if self.prune_tree:
-            self._prune(root)
-        self._drop_data(root)
-        return root
-
-    def _counts(self, idx: np.ndarray, w: np.ndarray) -> np.ndarray:
-        return np.bincount(self.y[idx], weights=w, minlength=self.C).astype(float)
-
-    def _grow(self) -> Node:
-        """Grow the unpruned tree depth first, as J48 does.
-
-        Each node holds the cases reaching it (``idx``) and their weights; a
-        case whose tested value is unknown goes down every branch with the
-        branch's share of the known cases as its weight.
-        """
-        from hitab.learn._c45kernels import grow_tree  # Numba loads on first fit, not on import
+        """Grow, collapse and (unless switched off) prune, in compiled code; the tree as Nodes."""
+        from hitab.learn._c45kernels import collapse_and_prune, grow_tree
 
         (kind, feature, threshold, lo, hi, first, n_children, counts, dist_at, dist, case_at, n_cases,
          case_idx, case_w) = grow_tree(
             self._Xk, self._yk, self._codes_k, self._kinds_k, self._periods_k, self._values_k,
             self.in_average, self._sorted_k, self._n_sorted_k, self.C, self.min_leaf,
         )
-        nodes = []
-        for q, (kd, j, t, a, b, ncase) in enumerate(
-            zip(kind.tolist(), feature.tolist(), threshold.tolist(), lo.tolist(), hi.tolist(), n_cases.tolist(),
-                strict=True)
-        ):
-            s0 = int(case_at[q])
-            nd = Node(kd, counts[q : q + 1], feature=j, idx=case_idx[s0 : s0 + ncase], w=case_w[s0 : s0 + ncase])
+        z = float(ndtri(1 - self.cf))
+        leafc, empty = collapse_and_prune(
+            self._Xk, self._codes_k, self._yk, kind, feature, threshold, lo, hi, self._periods_k, first, n_children,
+            counts, dist_at, dist, case_at, n_cases, case_idx, case_w, self.cf, z, self.prune_tree,
+            self.subtree_raising,
+        )
+        root = Node(LEAF, np.zeros((1, self.C)))
+        todo = [(root, 0)]
+        while todo:
+            nd, q = todo.pop()
+            kd = int(kind[q])
             if kd == LEAF:
-                nd.empty = ncase == 0 or abs(float(counts[q].sum())) < SMALL
-            else:
-                d0 = int(dist_at[q])
-                nd.dist = dist[d0 : d0 + int(n_children[q])]
-                nd.threshold = t
-                if kd == ARC:
-                    nd.lo, nd.hi, nd.period = a, b, self.periods[j]
-            nodes.append(nd)
-        for q, nd in enumerate(nodes):
-            if nd.kind != LEAF:
-                f0 = int(first[q])
-                nd.children = nodes[f0 : f0 + int(n_children[q])]
-        return nodes[0]
+                nd.dist, nd.empty = leafc[q : q + 1].copy(), bool(empty[q])
+                continue
+            j, d0, nb = int(feature[q]), int(dist_at[q]), int(n_children[q])
+            nd.kind, nd.feature, nd.threshold = kd, j, float(threshold[q])
+            nd.dist = dist[d0 : d0 + nb].copy()
+            if kd == ARC:
+                nd.lo, nd.hi, nd.period = float(lo[q]), float(hi[q]), self.periods[j]
+            nd.children = [Node(LEAF, np.zeros((1, self.C))) for _ in range(nb)]
+            todo.extend((c, int(first[q]) + k) for k, c in enumerate(nd.children))
+        return root
 
     def score_root(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """(gain, gain ratio, admissible, midpoint cut) of each column's best test on all cases."""
@@ -221,114 +182,6 @@ class Builder:
             np.arange(n, dtype=np.int64), np.ones(n), self.C, self.min_leaf, float(n),
         )
         return G, R, status == 1, thr
-
-    def _route(
-        self, node: Node, idx: np.ndarray, w: np.ndarray
-    ) -> tuple[list[tuple[np.ndarray, np.ndarray]], np.ndarray]:
-        """Cases of each branch (unknowns in every branch, weighted) and the branch distribution."""
-        from hitab.learn._c45kernels import route
-
-        width = (node.hi - node.lo) % node.period if node.kind == ARC else 0.0
-        dist, ci, cw, off = route(
-            self._Xk, self._codes_k, self._yk, np.ascontiguousarray(idx, dtype=np.int64),
-            np.ascontiguousarray(w, dtype=np.float64), node.kind, node.feature, node.threshold, node.lo, width,
-            node.period if node.kind == ARC else 1.0, len(node.children), self.C,
-        )
-        parts = [(ci[off[k] : off[k + 1]], cw[off[k] : off[k + 1]]) for k in range(len(node.children))]
-        return parts, dist
-
-    # ---------------------------------------------------- collapsing, pruning
-    def _leaf_from(self, node: Node) -> None:
-        node.dist = node.class_counts()[None, :]
-        node.kind = LEAF
-        node.children = []
-        node.empty = False
-
-    def _collapse(self, node: Node) -> None:
-        """Turn into leaves the subtrees that make no fewer training errors than a leaf would."""
-        # A node is judged before anything below it changes, so the subtree
-        # errors of the grown tree serve every node.
-        errs: dict[int, float] = {}
-
-        def training_errors(nd: Node) -> float:
-            e = _num_incorrect(nd.dist[0]) if nd.kind == LEAF else sum(training_errors(c) for c in nd.children)
-            errs[id(nd)] = e
-            return e
-
-        training_errors(node)
-        stack = [node]
-        while stack:
-            nd = stack.pop()
-            if nd.kind == LEAF:
-                continue
-            if errs[id(nd)] >= _num_incorrect(nd.class_counts()) - 1e-3:
-                self._leaf_from(nd)
-            else:
-                stack.extend(reversed(nd.children))
-
-    def _errors_for(self, counts: np.ndarray) -> float:
-        c = counts.tolist()
-        total = sum(c)
-        if abs(total) < SMALL:
-            return 0.0
-        e = total - c[max_class(c)]
-        return e + add_errs(total, e, self.cf)
-
-    def _errors_for_branch(self, node: Node, idx: np.ndarray, w: np.ndarray) -> float:
-        """Estimated errors of the subtree at ``node`` if the cases ``idx`` (weights ``w``) went through it."""
-        if idx.size == 0:
-            return 0.0
-        if node.kind == LEAF:
-            return self._errors_for(self._counts(idx, w))
-        parts, _ = self._route(node, idx, w)
-        return sum(self._errors_for_branch(c, i, ww) for c, (i, ww) in zip(node.children, parts, strict=True))
-
-    def _new_distribution(self, node: Node, idx: np.ndarray, w: np.ndarray) -> None:
-        node.idx, node.w = idx, w
-        if node.kind == LEAF:
-            node.dist = self._counts(idx, w)[None, :]
-            if abs(float(w.sum())) >= SMALL:
-                node.empty = False
-            return
-        parts, node.dist = self._route(node, idx, w)
-        for c, (i, ww) in zip(node.children, parts, strict=True):
-            self._new_distribution(c, i, ww)
-
-    def _prune(self, node: Node) -> float:
-        """Error-based pruning with subtree raising; returns the subtree's estimated errors."""
-        if node.kind == LEAF:
-            return self._errors_for(node.dist[0])
-        err_tree = 0.0
-        for c in node.children:
-            err_tree += self._prune(c)
-        per_bag = node.dist.sum(axis=1)
-        largest, top = -1, 0.0
-        for i, v in enumerate(per_bag.tolist()):
-            if v - top > -SMALL:
-                largest, top = i, v
-        assert node.idx is not None and node.w is not None
-        if self.subtree_raising:
-            err_branch = self._errors_for_branch(node.children[largest], node.idx, node.w)
-        else:
-            err_branch = math.inf
-        err_leaf = self._errors_for(node.class_counts())
-        if err_leaf - (err_tree + 0.1) < SMALL and err_leaf - (err_branch + 0.1) < SMALL:
-            self._leaf_from(node)
-            return err_leaf
-        if err_branch - (err_tree + 0.1) < SMALL:
-            big = node.children[largest]
-            node.kind, node.feature, node.threshold = big.kind, big.feature, big.threshold
-            node.lo, node.hi, node.period = big.lo, big.hi, big.period
-            node.children, node.dist, node.empty = big.children, big.dist, False
-            self._new_distribution(node, node.idx, node.w)
-            return self._prune(node)
-        return err_tree
-
-    def _drop_data(self, node: Node) -> None:
-        node.idx = node.w = None
-        for c in node.children:
-            self._drop_data(c)
-
 
 # ------------------------------------------------------------------ predicting
 @dataclass(slots=True)
