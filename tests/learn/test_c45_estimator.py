@@ -160,3 +160,9 @@ def test_predict_is_vectorised_for_many_agents():
 )
 def test_numbers_print_as_j48_prints_them(value, text):
     assert weka_number(value) == text
+
+
+def test_warm_up_compiles_every_path_without_error():
+    from hitab.learn import c45
+
+    c45.warm_up()  # every feature kind, missing values, pruning and prediction

@@ -408,6 +408,24 @@ def _reduce(col: np.ndarray, period: float) -> np.ndarray:
     return np.where(r >= half, r - period, r)
 
 
+def warm_up() -> None:
+    """Fit and use one small tree of every feature kind, so that C4.5's compiled code is ready.
+
+    The first fit on a new install compiles it (some seconds; the result is
+    cached on disk for later processes). The web trainer calls this in the
+    background when it starts, so a person's first switch to testing does
+    not wait for the compiler.
+    """
+    rng = np.random.default_rng(0)
+    n = 60
+    X = np.column_stack([rng.uniform(0, 10, n), rng.uniform(-math.pi, math.pi, n), rng.integers(0, 3, n),
+                         rng.integers(0, 2, n)]).astype(float)
+    X[::7, 0] = np.nan
+    y = ((X[:, 1] > 0) ^ (X[:, 3] > 0)).astype(np.int64) + (X[:, 2] == 2)
+    est = C45(feature_kinds=["continuous", "toroidal", "categorical", "boolean"])._fit_arrays(X, y)
+    est._predict_arrays(X)
+
+
 def _category_index(col: np.ndarray, cats: np.ndarray) -> np.ndarray:
     out = np.full(col.shape, -1, dtype=np.int64)
     if cats.size == 0:
