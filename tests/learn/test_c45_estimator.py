@@ -162,7 +162,10 @@ def test_numbers_print_as_j48_prints_them(value, text):
     assert weka_number(value) == text
 
 
-def test_warm_up_compiles_every_path_without_error():
+def test_warm_up_compiles_every_path():
+    from hitab.learn import _c45kernels as K
     from hitab.learn import c45
 
     c45.warm_up()  # every feature kind, missing values, pruning and prediction
+    for fn in (K.grow_tree, K.collapse_and_prune, K.predict_tree, K.first_max):  # entry points from Python
+        assert fn.signatures, f"{fn.__name__} was not compiled by warm_up"

@@ -193,3 +193,14 @@ def test_hitab_run_runs_a_team_scenarios_coordinator(tmp_path, capsys) -> None: 
     assert m is not None and int(m.group(1)) >= 5
     assert main(["run", str(path), "swarm", "--scenario", "patrol-swarm", "--render", str(tmp_path / "x.gif")]) != 0
     assert "coordinator of the patrol-swarm team" in capsys.readouterr().err
+
+
+def test_forage_demo_reports_the_examples_each_level_took(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    from hitab.teach.demo import run_demo
+
+    r = run_demo("forage", episodes=10, project=tmp_path / "f.hitab")
+    per_level = r["examples_per_level"]
+    assert sorted(per_level) == ["level 0", "level 1", "level 2"]
+    assert sum(per_level.values()) == r["examples"] == sum(h["examples"] for h in r["per_hfa"].values())
+    assert per_level["level 2"] == r["per_hfa"]["forage"]["examples"] > 0
+    assert "examples_per_level" not in run_demo("servo", episodes=5)

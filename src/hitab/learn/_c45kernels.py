@@ -22,11 +22,11 @@ import numpy as np
 from numba import njit
 from numba.typed import List
 
-SMALL = 1e-6  # Weka's Utils.SMALL
+from hitab.learn._c45tree import ARC, CAT, CATS, CONT, LEAF, NUM, SMALL
+
 DISTINCT = 1e-5  # values closer than this are one value
 AVERAGE_SLACK = 1e-3  # J48's slack in "gain at least the average"
 LN2 = math.log(2.0)
-CONT, CAT, TOR = 0, 1, 2
 ARC_EXACT_CUTS = 128  # arcs are searched over every pair of cuts up to this many class boundaries
 ARC_GRID = 64  # beyond that: a grid of this many cuts, then each cut refined
 
@@ -434,8 +434,6 @@ def select_split(G: np.ndarray, R: np.ndarray, ok: np.ndarray, in_average: np.nd
     return best_f
 
 
-LEAF, NUM, CATS, ARC = 0, 1, 2, 3  # node kinds, as in _c45tree
-
 
 @njit(cache=True)
 def route(
@@ -591,14 +589,8 @@ def grow_node(
 
 
 @njit(cache=True)
-def _more_i(a: np.ndarray, size: int) -> np.ndarray:
-    out = np.empty(max(size, 2 * a.shape[0]), dtype=a.dtype)
-    out[: a.shape[0]] = a
-    return out
-
-
-@njit(cache=True)
-def _more_f(a: np.ndarray, size: int) -> np.ndarray:
+def _more(a: np.ndarray, size: int) -> np.ndarray:
+    """``a`` in a longer array (at least ``size``, at least twice as long), for buffers that grow."""
     out = np.empty(max(size, 2 * a.shape[0]), dtype=a.dtype)
     out[: a.shape[0]] = a
     return out
@@ -685,14 +677,14 @@ def grow_tree(
         n_dist += nb
         if n_nodes + nb > kind.shape[0]:
             size = n_nodes + nb
-            kind, feature = _more_i(kind, size), _more_i(feature, size)
-            threshold, lo, hi = _more_f(threshold, size), _more_f(lo, size), _more_f(hi, size)
-            first, n_children = _more_i(first, size), _more_i(n_children, size)
+            kind, feature = _more(kind, size), _more(feature, size)
+            threshold, lo, hi = _more(threshold, size), _more(lo, size), _more(hi, size)
+            first, n_children = _more(first, size), _more(n_children, size)
             counts = _more_rows(counts, size)
-            dist_at, case_at, n_cases = _more_i(dist_at, size), _more_i(case_at, size), _more_i(n_cases, size)
+            dist_at, case_at, n_cases = _more(dist_at, size), _more(case_at, size), _more(n_cases, size)
         if n_case_entries + ci.size > case_idx.shape[0]:
-            case_idx = _more_i(case_idx, n_case_entries + ci.size)
-            case_w = _more_f(case_w, n_case_entries + ci.size)
+            case_idx = _more(case_idx, n_case_entries + ci.size)
+            case_w = _more(case_w, n_case_entries + ci.size)
         first[q], n_children[q] = n_nodes, nb
         for k in range(nb):
             r = n_nodes + k
@@ -706,7 +698,7 @@ def grow_tree(
         case_w[n_case_entries : n_case_entries + ci.size] = cw
         n_case_entries += ci.size
         if top + nb > stack.shape[0]:
-            stack = _more_i(stack, top + nb)
+            stack = _more(stack, top + nb)
         for k in range(nb - 1, -1, -1):
             stack[top] = n_nodes + k
             top += 1

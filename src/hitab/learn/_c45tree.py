@@ -98,46 +98,38 @@ class Builder:
         prune: bool,
         subtree_raising: bool,
     ) -> None:
-        self.X = X
-        self.y = y
         self.C = n_classes
-        self.kinds = list(kinds)
         self.periods = list(periods)
-        self.codes = codes  # (n, m) int64 category index per categorical column, -1 missing
-        self.n_values = list(n_values)
         self.min_leaf = float(min_leaf)
         # Weka keeps the confidence factor as a Java float.
         self.cf = float(np.float32(confidence))
         self.prune_tree = prune
         self.subtree_raising = subtree_raising
         n, m = X.shape
-        self.cont = [j for j in range(m) if self.kinds[j] == CONT]
-        self.cat = [j for j in range(m) if self.kinds[j] == CAT]
-        self.tor = [j for j in range(m) if self.kinds[j] == TOR]
+        cat = [j for j in range(m) if kinds[j] == CAT]
         # J48 leaves many-valued nominal attributes out of the average gain,
         # unless every attribute is such a nominal one.
-        many = [self.n_values[j] >= 0.3 * n for j in self.cat]
-        all_many = bool(self.cat) and not self.cont and not self.tor and all(many)
+        many = [n_values[j] >= 0.3 * n for j in cat]
+        all_many = len(cat) == m and all(many)
         in_average = [True] * m
-        for j, is_many in zip(self.cat, many, strict=True):
+        for j, is_many in zip(cat, many, strict=True):
             in_average[j] = all_many or not is_many
-        self.sorted_all = {}
-        for j in self.cont + self.tor:
-            col = X[:, j]
-            self.sorted_all[j] = np.sort(col[~np.isnan(col)])
         self.in_average = np.array(in_average, dtype=bool)
-        # The compiled scorer's view of the data.
+        # The compiled code's view of the data: codes hold each categorical value's index
+        # (-1 missing); each numeric and toroidal column's known values, sorted, pad a matrix.
         self._Xk = np.ascontiguousarray(X, dtype=np.float64)
         self._yk = np.ascontiguousarray(y, dtype=np.int64)
         self._codes_k = np.ascontiguousarray(codes, dtype=np.int64)
-        self._kinds_k = np.array(self.kinds, dtype=np.int64)
-        self._periods_k = np.array(self.periods, dtype=np.float64)
-        self._values_k = np.array(self.n_values, dtype=np.int64)
+        self._kinds_k = np.array(kinds, dtype=np.int64)
+        self._periods_k = np.array(periods, dtype=np.float64)
+        self._values_k = np.array(n_values, dtype=np.int64)
         self._sorted_k = np.zeros((m, max(n, 1)))
         self._n_sorted_k = np.zeros(m, dtype=np.int64)
-        for j, z in self.sorted_all.items():
-            self._sorted_k[j, : z.size] = z
-            self._n_sorted_k[j] = z.size
+        for j in range(m):
+            if kinds[j] != CAT:
+                z = np.sort(X[~np.isnan(X[:, j]), j])
+                self._sorted_k[j, : z.size] = z
+                self._n_sorted_k[j] = z.size
 
     # ------------------------------------------------------------------ growing
     def build(self) -> Node:
@@ -176,7 +168,7 @@ class Builder:
         """(gain, gain ratio, admissible, midpoint cut) of each column's best test on all cases."""
         from hitab.learn._c45kernels import evaluate_node
 
-        n = self.X.shape[0]
+        n = self._Xk.shape[0]
         G, R, status, thr, _gaps, _mids = evaluate_node(
             self._Xk, self._yk, self._codes_k, self._kinds_k, self._periods_k, self._values_k,
             np.arange(n, dtype=np.int64), np.ones(n), self.C, self.min_leaf, float(n),

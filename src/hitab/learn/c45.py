@@ -303,7 +303,9 @@ class C45(ClassifierMixin, BaseEstimator):
     def predict(self, X: Any) -> np.ndarray:
         """The most probable class of each row; on a tie (within 1e-6, as J48 has it) the first."""
         proba = self.predict_proba(X)
-        return self.classes_[_first_max(proba)]
+        from hitab.learn._c45kernels import first_max
+
+        return self.classes_[first_max(np.ascontiguousarray(proba))]
 
     def get_depth(self) -> int:
         """Length of the longest path from the root to a leaf (0 for a single leaf)."""
@@ -435,17 +437,6 @@ def _category_index(col: np.ndarray, cats: np.ndarray) -> np.ndarray:
     hit = (~np.isnan(col)) & (cats[pos_c] == col)
     out[hit] = pos_c[hit]
     return out
-
-
-def _first_max(proba: np.ndarray) -> np.ndarray:
-    """Per row, the first column beating every earlier one by more than 1e-6 (J48's classifyInstance)."""
-    best = np.full(proba.shape[0], -1.0)
-    idx = np.zeros(proba.shape[0], dtype=np.int64)
-    for c in range(proba.shape[1]):
-        up = proba[:, c] > best + 1e-6
-        best = np.where(up, proba[:, c], best)
-        idx[up] = c
-    return idx
 
 
 def _plain(v: Any) -> Any:

@@ -226,6 +226,22 @@ def _read_text(path: Path, what: str) -> str:
         ) from None
 
 
+def _write_definition(db: sqlite3.Connection, name: str, text: str, now: float) -> None:
+    """Inside a write transaction: ``text`` becomes definition ``name``'s next version, kept in its history."""
+    row = db.execute("SELECT version FROM definitions WHERE name = ?", (name,)).fetchone()
+    version = 1 if row is None else int(row[0]) + 1
+    db.execute(
+        "INSERT INTO definitions (name, doc, updated, version, deleted) "
+        "VALUES (?, ?, ?, ?, 0) ON CONFLICT (name) DO UPDATE SET doc = excluded.doc, "
+        "updated = excluded.updated, version = excluded.version, deleted = 0",
+        (name, text, now, version),
+    )
+    db.execute(
+        "INSERT INTO definition_history (name, version, doc, saved) VALUES (?, ?, ?, ?)",
+        (name, version, text, now),
+    )
+
+
 def _check_name(what: str, value: object) -> str:
     if not isinstance(value, str) or not value:
         raise ValueError(f"The {what} must be a non-empty string. Got {value!r} instead.")
@@ -599,18 +615,7 @@ class Project:
         text = _doc_text(f"definition {name!r}", doc)
         now = time.time()
         with self._write(f"save definition {name!r}") as db:
-            row = db.execute("SELECT version FROM definitions WHERE name = ?", (name,)).fetchone()
-            version = 1 if row is None else int(row[0]) + 1
-            db.execute(
-                "INSERT INTO definitions (name, doc, updated, version, deleted) "
-                "VALUES (?, ?, ?, ?, 0) ON CONFLICT (name) DO UPDATE SET doc = excluded.doc, "
-                "updated = excluded.updated, version = excluded.version, deleted = 0",
-                (name, text, now, version),
-            )
-            db.execute(
-                "INSERT INTO definition_history (name, version, doc, saved) VALUES (?, ?, ?, ?)",
-                (name, version, text, now),
-            )
+            _write_definition(db, name, text, now)
 
     def get_definition(self, name: str) -> dict[str, Any]:
         """The current definition ``name``; StoreError if the library has none."""
@@ -719,18 +724,7 @@ class Project:
                 [(*r, now) for r in rows],
             )
             if text is not None:
-                row = db.execute("SELECT version FROM definitions WHERE name = ?", (hfa,)).fetchone()
-                version = 1 if row is None else int(row[0]) + 1
-                db.execute(
-                    "INSERT INTO definitions (name, doc, updated, version, deleted) "
-                    "VALUES (?, ?, ?, ?, 0) ON CONFLICT (name) DO UPDATE SET doc = excluded.doc, "
-                    "updated = excluded.updated, version = excluded.version, deleted = 0",
-                    (hfa, text, now, version),
-                )
-                db.execute(
-                    "INSERT INTO definition_history (name, version, doc, saved) VALUES (?, ?, ?, ?)",
-                    (hfa, version, text, now),
-                )
+                _write_definition(db, hfa, text, now)
 
     def learned_digests(self, hfa: str) -> dict[str, str]:
         """state → the examples digest its learned function was built from (without reading the functions)."""

@@ -73,6 +73,14 @@ def run_demo(
             "per_hfa": {r.hfa: r.as_dict() for r in lessons},
             "seconds": {"teaching": round(taught, 2), "evaluation": round(time.perf_counter() - t0 - taught, 2)},
         }
+        # A team's lessons train different levels: what each level cost, together.
+        level_of = {les.name: getattr(les, "level", 0) for les in teacher.lessons()}
+        if any(level_of.values()):
+            per_level: dict[str, int] = {}
+            for r in lessons:
+                key = f"level {level_of.get(r.hfa, 0)}"
+                per_level[key] = per_level.get(key, 0) + r.examples
+            report["examples_per_level"] = per_level
         extra = getattr(sc, "demo_extra", None)
         if extra is not None:
             report.update(extra(session, seed=seed, episodes=episodes))

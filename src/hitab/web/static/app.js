@@ -979,14 +979,14 @@
     return v.startsWith("p:") ? { param: v.slice(2) } : v.slice(2);
   }
 
-  function stateRow(spec = {}) {
-    const name = el("input", { class: "nm", placeholder: "state name", value: spec.name || "", "aria-label": "state name", required: true });
-    const beh = el("select", { "aria-label": "behaviour" }, ...behaviourOptions().map(([g, items]) =>
+  /** A behaviour from the library and a binding for each of its parameters; read() gives both. */
+  function behaviourPicker(label, behaviour, bindings) {
+    const beh = el("select", { "aria-label": label }, ...behaviourOptions().map(([g, items]) =>
       el("optgroup", { label: g }, ...items.map(([n, ps]) => el("option", { value: n, text: ps.length ? `${n}(${ps.join(", ")})` : n })))));
-    if (spec.behaviour && !paramsOf(spec.behaviour).length && ![...beh.options].some((o) => o.value === spec.behaviour)) {
-      beh.append(el("option", { value: spec.behaviour, text: `${spec.behaviour} (not in the library yet)` }));
+    if (behaviour && !paramsOf(behaviour).length && ![...beh.options].some((o) => o.value === behaviour)) {
+      beh.append(el("option", { value: behaviour, text: `${behaviour} (not in the library yet)` }));
     }
-    if (spec.behaviour) beh.value = spec.behaviour;
+    if (behaviour) beh.value = behaviour;
     const binds = el("span", { class: "binds" });
     const fill = (values) => {
       binds.replaceChildren(...paramsOf(beh.value).map((p) => {
@@ -996,19 +996,28 @@
       }));
     };
     beh.addEventListener("change", () => fill());
-    fill(spec.bindings);
+    fill(bindings);
+    const read = () => ({
+      behaviour: beh.value,
+      bindings: Object.fromEntries([...binds.querySelectorAll("select")].map((s) => [s.dataset.param, readBinding(s)])),
+    });
+    return { beh, binds, read };
+  }
+
+  function stateRow(spec = {}) {
+    const name = el("input", { class: "nm", placeholder: "state name", value: spec.name || "", "aria-label": "state name", required: true });
+    const pick = behaviourPicker("behaviour", spec.behaviour, spec.bindings);
     // A coordinator's state may give each role of its children its own behaviour (a heterogeneous team).
     const roles = el("div", { class: "roles" });
     const addRole = (role = "", use = {}) => roles.append(roleRow(role, use));
     for (const [r, use] of Object.entries(spec.roles || {})) addRole(r, use);
-    const row = el("div", { class: "state-row" }, name, beh, binds,
+    const row = el("div", { class: "state-row" }, name, pick.beh, pick.binds,
       el("button", { type: "button", class: "small", title: "give a role of the children its own behaviour in this state",
         onclick: () => addRole() }, "+ role"),
       el("button", { type: "button", class: "small", title: "remove this state", onclick: () => row.remove() }, "×"),
       roles);
     row.read = () => ({
-      name: name.value.trim(), behaviour: beh.value,
-      bindings: Object.fromEntries([...binds.querySelectorAll(":scope > label > select")].map((s) => [s.dataset.param, readBinding(s)])),
+      name: name.value.trim(), ...pick.read(),
       roles: Object.fromEntries([...roles.children].map((r) => r.read()).filter(([r]) => r)),
     });
     return row;
@@ -1016,28 +1025,10 @@
 
   function roleRow(role, use) {
     const name = el("input", { class: "nm", placeholder: "role", value: role, "aria-label": "role name" });
-    const beh = el("select", { "aria-label": "behaviour of the role" }, ...behaviourOptions().map(([g, items]) =>
-      el("optgroup", { label: g }, ...items.map(([n, ps]) => el("option", { value: n, text: ps.length ? `${n}(${ps.join(", ")})` : n })))));
-    if (use.behaviour && ![...beh.options].some((o) => o.value === use.behaviour)) {
-      beh.append(el("option", { value: use.behaviour, text: `${use.behaviour} (not in the library yet)` }));
-    }
-    if (use.behaviour) beh.value = use.behaviour;
-    const binds = el("span", { class: "binds" });
-    const fill = (values) => {
-      binds.replaceChildren(...paramsOf(beh.value).map((p) => {
-        const s = bindingSelect(`${p} of ${beh.value}`, values ? values[p] : undefined);
-        s.dataset.param = p;
-        return el("label", {}, `${p}=`, s);
-      }));
-    };
-    beh.addEventListener("change", () => fill());
-    fill(use.bindings);
-    const row = el("div", { class: "role-row" }, "role ", name, " runs ", beh, binds,
+    const pick = behaviourPicker("behaviour of the role", use.behaviour, use.bindings);
+    const row = el("div", { class: "role-row" }, "role ", name, " runs ", pick.beh, pick.binds,
       el("button", { type: "button", class: "small", title: "remove this role", onclick: () => row.remove() }, "×"));
-    row.read = () => [name.value.trim(), {
-      behaviour: beh.value,
-      bindings: Object.fromEntries([...binds.querySelectorAll("select")].map((s) => [s.dataset.param, readBinding(s)])),
-    }];
+    row.read = () => [name.value.trim(), pick.read()];
     return row;
   }
 

@@ -395,13 +395,3 @@ class ForageScenario(Scenario):
     def evaluate_library(self, library: Library, *, episodes: int = 100, first_seed: int = 0) -> Evaluation:
         return self.run_episodes(library, episodes=episodes, first_seed=first_seed)
 
-    def demo_extra(self, session: Any, *, seed: int = 0, episodes: int = 100) -> dict[str, Any]:
-        from hitab.model.examples import ExampleKind
-
-        per_level: dict[str, int] = {}
-        for les in self.curriculum:
-            n = sum(e.kind in (ExampleKind.DEMONSTRATION, ExampleKind.CORRECTION)
-                    for e in session.project.examples(les.name))
-            key = f"level {getattr(les, 'level', 0)}"
-            per_level[key] = per_level.get(key, 0) + n
-        return {"examples_per_level": per_level}

@@ -202,17 +202,9 @@ class PatrolSwarmScenario(Scenario):
 
     def demo_extra(self, session: Any, *, seed: int = 0, episodes: int = 100) -> dict[str, Any]:
         """The same episodes without the coordinator: every robot running the single-robot patrol alone."""
-        from hitab.model.examples import ExampleKind
-
-        per_level: dict[str, int] = {}
-        for les in self.curriculum:
-            n = sum(e.kind in (ExampleKind.DEMONSTRATION, ExampleKind.CORRECTION)
-                    for e in session.project.examples(les.name))
-            key = f"level {getattr(les, 'level', 0)}"
-            per_level[key] = per_level.get(key, 0) + n
         alone = self.run_episodes(session.library, episodes=episodes, first_seed=1_000_000 + seed * 1000,
                                   coordinated=False)
-        return {"examples_per_level": per_level, "without_coordinator": {
+        return {"without_coordinator": {
             "success_rate": alone.rate, "episodes": len(alone.successes),
             "what": "each robot runs the single-robot patrol HFA alone, in the same episodes",
         }}
