@@ -8,15 +8,12 @@ them too without a session.
 from __future__ import annotations
 
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from typing import Any
-
-import numpy as np
 
 from hitab.errors import DefinitionError, SessionError
 from hitab.learn.trainer import ExampleCache, LearnedTransition, LearnReport, learn_state
 from hitab.model.behaviours import RAISING_FLAGS
-from hitab.model.examples import Example
 from hitab.model.features import FeatureUse
 from hitab.model.hfa import HFA, State, TransitionFunction
 from hitab.model.jsonfmt import hfa_from_json, hfa_to_json
@@ -24,7 +21,7 @@ from hitab.model.library import Library
 from hitab.model.params import Param, Target
 from hitab.store.project import Project
 
-__all__ = ["examples_matrix", "load_project_library", "parameterise", "relearn"]
+__all__ = ["load_project_library", "parameterise", "relearn"]
 
 
 def load_project_library(project: Project, base: Library) -> Library:
@@ -128,7 +125,3 @@ def parameterise(lib: Library, h: HFA, name: str, params: Mapping[str, str]) -> 
     new_params = (*h.parameters, *dict.fromkeys(params.values()))
     return HFA(name, states, feats, new_params, trans, h.doc), rename
 
-
-def examples_matrix(examples: Sequence[Example], columns: Sequence[str]) -> np.ndarray:
-    """The feature values of ``examples`` as a matrix in ``columns`` order (NaN where missing)."""
-    return np.array([e.vector(columns) for e in examples], dtype=float).reshape(len(examples), len(columns))
