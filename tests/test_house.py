@@ -23,9 +23,10 @@ def _modules() -> dict[str, Path]:
     return out
 
 
-def _load_time_imports(name: str, path: Path, modules: dict[str, Path]) -> set[str]:
+def _load_time_imports(name: str, path: Path, modules: dict[str, Path], *, in_functions: bool = False) -> set[str]:
     """The hitab modules ``name`` imports while it loads: every import statement not inside a function
-    (nor a class body's method) and not under ``if TYPE_CHECKING:``."""
+    (nor a class body's method) and not under ``if TYPE_CHECKING:``; with ``in_functions``, the imports
+    inside functions and methods too (they run later, but the dependency is the same)."""
     package = name if path.name == "__init__.py" else name.rpartition(".")[0]
 
     def module_of(dotted: str) -> str | None:
@@ -38,6 +39,8 @@ def _load_time_imports(name: str, path: Path, modules: dict[str, Path]) -> set[s
     def visit(nodes: list[ast.stmt]) -> None:
         for node in nodes:
             if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef):
+                if in_functions:
+                    visit(node.body)
                 continue  # runs when called, not when the module loads
             if isinstance(node, ast.If) and "TYPE_CHECKING" in ast.unparse(node.test):
                 visit(node.orelse)
@@ -117,6 +120,23 @@ def test_no_circle_of_imports_between_hitab_modules() -> None:
     graph = {name: _load_time_imports(name, path, modules) for name, path in modules.items()}
     assert graph["hitab.model.library"] >= {"hitab.model.hfa", "hitab.model.registry"}  # the walk sees imports
     assert _cycles(graph) == []
+
+
+def test_no_circle_of_imports_counting_the_imports_inside_functions() -> None:
+    # An import put off into a function hides a circle from the loader, not from the design:
+    # the two modules still need each other.
+    modules = _modules()
+    graph = {name: _load_time_imports(name, path, modules, in_functions=True) for name, path in modules.items()}
+    assert _cycles(graph) == []
+
+
+def test_the_import_walk_sees_imports_inside_functions(tmp_path: Path) -> None:
+    src = tmp_path / "m.py"
+    src.write_text("import hitab.a\n\ndef f():\n    from hitab import b\n\nclass C:\n    def g(self):\n"
+                   "        import hitab.c\n", encoding="utf-8")
+    modules = {n: tmp_path / f"{n}.py" for n in ("hitab.m", "hitab.a", "hitab.b", "hitab.c")}
+    assert _load_time_imports("hitab.m", src, modules) == {"hitab.a"}
+    assert _load_time_imports("hitab.m", src, modules, in_functions=True) == {"hitab.a", "hitab.b", "hitab.c"}
 
 
 def test_the_cycle_finder_finds_a_cycle() -> None:

@@ -25,15 +25,16 @@ from typing import Any
 
 import numpy as np
 
-from hitab.world.scenarios.swarm_forage import (
+from hitab.world.scenarios.swarm_logic import give_back, lend
+from hitab.world.scenarios.swarm_task import (
     GRIP_AT,
     TURN_AT,
     get_hierarchy,
     group_tops,
     regular_parents,
     swarm_field,
+    trace,
 )
-from hitab.world.scenarios.swarm_logic import give_back, lend
 from hitab.world.swarm import SIGHT, SwarmField
 
 __all__ = ["HandCodedSwarm", "run_baseline"]
@@ -110,11 +111,9 @@ class HandCodedSwarm:
 
 def run_baseline(h: str, seed: int, *, ticks: int | None = None, every: int = 50, **field: Any) -> dict[str, Any]:
     """The hand-coded swarm on hierarchy ``h``'s field from ``seed``: boxes and weight every ``every`` ticks."""
-    from hitab.world.scenarios.swarm_forage import _trace
-
     cfg = get_hierarchy(h)
     world = swarm_field(cfg, seed, **field)
     swarm = HandCodedSwarm(world, seed=seed)
-    out = _trace(world, swarm.step, ticks or cfg.ticks, every)
+    out = trace(world, swarm.step, ticks or cfg.ticks, every)
     out["swaps"] = swarm.swaps
     return out
