@@ -30,7 +30,7 @@ from __future__ import annotations
 import math
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Sequence
-from typing import Any, ClassVar, Self
+from typing import Any, ClassVar, Self, TypeVar
 
 import numpy as np
 
@@ -100,6 +100,9 @@ class TransitionClassifier(ABC):
         raise NotImplementedError(f"the {self.name!r} classifier cannot be saved as JSON")
 
 
+_C = TypeVar("_C", bound=TransitionClassifier)
+
+
 def _check_fit_args(X: Any, y: Any, kinds: Sequence[str], periods: Sequence[float | None]) -> tuple[np.ndarray, np.ndarray, list[str], list[float | None]]:
     X = np.asarray(X, dtype=np.float64)
     y = np.asarray(y)
@@ -121,6 +124,27 @@ def _check_fit_args(X: Any, y: Any, kinds: Sequence[str], periods: Sequence[floa
     return X, y.astype(np.int64), kinds, periods
 
 
+def _rows_to_json(X: np.ndarray) -> list[list[float | None]]:
+    """Training rows as JSON: NaN (missing) as null."""
+    return [[None if math.isnan(v) else v for v in row] for row in X.tolist()]
+
+
+def _refit_from(cls: type[_C], doc: dict[str, Any], what: str) -> tuple[_C, dict[str, Any]]:
+    """For a classifier stored as what it was trained on: a new one with ``doc``'s parameters, and ``doc``'s model
+    object (holding ``what``), both checked."""
+    params = doc.get("params", {})
+    if not isinstance(params, dict):
+        raise LibraryFormatError("expected an object of parameters", path="$.params")
+    try:
+        out = cls(**params)
+    except (TypeError, ValueError) as exc:
+        raise LibraryFormatError(f"parameters not accepted by {cls.name}: {exc}", path="$.params") from None
+    model = doc.get("model")
+    if not isinstance(model, dict):
+        raise LibraryFormatError(f"expected an object holding the {what}", path="$.model")
+    return out, model
+
+
 def _names_for(classes: np.ndarray, class_names: Sequence[str]) -> list[str]:
     if classes.size and int(classes.max()) < len(class_names) and int(classes.min()) >= 0:
         return [str(class_names[int(c)]) for c in classes]
@@ -132,6 +156,26 @@ class _OwnTree(TransitionClassifier):
 
     params: dict[str, Any]
     estimator_: C45 | OC1 | None
+
+    def fit(
+        self,
+        X: np.ndarray,
+        y: np.ndarray,
+        *,
+        kinds: Sequence[str],
+        periods: Sequence[float | None],
+        seed: int = 0,
+    ) -> Self:
+        X, y, kinds, periods = _check_fit_args(X, y, kinds, periods)
+        per = [p if k == "toroidal" else None for k, p in zip(kinds, periods, strict=True)]
+        est = self._new(kinds, per, int(seed))._fit_arrays(X, y)
+        self.estimator_ = est
+        self.classes_ = est.classes_.astype(np.int64)
+        return self
+
+    @abstractmethod
+    def _new(self, kinds: list[str], periods: list[float | None], seed: int) -> C45 | OC1:
+        """The unfitted tree for columns of ``kinds`` and ``periods`` (None but for toroidal ones)."""
 
     def _est(self) -> C45 | OC1:
         if self.estimator_ is None:
@@ -181,20 +225,8 @@ class C45Classifier(_OwnTree):
         }
         self.estimator_: C45 | None = None
 
-    def fit(
-        self,
-        X: np.ndarray,
-        y: np.ndarray,
-        *,
-        kinds: Sequence[str],
-        periods: Sequence[float | None],
-        seed: int = 0,
-    ) -> Self:
-        X, y, kinds, periods = _check_fit_args(X, y, kinds, periods)
-        per = [p if k == "toroidal" else None for k, p in zip(kinds, periods, strict=True)]
-        self.estimator_ = C45(feature_kinds=kinds, periods=per, **self.params)._fit_arrays(X, y)
-        self.classes_ = self.estimator_.classes_.astype(np.int64)
-        return self
+    def _new(self, kinds: list[str], periods: list[float | None], seed: int) -> C45:
+        return C45(feature_kinds=kinds, periods=periods, **self.params)
 
     @classmethod
     def from_json(cls, doc: dict[str, Any]) -> C45Classifier:
@@ -219,21 +251,8 @@ class OC1Classifier(_OwnTree):
         self.params: dict[str, Any] = dict(params)
         self.estimator_: OC1 | None = None
 
-    def fit(
-        self,
-        X: np.ndarray,
-        y: np.ndarray,
-        *,
-        kinds: Sequence[str],
-        periods: Sequence[float | None],
-        seed: int = 0,
-    ) -> Self:
-        X, y, kinds, periods = _check_fit_args(X, y, kinds, periods)
-        per = [p if k == "toroidal" else None for k, p in zip(kinds, periods, strict=True)]
-        est = OC1(feature_kinds=kinds, periods=per, random_state=int(seed), **self.params)
-        self.estimator_ = est._fit_arrays(X, y)
-        self.classes_ = est.classes_.astype(np.int64)
-        return self
+    def _new(self, kinds: list[str], periods: list[float | None], seed: int) -> OC1:
+        return OC1(feature_kinds=kinds, periods=periods, random_state=seed, **self.params)
 
     @classmethod
     def from_json(cls, doc: dict[str, Any]) -> OC1Classifier:
@@ -318,7 +337,7 @@ class SklearnClassifier(TransitionClassifier):
             "classifier": self.name,
             "params": dict(self.params),
             "model": {
-                "X": [[None if math.isnan(v) else v for v in row] for row in X.tolist()],
+                "X": _rows_to_json(X),
                 "y": y.tolist(),
                 "kinds": kinds,
                 "periods": periods,
@@ -328,16 +347,7 @@ class SklearnClassifier(TransitionClassifier):
 
     @classmethod
     def from_json(cls, doc: dict[str, Any]) -> SklearnClassifier:
-        params = doc.get("params", {})
-        if not isinstance(params, dict):
-            raise LibraryFormatError("expected an object of parameters", path="$.params")
-        try:
-            out = cls(**params)
-        except (TypeError, ValueError) as exc:
-            raise LibraryFormatError(f"parameters not accepted by {cls.name}: {exc}", path="$.params") from None
-        model = doc.get("model")
-        if not isinstance(model, dict):
-            raise LibraryFormatError("expected an object holding the training data", path="$.model")
+        out, model = _refit_from(cls, doc, "training data")
         data, y, kinds, periods, seed = cls._training_data(model)
         return out.fit(data, y, kinds=kinds, periods=periods, seed=seed)
 

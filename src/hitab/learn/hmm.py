@@ -51,9 +51,12 @@ import numpy as np
 from hitab.errors import LibraryFormatError, NotFittedError
 from hitab.learn._encode import Encoder
 from hitab.learn.classifiers import (
+    SklearnClassifier,
     TransitionClassifier,
     _check_fit_args,
     _names_for,
+    _refit_from,
+    _rows_to_json,
     register_classifier,
 )
 
@@ -293,7 +296,7 @@ class HMMClassifier(TransitionClassifier):
             "classifier": self.name,
             "params": dict(self.params),
             "model": {
-                "X": [[None if math.isnan(v) else v for v in row] for row in X.tolist()],
+                "X": _rows_to_json(X),
                 "y": y.tolist(),
                 "kinds": self.kinds_ * (self.history + 1),
                 "periods": self.periods_ * (self.history + 1),
@@ -304,18 +307,7 @@ class HMMClassifier(TransitionClassifier):
 
     @classmethod
     def from_json(cls, doc: dict[str, Any]) -> HMMClassifier:
-        from hitab.learn.classifiers import SklearnClassifier
-
-        params = doc.get("params", {})
-        if not isinstance(params, dict):
-            raise LibraryFormatError("expected an object of parameters", path="$.params")
-        try:
-            out = cls(**params)
-        except (TypeError, ValueError) as exc:
-            raise LibraryFormatError(f"parameters not accepted by hmm: {exc}", path="$.params") from None
-        model = doc.get("model")
-        if not isinstance(model, dict):
-            raise LibraryFormatError("expected an object holding the training windows", path="$.model")
+        out, model = _refit_from(cls, doc, "training windows")
         stay = model.get("stay")
         if stay is not None and (isinstance(stay, bool) or not isinstance(stay, int) or stay < 0):
             raise LibraryFormatError(f"expected a state index or null, got {stay!r}", path="$.model.stay")
