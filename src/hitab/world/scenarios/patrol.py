@@ -94,6 +94,55 @@ def _evaded(world: World, runtime: Runtime, agent: int) -> bool:
     return bool(world.violations[agent] == 0) and _boss_gone(world, agent) and runtime.root_raised[agent] == Flag.DONE
 
 
+def _evade_lesson(more: tuple[FeatureUse, ...]) -> Lesson:
+    """``evade(T)`` as both curricula teach it, seeing ``present(T)`` and the features ``more``."""
+    T = Param("T")
+    return Lesson(
+        hfa=HFA(
+            "evade",
+            (State("run", "flee", {"T": T}), State("done", "done")),
+            (FeatureUse("present", {"T": T}), *more),
+            parameters=("T",),
+            doc="Run from T while it is present; done when it has gone.",
+        ),
+        # Wait in start until T comes: saying "done" there before T has come would
+        # raise done, go back to start and say it again every tick.
+        policy=RulePolicy({
+            "start": Rules([("present(T)", "run")]),
+            "run": Rules([(("present(T)", "==", 0), "done")]),
+        }),
+        episode_ticks=900,
+        bindings={"T": "boss"},
+        success=_evaded,
+        make_world=lambda seed, copies=1: patrol_arena(seed, copies=copies, intruders=0, boss_appear=(10, 60)),
+    )
+
+
+def _patrol_lesson(go_home: str, more: tuple[FeatureUse, ...], ticks: int) -> Lesson:
+    """The top ``patrol`` as both curricula teach it: going home runs ``go_home``; it sees the boss, ``carrying``
+    and the features ``more``."""
+    boss, carrying = "present(boss)", "carrying"
+    return Lesson(
+        hfa=HFA(
+            "patrol",
+            (
+                State("capture", "capture", {"T": "nearest(intruder)"}),
+                State("go_home", go_home, {"T": "home"}),
+                State("evade", "evade", {"T": "boss"}),
+            ),
+            (FeatureUse("present", {"T": "boss"}), FeatureUse("carrying"), *more),
+            doc="Capture intruders and bring them home; evade the boss whenever it is present.",
+        ),
+        policy=RulePolicy({
+            "start": Rules([(boss, "evade"), (carrying, "go_home")], otherwise="capture"),
+            "capture": Rules([(boss, "evade"), (carrying, "go_home")]),
+            "go_home": Rules([(boss, "evade"), ((carrying, "==", 0), "capture")]),
+            "evade": Rules([(boss, "evade"), (carrying, "go_home")], otherwise="capture"),
+        }),
+        episode_ticks=ticks,
+    )
+
+
 class PatrolScenario(Scenario):
     """Find and capture the intruder, bring it home, never get within the boss's reach."""
 
@@ -149,46 +198,10 @@ class PatrolScenario(Scenario):
             success=_came_back,
             make_world=lambda seed, copies=1: patrol_arena(seed, copies=copies, boss=False),
         )
-        evade = Lesson(
-            hfa=HFA(
-                "evade",
-                (State("run", "flee", {"T": T}), State("done", "done")),
-                (FeatureUse("present", {"T": T}), FeatureUse("done")),
-                parameters=("T",),
-                doc="Run from T while it is present; done when it has gone.",
-            ),
-            # Wait in start until T comes: saying "done" there before T has come would
-            # raise done, go back to start and say it again every tick.
-            policy=RulePolicy({
-                "start": Rules([("present(T)", "run")]),
-                "run": Rules([(("present(T)", "==", 0), "done")]),
-            }),
-            episode_ticks=900,
-            bindings={"T": "boss"},
-            success=_evaded,
-            make_world=lambda seed, copies=1: patrol_arena(seed, copies=copies, intruders=0, boss_appear=(10, 60)),
-        )
-        boss, carrying = "present(boss)", "carrying"
-        patrol = Lesson(
-            hfa=HFA(
-                "patrol",
-                (
-                    State("capture", "capture", {"T": "nearest(intruder)"}),
-                    State("go_home", "return_home", {"T": "home"}),
-                    State("evade", "evade", {"T": "boss"}),
-                ),
-                (FeatureUse("present", {"T": "boss"}), FeatureUse("carrying"), FeatureUse("done")),
-                doc="Capture intruders and bring them home; evade the boss whenever it is present.",
-            ),
-            policy=RulePolicy({
-                "start": Rules([(boss, "evade"), (carrying, "go_home")], otherwise="capture"),
-                "capture": Rules([(boss, "evade"), (carrying, "go_home")]),
-                "go_home": Rules([(boss, "evade"), ((carrying, "==", 0), "capture")]),
-                "evade": Rules([(boss, "evade"), (carrying, "go_home")], otherwise="capture"),
-            }),
-            episode_ticks=self.max_ticks,
-        )
+        evade = _evade_lesson((FeatureUse("done"),))
+        patrol = _patrol_lesson("return_home", (FeatureUse("done"),), self.max_ticks)
         self.curriculum = (capture, home, evade, patrol)
+        boss, carrying = "present(boss)", "carrying"
         ivis = "visible(nearest(intruder))"
         self.monolithic = Lesson(
             hfa=HFA(
@@ -248,43 +261,8 @@ class PatrolScenario(Scenario):
             success=_captured,
             make_world=quiet,
         )
-        evade = Lesson(
-            hfa=HFA(
-                "evade",
-                (State("run", "flee", {"T": T}), State("done", "done")),
-                (FeatureUse("present", {"T": T}),),
-                parameters=("T",),
-                doc="Run from T while it is present; done when it has gone.",
-            ),
-            policy=RulePolicy({
-                "start": Rules([("present(T)", "run")]),
-                "run": Rules([(("present(T)", "==", 0), "done")]),
-            }),
-            episode_ticks=900,
-            bindings={"T": "boss"},
-            success=_evaded,
-            make_world=lambda seed, copies=1: patrol_arena(seed, copies=copies, intruders=0, boss_appear=(10, 60)),
-        )
-        boss, carrying = "present(boss)", "carrying"
-        patrol = Lesson(
-            hfa=HFA(
-                "patrol",
-                (
-                    State("capture", "capture", {"T": "nearest(intruder)"}),
-                    State("go_home", "goto", {"T": "home"}),
-                    State("evade", "evade", {"T": "boss"}),
-                ),
-                (FeatureUse("present", {"T": "boss"}), FeatureUse("carrying")),
-                doc="Capture intruders and bring them home; evade the boss whenever it is present.",
-            ),
-            policy=RulePolicy({
-                "start": Rules([(boss, "evade"), (carrying, "go_home")], otherwise="capture"),
-                "capture": Rules([(boss, "evade"), (carrying, "go_home")]),
-                "go_home": Rules([(boss, "evade"), ((carrying, "==", 0), "capture")]),
-                "evade": Rules([(boss, "evade"), (carrying, "go_home")], otherwise="capture"),
-            }),
-            episode_ticks=self.max_ticks,
-        )
+        evade = _evade_lesson(())
+        patrol = _patrol_lesson("goto", (), self.max_ticks)
         self.curriculum = (goto, explore, flee, capture, evade, patrol)
         self.monolithic = flat_lesson(self)
 
