@@ -205,7 +205,30 @@ class _Core:
         return np.asarray(draw(snapshot(self.world, self.runtime)).convert("RGB"))
 
 
-class ScenarioEnv(gymnasium.Env[np.ndarray, np.int64]):
+class _OverCore:
+    """What the Gymnasium and the PettingZoo face of a scenario share: its core, the names, rendering."""
+
+    _core: _Core
+    render_mode: str | None
+
+    def _render_in(self, render_mode: str | None) -> None:
+        if render_mode not in (None, "rgb_array"):
+            raise DefinitionError(f"render_mode must be None or 'rgb_array'. Got {render_mode!r}.")
+        self.render_mode = render_mode
+
+    @property
+    def action_names(self) -> list[str]:
+        return [a.label for a in self._core.actions]
+
+    @property
+    def feature_names(self) -> list[str]:
+        return [f.column for f in self._core.features]
+
+    def render(self) -> np.ndarray | None:
+        return self._core.frame() if self.render_mode == "rgb_array" else None
+
+
+class ScenarioEnv(_OverCore, gymnasium.Env[np.ndarray, np.int64]):
     """A one-robot hitab scenario as a Gymnasium environment.
 
     ``ScenarioEnv("servo")``: observations are the scenario's features
@@ -234,19 +257,10 @@ class ScenarioEnv(gymnasium.Env[np.ndarray, np.int64]):
             raise DefinitionError(
                 f"scenario {self._core.scenario.name!r} has {self._core.n} agents; use ScenarioParallelEnv for several"
             )
-        if render_mode not in (None, "rgb_array"):
-            raise DefinitionError(f"render_mode must be None or 'rgb_array'. Got {render_mode!r}.")
-        self.render_mode = render_mode
+        self._render_in(render_mode)
         self.observation_space = self._core.observation_space()
         self.action_space = spaces.Discrete(len(self._core.actions))
 
-    @property
-    def action_names(self) -> list[str]:
-        return [a.label for a in self._core.actions]
-
-    @property
-    def feature_names(self) -> list[str]:
-        return [f.column for f in self._core.features]
 
     @property
     def world(self) -> World:
@@ -262,11 +276,9 @@ class ScenarioEnv(gymnasium.Env[np.ndarray, np.int64]):
         info = {"tick": self._core.world.tick, "behaviour": self._core.actions[int(action)].label}
         return self._core.observe()[0], float(r[0]), term, trunc, info
 
-    def render(self) -> np.ndarray | None:
-        return self._core.frame() if self.render_mode == "rgb_array" else None
 
 
-class ScenarioParallelEnv(ParallelEnv[str, np.ndarray, np.int64]):
+class ScenarioParallelEnv(_OverCore, ParallelEnv[str, np.ndarray, np.int64]):
     """A hitab scenario's robots as a PettingZoo ``ParallelEnv``: agents ``robot_0`` … ``robot_{n-1}``.
 
     Same observations, actions and rewards as ``ScenarioEnv``, one per robot;
@@ -291,9 +303,7 @@ class ScenarioParallelEnv(ParallelEnv[str, np.ndarray, np.int64]):
     ) -> None:
         self._core = _Core(scenario, actions=actions, features=features, library=library, max_ticks=max_ticks,
                            reward=reward)
-        if render_mode not in (None, "rgb_array"):
-            raise DefinitionError(f"render_mode must be None or 'rgb_array'. Got {render_mode!r}.")
-        self.render_mode = render_mode
+        self._render_in(render_mode)
         self.possible_agents = [f"robot_{i}" for i in range(self._core.n)]
         self.agents: list[str] = []
         self._obs_space = self._core.observation_space()
@@ -308,13 +318,6 @@ class ScenarioParallelEnv(ParallelEnv[str, np.ndarray, np.int64]):
     def action_space(self, agent: str) -> spaces.Space[Any]:
         return self.action_spaces[agent]
 
-    @property
-    def action_names(self) -> list[str]:
-        return [a.label for a in self._core.actions]
-
-    @property
-    def feature_names(self) -> list[str]:
-        return [f.column for f in self._core.features]
 
     def reset(self, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[dict[str, np.ndarray], dict[str, dict[str, Any]]]:
         if seed is not None:
@@ -347,8 +350,6 @@ class ScenarioParallelEnv(ParallelEnv[str, np.ndarray, np.int64]):
             self.agents = []
         return obs, rewards, terms, truncs, infos
 
-    def render(self) -> np.ndarray | None:
-        return self._core.frame() if self.render_mode == "rgb_array" else None
 
     def close(self) -> None:
         pass

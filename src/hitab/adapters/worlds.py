@@ -144,6 +144,17 @@ def _headless() -> None:
     os.environ.setdefault("SDL_AUDIODRIVER", "dummy")
 
 
+def _env_kwargs(world: str, copies: int, render: bool, env_kwargs: Mapping[str, Any]) -> dict[str, Any]:
+    """The keyword arguments each env of a ``world`` is made with, once ``copies`` is checked."""
+    if copies < 1:
+        raise WorldError(f"a {world} needs at least one copy. Got {copies}.")
+    kwargs = dict(env_kwargs)
+    if render:
+        _headless()
+        kwargs["render_mode"] = "rgb_array"
+    return kwargs
+
+
 def _flat_size(space: spaces.Space[Any]) -> int:
     return int(spaces.flatdim(space))
 
@@ -241,6 +252,7 @@ class EnvWorld(World):
     # ------------------------------------------------------------------ reading and acting
 
     obs: np.ndarray
+    envs: list[Any]
     copies: int
     per_copy: int
     copy_of: np.ndarray
@@ -324,7 +336,16 @@ class EnvWorld(World):
 
     def frame(self) -> np.ndarray:
         """The first copy's picture as the env renders it (``rgb_array``)."""
-        raise NotImplementedError
+        img = self.envs[0].render()
+        if img is None:
+            raise WorldError(f"{self.name} renders no picture: make the world with render=True")
+        return np.asarray(img, dtype=np.uint8)
+
+    def _copy_seeds(self, seed: int | None) -> list[int | None]:
+        """One seed a copy, drawn from ``seed`` (None: each env seeds itself)."""
+        if seed is None:
+            return [None] * self.copies
+        return [int(s) for s in np.random.SeedSequence(seed).generate_state(self.copies)]
 
 
 class GymWorld(EnvWorld):
@@ -349,12 +370,7 @@ class GymWorld(EnvWorld):
         name: str | None = None,
         **env_kwargs: Any,
     ) -> None:
-        if copies < 1:
-            raise WorldError(f"a GymWorld needs at least one copy. Got {copies}.")
-        kwargs = dict(env_kwargs)
-        if render:
-            _headless()
-            kwargs["render_mode"] = "rgb_array"
+        kwargs = _env_kwargs("GymWorld", copies, render, env_kwargs)
         if isinstance(env, str):
             env_id = env
             try:
@@ -385,10 +401,10 @@ class GymWorld(EnvWorld):
         return self.terminated | self.truncated
 
     def reset(self, seed: int | None = None) -> None:
-        seeds = np.random.SeedSequence(seed).generate_state(self.copies) if seed is not None else [None] * self.copies
+        seeds = self._copy_seeds(seed)
         rows = []
         for env, s in zip(self.envs, seeds, strict=True):
-            obs, _ = env.reset(seed=None if s is None else int(s))
+            obs, _ = env.reset(seed=s)
             rows.append(self._flat(obs))
         self.obs = np.array(rows, dtype=float)
         self.tick = 0
@@ -407,12 +423,6 @@ class GymWorld(EnvWorld):
             self.terminated[i] = bool(term)
             self.truncated[i] = bool(trunc)
         self.tick += 1
-
-    def frame(self) -> np.ndarray:
-        img = self.envs[0].render()
-        if img is None:
-            raise WorldError(f"{self.name} renders no picture: make the world with render=True")
-        return np.asarray(img, dtype=np.uint8)
 
 
 class ParallelWorld(EnvWorld):
@@ -437,12 +447,7 @@ class ParallelWorld(EnvWorld):
         name: str | None = None,
         **env_kwargs: Any,
     ) -> None:
-        if copies < 1:
-            raise WorldError(f"a ParallelWorld needs at least one copy. Got {copies}.")
-        kwargs = dict(env_kwargs)
-        if render:
-            _headless()
-            kwargs["render_mode"] = "rgb_array"
+        kwargs = _env_kwargs("ParallelWorld", copies, render, env_kwargs)
         if isinstance(env, str):
             try:
                 module = importlib.import_module(env)
@@ -482,10 +487,10 @@ class ParallelWorld(EnvWorld):
         return np.asarray(self.left.reshape(self.copies, self.per_copy).all(axis=1))
 
     def reset(self, seed: int | None = None) -> None:
-        seeds = np.random.SeedSequence(seed).generate_state(self.copies) if seed is not None else [None] * self.copies
+        seeds = self._copy_seeds(seed)
         self.obs = np.zeros((self.n_agents, self.obs_size))
         for c, (env, s) in enumerate(zip(self.envs, seeds, strict=True)):
-            obs, _ = env.reset(seed=None if s is None else int(s))
+            obs, _ = env.reset(seed=s)
             for j, a in enumerate(self.agent_names):
                 self.obs[c * self.per_copy + j] = self._flat(obs[a])
         self.tick = 0
@@ -512,12 +517,6 @@ class ParallelWorld(EnvWorld):
                 if term.get(a, False) or trunc.get(a, False):
                     self.left[i] = True
         self.tick += 1
-
-    def frame(self) -> np.ndarray:
-        img = self.envs[0].render()
-        if img is None:
-            raise WorldError(f"{self.name} renders no picture: make the world with render=True")
-        return np.asarray(img, dtype=np.uint8)
 
 
 @dataclass
