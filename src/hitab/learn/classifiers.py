@@ -36,7 +36,6 @@ import numpy as np
 
 from hitab.errors import DefinitionError, LibraryFormatError, NotFittedError
 from hitab.learn._encode import Encoder
-from hitab.learn._encode import Encoder as _Encoder  # noqa: F401  (the name learn/unlearn.py imports)
 from hitab.learn.c45 import C45, FEATURE_KINDS
 from hitab.learn.oc1 import OC1
 from hitab.model.registry import Registry

@@ -72,6 +72,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from hitab.learn._c45tree import ARC, LEAF, NUM, SMALL, Node
+from hitab.learn._encode import Encoder
 
 if TYPE_CHECKING:
     from hitab.learn.classifiers import TransitionClassifier
@@ -158,10 +159,8 @@ class Decision:
 
 
 # ---------------------------------------------------------------------- encoding
-def _encoder(X: np.ndarray, kinds: Sequence[str], periods: Sequence[float | None]) -> Any:
-    from hitab.learn.classifiers import _Encoder
-
-    return _Encoder(kinds, periods, scale=True).fit(X)
+def _encoder(X: np.ndarray, kinds: Sequence[str], periods: Sequence[float | None]) -> Encoder:
+    return Encoder(kinds, periods, scale=True).fit(X)
 
 
 def distances(X: np.ndarray, x: np.ndarray, *, kinds: Sequence[str], periods: Sequence[float | None]) -> np.ndarray:
@@ -371,6 +370,16 @@ def _blame_refit(clf: Any, X: np.ndarray, y: np.ndarray, x: np.ndarray, wanted: 
                  f"the {len(cand)} nearest examples that disagree with the correction", flip)
 
 
+def _inputs(who: str, X: Any, y: Any, x: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The examples ``X`` (n, m), their labels ``y`` (n,) and the corrected point ``x`` (m,) as arrays, shapes checked."""
+    X = np.asarray(X, dtype=np.float64)
+    y = np.asarray(y, dtype=np.int64)
+    x = np.asarray(x, dtype=np.float64).reshape(-1)
+    if X.ndim != 2 or y.shape != (X.shape[0],) or x.shape != (X.shape[1],):
+        raise ValueError(f"{who} needs X (n, m), y (n,) and x (m,); got {X.shape}, {y.shape}, {x.shape}")
+    return X, y, x
+
+
 def blame(
     clf: TransitionClassifier,
     X: np.ndarray,
@@ -397,11 +406,7 @@ def blame(
     """
     from hitab.learn.classifiers import C45Classifier, KNNClassifier, SklearnClassifier
 
-    X = np.asarray(X, dtype=np.float64)
-    y = np.asarray(y, dtype=np.int64)
-    x = np.asarray(x, dtype=np.float64).reshape(-1)
-    if X.ndim != 2 or y.shape != (X.shape[0],) or x.shape != (X.shape[1],):
-        raise ValueError(f"blame needs X (n, m), y (n,) and x (m,); got {X.shape}, {y.shape}, {x.shape}")
+    X, y, x = _inputs("blame", X, y, x)
     protect = np.zeros(X.shape[0], dtype=bool) if trusted is None else np.asarray(trusted, dtype=bool)
     predicted = int(clf.predict(x.reshape(1, -1))[0])
     dist = distances(X, x, kinds=kinds, periods=periods)
@@ -462,9 +467,7 @@ def judge(
     corrections among them. The tests and their order are in the module's
     docstring; every suspect gets a :class:`Finding` with its reasons.
     """
-    X = np.asarray(X, dtype=np.float64)
-    y = np.asarray(y, dtype=np.int64)
-    x = np.asarray(x, dtype=np.float64).reshape(-1)
+    X, y, x = _inputs("judge", X, y, x)
     n = X.shape[0]
     tr = np.zeros(n, dtype=bool) if trusted is None else np.asarray(trusted, dtype=bool)
     if found.method == "agrees":
