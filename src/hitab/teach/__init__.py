@@ -1,25 +1,7 @@
 """The teaching session: modes, choices, corrections, undo, save."""
 
-from hitab.teach.session import (
-    EpisodeReset,
-    ExamplesChanged,
-    ExamplesRecorded,
-    Learned,
-    Mode,
-    ModeChanged,
-    Saved,
-    Session,
-    SessionEvent,
-)
+from hitab.teach import session
+from hitab.teach.session import *  # noqa: F403  (the session's public names are the package's)
 
-__all__ = [
-    "EpisodeReset",
-    "ExamplesChanged",
-    "ExamplesRecorded",
-    "Learned",
-    "Mode",
-    "ModeChanged",
-    "Saved",
-    "Session",
-    "SessionEvent",
-]
+__all__: list[str] = []
+__all__ += session.__all__

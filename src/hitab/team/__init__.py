@@ -7,52 +7,11 @@ features (``count``, ``fraction``, ``any_of``, ``mean``, ``in_state``,
 switches every child at once, per role in a heterogeneous team.
 """
 
-from hitab.team.aggregates import (
-    TeamFeature,
-    all_done,
-    all_of,
-    any_done,
-    any_failed,
-    any_of,
-    count,
-    count_done,
-    fraction,
-    global_feature,
-    in_behaviour,
-    in_state,
-    max_of,
-    mean,
-    min_of,
-    size,
-    sum_of,
-    team_feature,
-)
+from hitab.team import aggregates
+from hitab.team.aggregates import *  # noqa: F403  (every team feature constructor is the package's)
 from hitab.team.command import Command, TeamBehaviour, TeamLibrary, behaviour_level
 from hitab.team.hierarchy import CoordinatorWorld, Team
 
-__all__ = [
-    "Command",
-    "CoordinatorWorld",
-    "Team",
-    "TeamBehaviour",
-    "TeamFeature",
-    "TeamLibrary",
-    "all_done",
-    "all_of",
-    "any_done",
-    "any_failed",
-    "any_of",
-    "behaviour_level",
-    "count",
-    "count_done",
-    "fraction",
-    "global_feature",
-    "in_behaviour",
-    "in_state",
-    "max_of",
-    "mean",
-    "min_of",
-    "size",
-    "sum_of",
-    "team_feature",
-]
+__all__ = ["Command", "CoordinatorWorld", "Team", "TeamBehaviour", "TeamLibrary", "behaviour_level"]
+__all__ += aggregates.__all__
+__all__.remove("Where")  # a type alias of the constructors' arguments, not one of the team's names
