@@ -57,26 +57,6 @@ def impurity(left: np.ndarray, right: np.ndarray, measure: int) -> float:
         for c in range(C):
             s += abs(left[c] / nl - right[c] / nr)
         return -(nl / n) * (nr / n) / 4.0 * s * s
-    if measure in (GINI, ENTROPY):
-        out = 0.0
-        for side in range(2):
-            cnt = left if side == 0 else right
-            m = nl if side == 0 else nr
-            if m == 0.0:
-                continue
-            h = 0.0
-            if measure == GINI:
-                h = 1.0
-                for c in range(C):
-                    p = cnt[c] / m
-                    h -= p * p
-            else:
-                for c in range(C):
-                    if cnt[c] > 0.0:
-                        p = cnt[c] / m
-                        h -= p * math.log2(p)
-            out += m / n * h
-        return out
     if measure in (MAX_MINORITY, SUM_MINORITY):
         ml = 0.0
         mr = 0.0
@@ -86,21 +66,40 @@ def impurity(left: np.ndarray, right: np.ndarray, measure: int) -> float:
         a = nl - ml
         b = nr - mr
         return max(a, b) if measure == MAX_MINORITY else a + b
-    # SUM_VARIANCE: the class codes taken as numbers, the variance of each side added.
+    # Gini, entropy and the sum of variances: what each non-empty side adds.
     out = 0.0
     for side in range(2):
-        cnt = left if side == 0 else right
         m = nl if side == 0 else nr
-        if m == 0.0:
-            continue
-        s1 = 0.0
-        s2 = 0.0
-        for c in range(C):
-            s1 += c * cnt[c]
-            s2 += c * c * cnt[c]
-        mu = s1 / m
-        out += s2 / m - mu * mu
+        if m != 0.0:
+            out += _side_impurity(left if side == 0 else right, m, n, measure)
     return out
+
+
+@njit(cache=True)
+def _side_impurity(cnt: np.ndarray, m: float, n: float, measure: int) -> float:
+    """One side's term (``m`` of the ``n`` cases, class counts ``cnt``) of Gini, entropy or the sum of variances."""
+    C = cnt.size
+    if measure == GINI:
+        h = 1.0
+        for c in range(C):
+            p = cnt[c] / m
+            h -= p * p
+        return m / n * h
+    if measure == ENTROPY:
+        h = 0.0
+        for c in range(C):
+            if cnt[c] > 0.0:
+                p = cnt[c] / m
+                h -= p * math.log2(p)
+        return m / n * h
+    # SUM_VARIANCE: the class codes taken as numbers, the variance of the side.
+    s1 = 0.0
+    s2 = 0.0
+    for c in range(C):
+        s1 += c * cnt[c]
+        s2 += c * c * cnt[c]
+    mu = s1 / m
+    return s2 / m - mu * mu
 
 
 @njit(cache=True)
