@@ -98,6 +98,11 @@ class TransitionClassifier(ABC):
         """``{"classifier": name, "params": {...}, "model": {...}}``."""
         raise NotImplementedError(f"the {self.name!r} classifier cannot be saved as JSON")
 
+    def _fitted(self) -> None:
+        """Raise NotFittedError unless ``fit`` has run (it sets ``classes_``)."""
+        if not hasattr(self, "classes_"):
+            raise NotFittedError(f"This {self.name} transition classifier is not fitted yet; call fit first.")
+
 
 _C = TypeVar("_C", bound=TransitionClassifier)
 
@@ -300,10 +305,6 @@ class SklearnClassifier(TransitionClassifier):
         if self.classes_.size > 1:
             self.estimator_ = self._make(int(seed), X.shape[0]).fit(self.encoder_.transform(X), y)
         return self
-
-    def _fitted(self) -> None:
-        if not hasattr(self, "classes_"):
-            raise NotFittedError(f"This {self.name} transition classifier is not fitted yet; call fit first.")
 
     def predict_proba(self, X: np.ndarray) -> np.ndarray:
         self._fitted()

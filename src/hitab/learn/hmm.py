@@ -48,7 +48,7 @@ from typing import Any, ClassVar, Self
 
 import numpy as np
 
-from hitab.errors import LibraryFormatError, NotFittedError
+from hitab.errors import LibraryFormatError
 from hitab.learn._encode import Encoder
 from hitab.learn.classifiers import (
     SklearnClassifier,
@@ -244,10 +244,6 @@ class HMMClassifier(TransitionClassifier):
                                             float(self.params["var_floor"]), rng))
             self.log_prior_[c_i] = math.log(max(len(seqs[int(c)]), 0.5) / total)
         return self
-
-    def _fitted(self) -> None:
-        if not hasattr(self, "classes_"):
-            raise NotFittedError("This hmm transition classifier is not fitted yet; call fit first.")
 
     # -------------------------------------------------------------- predicting
     def log_likelihoods(self, X: np.ndarray) -> np.ndarray:
