@@ -668,11 +668,7 @@ class Session:
     def reset(self, seed: int | None = None) -> None:
         """Start a new episode: the world from ``seed``, every agent back at its start."""
         with self._lock:
-            if self.recorder is not None:
-                self.recorder.end()
-            self._episode_seed = seed
-            self.episode += 1
-            self.project.set_meta("episodes", str(self.episode))
+            self._next_episode(seed)
             if self.team is not None:
                 self.team.reset(seed)
             else:
@@ -681,6 +677,14 @@ class Session:
             self.trace.clear()
             self._emit(EpisodeReset(self.episode, seed))
 
+    def _next_episode(self, seed: int | None) -> None:
+        """Close the recording of this episode and count the next one (its number is saved in the project)."""
+        if self.recorder is not None:
+            self.recorder.end()
+        self._episode_seed = seed
+        self.episode += 1
+        self.project.set_meta("episodes", str(self.episode))
+
     def use_world(self, world: World, *, seed: int | None = None) -> None:
         """Go on in another world (a new episode in a lesson's own world): same library, fresh runtime.
 
@@ -688,11 +692,7 @@ class Session:
         A team built by ``team_factory`` is rebuilt over the new agents.
         """
         with self._lock:
-            if self.recorder is not None:
-                self.recorder.end()
-            self._episode_seed = seed
-            self.episode += 1
-            self.project.set_meta("episodes", str(self.episode))
+            self._next_episode(seed)
             self.world = world
             if seed is not None:
                 world.reset(seed)
