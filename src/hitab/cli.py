@@ -9,6 +9,7 @@ from collections.abc import Callable, Sequence
 from importlib import resources
 from pathlib import Path
 
+from hitab._exit import run_command
 from hitab.errors import HitabError
 from hitab.model.jsonfmt import check_library, library_to_json, load_library, read_json
 from hitab.model.library import Library
@@ -137,22 +138,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args.command_line = ["hitab", *(sys.argv[1:] if argv is None else argv)]  # recorded by experiments
     if not getattr(args, "fn", None):
         parser.error("give a command, such as `hitab serve`; `hitab --help` lists them all")
-    try:
-        code: int = args.fn(args)
-        return code
-    except HitabError as e:
-        print(f"hitab: error: {_one_line(str(e))}", file=sys.stderr)
-        return 1
-    except OSError as e:  # a file the command reads or writes itself (an output file, a folder)
-        where = f"{e.filename}: " if e.filename else ""
-        print(f"hitab: error: {where}{e.strerror or e}", file=sys.stderr)
-        return 1
-    except KeyboardInterrupt:
-        return 130
-
-
-def _one_line(message: str) -> str:
-    return " ".join(message.split())
+    return run_command(args.fn, args)
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -9,6 +9,7 @@ import socket
 import sys
 from pathlib import Path
 
+from hitab._exit import run_command
 from hitab.argtypes import names_of, port, positive_float, positive_int
 from hitab.errors import HitabError
 
@@ -167,11 +168,4 @@ def main(argv: list[str] | None = None) -> int:
     sub = p.add_subparsers(dest="command")
     add_commands(sub)
     args = p.parse_args(["serve", *(sys.argv[1:] if argv is None else argv)])
-    try:
-        code: int = args.fn(args)
-        return code
-    except HitabError as e:
-        print(f"hitab: error: {e}", file=sys.stderr)
-        return 1
-    except KeyboardInterrupt:
-        return 130
+    return run_command(args.fn, args)
