@@ -8,6 +8,7 @@ import io
 import json
 import math
 import sys
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -211,6 +212,16 @@ def cmd_import(args: argparse.Namespace) -> int:
     return 0
 
 
+def _claim_demo_project(project: str | None) -> Claim | None:
+    """A demo teaching into an existing project holds it (a new one is made by the demo itself)."""
+    return _claim(project, "hitab demo") if project and Path(project).exists() else None
+
+
+def _print_report(args: argparse.Namespace, report: dict[str, Any], text: Callable[[dict[str, Any]], str]) -> int:
+    print(json.dumps(report, indent=2) if args.json else text(report))
+    return 0
+
+
 def cmd_swarm_demo(args: argparse.Namespace) -> int:
     from hitab.teach.swarm_demo import format_swarm_report, run_swarm_demo
 
@@ -221,7 +232,7 @@ def cmd_swarm_demo(args: argparse.Namespace) -> int:
         if not (args.json or args.quiet):
             print(f"  {msg}", file=sys.stderr, flush=True)
 
-    held = _claim(args.project, "hitab demo") if args.project and Path(args.project).exists() else None
+    held = _claim_demo_project(args.project)
     try:
         report = run_swarm_demo(
             args.hierarchy or "L4", seed=args.seed, episodes=args.episodes or 1, ticks=args.ticks,
@@ -230,11 +241,7 @@ def cmd_swarm_demo(args: argparse.Namespace) -> int:
     finally:
         if held is not None:
             held.release()
-    if args.json:
-        print(json.dumps(report, indent=2))
-    else:
-        print(format_swarm_report(report))
-    return 0
+    return _print_report(args, report, format_swarm_report)
 
 
 def cmd_demo(args: argparse.Namespace) -> int:
@@ -247,7 +254,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
     for flag in ("hierarchy", "plot", "gif", "ticks"):
         if getattr(args, flag) is not None:
             raise HitabError(f"--{flag} applies to swarm-forage only; {args.scenario!r} does not take it")
-    held = _claim(args.project, "hitab demo") if args.project and Path(args.project).exists() else None
+    held = _claim_demo_project(args.project)
     bar = None if args.json or args.quiet else tqdm(desc=f"teaching {args.scenario}", unit=" round", leave=False)
 
     def progress(msg: str) -> None:
@@ -265,11 +272,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
             bar.close()
         if held is not None:
             held.release()
-    if args.json:
-        print(json.dumps(report, indent=2))
-    else:
-        print(format_report(report))
-    return 0
+    return _print_report(args, report, format_report)
 
 
 def cmd_run(args: argparse.Namespace) -> int:
