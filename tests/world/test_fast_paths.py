@@ -164,8 +164,13 @@ def _steer_one_circle_at_a_time(px, py, gx, gy, goal_distance, radius, circles):
     return hx * inv, hy * inv
 
 
-def test_steering_bends_around_every_obstacle_at_once_with_the_same_bits() -> None:
-    from hitab.world._arena.geometry import steer_around
+def _obstacle_rows(circles: list[tuple[np.ndarray, np.ndarray, np.ndarray]], n: int) -> np.ndarray:
+    """Circles aligned with n bodies as the kernels take them: one copy a body, ``(n, k, 3)``."""
+    return np.stack([np.stack(c, axis=-1) for c in circles], axis=1) if circles else np.zeros((n, 0, 3))
+
+
+def test_steering_bends_around_every_obstacle_in_compiled_code_with_the_same_bits() -> None:
+    from hitab.world._arena._kernels import steer_around
 
     rng = np.random.default_rng(11)
     for n in (1, 3, 100):
@@ -176,6 +181,71 @@ def test_steering_bends_around_every_obstacle_at_once_with_the_same_bits() -> No
                 gx, gy = np.cos(a), np.sin(a)
                 dist, rad = rng.uniform(0, 8, n), np.full(n, 0.25)
                 circles = [(rng.uniform(0, 10, n), rng.uniform(0, 10, n), rng.uniform(0.3, 2.5, n)) for _ in range(k)]
-                got = steer_around(px, py, gx, gy, dist, rad, circles)
+                got = steer_around(px, py, gx, gy, dist, rad, _obstacle_rows(circles, n), np.arange(n))
                 want = _steer_one_circle_at_a_time(px, py, gx, gy, dist, rad, circles)
                 assert np.array_equal(got[0], want[0]) and np.array_equal(got[1], want[1])
+
+
+def _push_out_one_circle_at_a_time(x, y, r, circles):  # type: ignore[no-untyped-def]
+    """Bodies pushed out of circles as the vectorised code did it: one circle after the other."""
+    bumped = np.zeros(len(x), dtype=bool)
+    for ox, oy, orad in circles:
+        dx, dy = x - ox, y - oy
+        lim = orad + r
+        over = dx * dx + dy * dy < lim * lim
+        d = np.sqrt(dx * dx + dy * dy)
+        ok = d > 1e-9
+        safe = np.where(ok, d, 1.0)
+        push = np.where(over, lim - d, 0.0)
+        x = np.where(over, x + push * np.where(ok, dx / safe, 1.0), x)
+        y = np.where(over, y + push * np.where(ok, dy / safe, 0.0), y)
+        bumped |= over
+    return x, y, bumped
+
+
+def _rays_one_circle_at_a_time(w: Arena, idx: np.ndarray) -> np.ndarray:
+    """Noise-free sonar of robots ``idx`` as the vectorised code cast it: walls, then circle after circle."""
+    x, y, hc, hs = w.x[idx], w.y[idx], w.hc[idx], w.hs[idx]
+    circles = [(ox[idx], oy[idx], r[idx]) for ox, oy, r in w.robot_obstacles]
+    base = idx - idx % w.per_copy
+    for j in range(w.per_copy if w.per_copy > 1 else 0):
+        other = base + j
+        circles.append((w.x[other], w.y[other], np.where(other == idx, 0.0, w.radius[other])))
+    out = np.empty((idx.size, 4))
+    for ray, a in enumerate((0.0, math.pi / 4, -math.pi / 4, math.pi)):
+        ux, uy = hc * math.cos(a) - hs * math.sin(a), hs * math.cos(a) + hc * math.sin(a)
+        with np.errstate(divide="ignore"):
+            t = np.minimum((x + (ux >= 0) * (w.width - 2 * x)) / np.abs(ux),
+                           (y + (uy >= 0) * (w.height - 2 * y)) / np.abs(uy))
+        t = np.minimum(t, 1e9)
+        for ox, oy, r in circles:
+            rx, ry = ox - x, oy - y
+            b = rx * ux + ry * uy
+            disc = b * b - (rx * rx + ry * ry - r * r)
+            hit = np.maximum(b - np.sqrt(np.maximum(disc, 0.0)), 0.0)
+            t = np.where((disc >= 0) & (b >= 0) & (r > 0) & (hit < t), hit, t)
+        out[:, ray] = np.clip(t - w.radius[idx], 0.0, w.sonar_range[idx])
+    return out
+
+
+def test_compiled_push_out_and_sonar_give_the_bits_of_the_vectorised_code() -> None:
+    from hitab.world._arena._kernels import push_out_all
+
+    rng = np.random.default_rng(5)
+    for n in (1, 4, 60):
+        for k in (0, 1, 5):
+            for _ in range(20):
+                x, y, r = rng.uniform(0, 10, n), rng.uniform(0, 10, n), rng.uniform(0.1, 0.4, n)
+                circles = [(rng.uniform(0, 10, n), rng.uniform(0, 10, n), rng.uniform(0.3, 2.5, n)) for _ in range(k)]
+                x[: n // 2] = circles[0][0][: n // 2] if k else x[: n // 2]  # some bodies dead centre
+                got = push_out_all(x, y, r, _obstacle_rows(circles, n), np.arange(n))
+                want = _push_out_one_circle_at_a_time(x, y, r, circles)
+                for g, v in zip(got, want, strict=True):
+                    assert np.array_equal(g, v)
+    for i, w in enumerate(_arenas()):
+        if w.sensor_noise.any():
+            continue  # the reference has no noise; noise is added after the kernel, in NumPy
+        for t in range(15):
+            _wander(w, 5, seed=31 * i + t)
+            idx = np.arange(w.n_agents)
+            assert np.array_equal(w.sonar(idx), _rays_one_circle_at_a_time(w, idx)), (i, t)

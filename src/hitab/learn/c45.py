@@ -279,10 +279,8 @@ class C45(ClassifierMixin, BaseEstimator):
         tor = [j for j, k in enumerate(self.feature_kinds_) if k == "toroidal"]
         if tor:
             X = X.copy()
-            for j in tor:
-                p = self.periods_[j]
-                assert p is not None
-                X[:, j] = _reduce(X[:, j], p)
+            # Every toroidal column at once: the same arithmetic, element by element, as one at a time.
+            X[:, tor] = _reduce(X[:, tor], np.array([self.periods_[j] for j in tor], dtype=np.float64))
         return self._compiled.predict_proba(X, *self._category_table())
 
     def _category_table(self) -> tuple[np.ndarray, np.ndarray]:
@@ -403,8 +401,8 @@ class C45(ClassifierMixin, BaseEstimator):
 
 
 # ---------------------------------------------------------------------- helpers
-def _reduce(col: np.ndarray, period: float) -> np.ndarray:
-    """Angles into [-P/2, P/2)."""
+def _reduce(col: np.ndarray, period: float | np.ndarray) -> np.ndarray:
+    """Angles into [-P/2, P/2) (``period`` a number, or one per column of ``col``)."""
     half = period / 2
     r = np.mod(col + half, period) - half
     return np.where(r >= half, r - period, r)

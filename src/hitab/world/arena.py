@@ -121,6 +121,7 @@ class Arena(ArenaStepping, ArenaSensing):
         if copies < 1 or n_agents % copies:
             raise WorldError(f"n_agents ({n_agents}) must be a positive multiple of copies ({copies}).")
         self.n_agents = int(n_agents)
+        self._all_agents = np.arange(self.n_agents)
         self.copies = int(copies)
         self.per_copy = self.n_agents // self.copies
         self.width, self.height = float(size[0]), float(size[1])

@@ -1,10 +1,14 @@
-"""Plane geometry for the arena, vectorised over robots: angles, pushing bodies out, blocked segments, steering."""
+"""Plane geometry for the arena, vectorised over robots: angles, blocked segments (the loops over obstacles are compiled, in ``_kernels``)."""
 
 from __future__ import annotations
 
 import math
 
 import numpy as np
+
+from hitab.world._arena._kernels import BIG
+
+__all__ = ["BIG", "CONTACT", "TAU", "Circles", "blocked", "clip", "cos_sin", "wrap_angle"]
 
 TAU = 2.0 * math.pi
 CONTACT = 0.05
@@ -17,7 +21,7 @@ CONTACT = 0.05
 # index subsets rather than np.where or boolean indexing, which are several
 # times slower than arithmetic on long vectors. Values stay finite (BIG, not
 # inf) so that a mask times a value is never 0 * inf.
-BIG = 1e9
+# BIG is defined with the compiled loops, which read it too.
 
 # np.clip's own ufunc, without the Python wrapper that costs more than clipping a few robots.
 clip: np.ufunc = (getattr(np, "_core", None) or np.core).umath.clip
@@ -46,28 +50,6 @@ Circles = list[tuple[np.ndarray, np.ndarray, np.ndarray]]
 """Obstacles as columns: for each obstacle, its x, y and radius aligned with a batch."""
 
 
-def push_out(
-    x: np.ndarray, y: np.ndarray, r: np.ndarray | float, ox: np.ndarray, oy: np.ndarray, orad: np.ndarray
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Bodies at (x, y) of radius r moved out of one circle each; and which were inside."""
-    dx, dy = x - ox, y - oy
-    lim = orad + r
-    over = dx * dx + dy * dy < lim * lim
-    if not over.any():
-        return x, y, over
-    # Few bodies overlap at a time: work on those alone.
-    i = np.nonzero(over)[0]
-    dxi, dyi = dx[i], dy[i]
-    d = np.sqrt(dxi * dxi + dyi * dyi)
-    ok = d > 1e-9
-    safe = np.where(ok, d, 1.0)
-    push = (lim if np.ndim(lim) == 0 else lim[i]) - d
-    x, y = x.copy(), y.copy()
-    x[i] += push * np.where(ok, dxi / safe, 1.0)
-    y[i] += push * np.where(ok, dyi / safe, 0.0)
-    return x, y, over
-
-
 def blocked(px: np.ndarray, py: np.ndarray, qx: np.ndarray, qy: np.ndarray, circles: Circles) -> np.ndarray:
     """Whether the segments p→q pass through one of the circles."""
     dx, dy = qx - px, qy - py
@@ -78,39 +60,3 @@ def blocked(px: np.ndarray, py: np.ndarray, qx: np.ndarray, qy: np.ndarray, circ
         cx, cy = px + t * dx - ox, py + t * dy - oy
         out |= cx * cx + cy * cy < r * r
     return out
-
-
-def steer_around(
-    px: np.ndarray,
-    py: np.ndarray,
-    gx: np.ndarray,
-    gy: np.ndarray,
-    goal_distance: np.ndarray,
-    radius: np.ndarray,
-    circles: Circles,
-) -> tuple[np.ndarray, np.ndarray]:
-    """Unit directions toward the unit vectors ``(gx, gy)``, bent around the circles in the way."""
-    hx, hy = gx.astype(float), gy.astype(float)
-    influence = 0.8
-    if circles:
-        # Every circle at once, one row a circle (the same arithmetic element by element), then
-        # the bends added up circle after circle, in order, as one circle at a time would.
-        ox, oy, orad = (np.stack([np.broadcast_to(c[i], np.shape(px)) for c in circles]) for i in range(3))
-        rx, ry = px - ox, py - oy  # from the obstacle's centre to the body
-        d = np.sqrt(rx * rx + ry * ry)
-        safe = np.maximum(d, 1e-9)
-        nx, ny = rx / safe, ry / safe
-        gap = d - orad - radius
-        towards = -(nx * gx + ny * gy)  # > 0: the obstacle lies on the way to the goal
-        relevant = (gap < influence) & (towards > 0) & (d - orad < goal_distance)
-        wgt = relevant * clip(1.0 - gap / influence, 0.0, 1.0)
-        # The tangent on the goal's side; exactly head-on, pass on the left.
-        side = 2.0 * (-ny * gx + nx * gy >= 0) - 1.0
-        push = clip(-gap / 0.1, 0.0, 1.0)  # pressed against it: also move out
-        tx, px_ = 2.0 * wgt * side * -ny, push * nx
-        ty, py_ = 2.0 * wgt * side * nx, push * ny
-        for c in range(len(circles)):
-            hx = hx + tx[c] + px_[c]
-            hy = hy + ty[c] + py_[c]
-    inv = 1.0 / np.maximum(np.sqrt(hx * hx + hy * hy), 1e-12)
-    return hx * inv, hy * inv

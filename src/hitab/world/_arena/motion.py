@@ -6,12 +6,10 @@ import math
 
 import numpy as np
 
+from hitab.world._arena import _kernels as kernels
 from hitab.world._arena.geometry import (
-    Circles,
     clip,
     cos_sin,
-    push_out,
-    steer_around,
     wrap_angle,
 )
 from hitab.world._arena.placement import ArenaPlacement
@@ -62,12 +60,6 @@ class ArenaMotion(ArenaPlacement):
         if due.any():
             self._appear(due)
 
-    def _obstacles_of(self, rows: np.ndarray) -> Circles:
-        """The obstacles of copies ``rows`` as columns (no copying when ``rows`` are all the copies)."""
-        if rows.size == self.copies:
-            return self._copy_obstacles
-        return [(ox[rows], oy[rows], r[rows]) for ox, oy, r in self._copy_obstacles]
-
     def _bounce(
         self, rows: np.ndarray, k: int, x: np.ndarray, y: np.ndarray, h: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -80,8 +72,7 @@ class ArenaMotion(ArenaPlacement):
         x = clip(x, r, self.width - r)
         y = clip(y, r, self.height - r)
         x0, y0 = x, y
-        for ox, oy, orad in self._obstacles_of(rows):
-            x, y, _ = push_out(x, y, r, ox, oy, orad)
+        x, y, _ = kernels.push_out_all(x, y, np.full(rows.size, r), self.obstacles, rows)
         pushed = np.nonzero((x != x0) | (y != y0))[0]
         if pushed.size:
             h = h.copy()
@@ -96,13 +87,12 @@ class ArenaMotion(ArenaPlacement):
         dist = np.sqrt(tx * tx + ty * ty)
         safe = np.maximum(dist, 1e-9)
         r = float(self.obj_radius[k])
-        cols = self._obstacles_of(rows)
-        hx, hy = steer_around(px, py, tx / safe, ty / safe, dist, np.full(rows.size, r), cols)
+        body = np.full(rows.size, r)
+        hx, hy = kernels.steer_around(px, py, tx / safe, ty / safe, dist, body, self.obstacles, rows)
         spd = self.obj_speed[k] * self.dt
         move = np.minimum(spd, dist)
         px, py = px + move * hx, py + move * hy
-        for ox, oy, orad in cols:
-            px, py, _ = push_out(px, py, r, ox, oy, orad)
+        px, py, _ = kernels.push_out_all(px, py, body, self.obstacles, rows)
         self.obj_pos[rows, k, 0], self.obj_pos[rows, k, 1] = px, py
         self.obj_heading[rows, k] = np.arctan2(hy, hx)
         arrived = (wx - px) ** 2 + (wy - py) ** 2 <= max(spd, 0.1) ** 2

@@ -34,10 +34,6 @@ class ArenaPlacement(ArenaState):
         else:
             self.obstacles = np.array(fixed, dtype=float)
         cp = self.copy_of
-        self._copy_obstacles: Circles = [
-            (self.obstacles[:, j, 0].copy(), self.obstacles[:, j, 1].copy(), self.obstacles[:, j, 2].copy())
-            for j in range(self.obstacles.shape[1])
-        ]
         self._robot_obstacles: Circles = [
             (self.obstacles[cp, j, 0].copy(), self.obstacles[cp, j, 1].copy(), self.obstacles[cp, j, 2].copy())
             for j in range(self.obstacles.shape[1])

@@ -2,13 +2,13 @@
 
 from __future__ import annotations
 
-import math
 import re
 from collections.abc import Sequence
 
 import numpy as np
 
 from hitab.errors import WorldError
+from hitab.world._arena import _kernels as kernels
 from hitab.world._arena.geometry import (
     BIG,
     CONTACT,
@@ -16,15 +16,13 @@ from hitab.world._arena.geometry import (
     blocked,
     clip,
     cos_sin,
-    steer_around,
     wrap_angle,
 )
 from hitab.world._arena.specs import Sighting
 from hitab.world._arena.state import GONE, ArenaState
 
-SONAR_ANGLES = (0.0, math.pi / 4, -math.pi / 4, math.pi)
 SONARS = ("sonar_front", "sonar_left", "sonar_right", "sonar_back")
-SONAR_ROT = tuple((math.cos(a), math.sin(a)) for a in SONAR_ANGLES)
+_RAYS = {r: np.array(r, dtype=np.int64) for r in [(0, 1, 2, 3), (0,), (1,), (2,), (3,), (0, 1, 2)]}
 NEAREST = re.compile(r"^nearest\(([A-Za-z_][A-Za-z0-9_\-]*)\)$")
 
 
@@ -145,20 +143,26 @@ class ArenaSensing(ArenaState):
 
         Rays are cast only for the robots asked (all four rays of each), once per tick.
         """
-        full = self._cache.get("sonar")
-        have = self._cache.get("sonar_have")
-        if not isinstance(full, np.ndarray) or not isinstance(have, np.ndarray):
-            full = np.zeros((self.n_agents, 4))
-            have = np.zeros((4, self.n_agents), dtype=bool)
-            self._cache["sonar"], self._cache["sonar_have"] = full, have
-        idx = np.arange(self.n_agents) if agents is None else np.asarray(agents, dtype=np.int64)
-        need = idx[np.nonzero(~have[:, idx].all(axis=0))[0]]
-        if need.size:
-            # Every ray at once: the obstacles near each robot are looked up once for the four rays (a
-            # robot's reading of a ray is the same whichever rays and robots are cast with it).
+        cache = self._cache
+        full = cache.get("sonar")
+        idx = self._all_agents if agents is None else np.asarray(agents, dtype=np.int64)
+        if not isinstance(full, np.ndarray):
+            full = cache["sonar"] = np.zeros((self.n_agents, 4))
+            have = cache["sonar_have"] = np.zeros(self.n_agents, dtype=bool)
+            need = idx  # the first reading this tick: cast for the robots asked (most often all of them)
+        elif cache.get("sonar_all"):
+            need = None
+        else:
+            have = cache["sonar_have"]  # type: ignore[assignment]
+            need = idx[~have[idx]]
+        if need is not None and need.size:
+            # Every ray at once: a robot's reading of a ray is the same whichever rays and robots are cast with it.
             full[need] = self._cast_rays(need, (0, 1, 2, 3))
-            have[:, need] = True
-        return full[idx][:, list(rays)] if len(rays) < 4 else full[idx]
+            have[need] = True
+            cache["sonar_all"] = have.all()
+        if len(rays) == 4:
+            return full[idx]
+        return full[idx][:, list(rays)] if len(rays) > 1 else full[idx, rays[0]][:, None]
 
     def proximity(self, agents: np.ndarray, rays: Sequence[int], cap: float) -> np.ndarray:
         """Sonar readings of ``agents`` for ``rays`` clipped at ``cap`` metres: cheaper than ``sonar``.
@@ -174,63 +178,19 @@ class ArenaSensing(ArenaState):
 
     def _cast_rays(self, idx: np.ndarray, rays: Sequence[int], cap: float | None = None) -> np.ndarray:
         """Sonar rays ``rays`` of the robots ``idx``, ``(len(idx), len(rays))``; circles looked at once for all rays."""
-        every = idx.size == self.n_agents  # the runtime hands batches in ascending order
-        x, y = (self.x, self.y) if every else (self.x[idx], self.y[idx])
-        hc, hs = (self.hc, self.hs) if every else (self.hc[idx], self.hs[idx])
-        circles = self._robot_obstacles if every else [(ox[idx], oy[idx], r[idx]) for ox, oy, r in self._robot_obstacles]
-        if self.per_copy > 1:
-            P = self.per_copy
-            circles = list(circles)
-            base = idx - idx % P
-            for j in range(P):
-                other = base + j
-                circles.append((self.x[other], self.y[other], np.where(other == idx, 0.0, self.radius[other])))
         # Circles farther than the longest reading (noise included) cannot change it.
         longest = float(self.sonar_range.max()) if cap is None else cap
         reach = longest * (1.0 + 5.0 * float(self.sensor_noise.max())) + float(self.radius.max())
-        close = []
-        dense = []
-        for ox, oy, r in circles:
-            rx, ry = ox - x, oy - y
-            lim = reach + r
-            d2 = rx * rx + ry * ry
-            inside = d2 < lim * lim
-            near = np.nonzero(inside)[0]
-            if 4 * near.size > idx.size:
-                # Near most robots: arithmetic over all of them beats gathering the near ones.
-                dense.append((rx, ry, d2 - r * r, inside & (r > 0)))
-            elif near.size:
-                rn = r[near]
-                close.append((near, rx[near], ry[near], d2[near] - rn * rn, rn > 0))
-        rng = self.sonar_range[idx]
-        rad = self.radius[idx]
-        out = np.empty((idx.size, len(rays)))
-        for col, ray in enumerate(rays):
-            c, s = SONAR_ROT[ray]
-            ux, uy = hc * c - hs * s, hs * c + hc * s
-            with np.errstate(divide="ignore"):
-                # abs() turns -0.0 into +0.0, so a ray along a wall reaches it at +inf.
-                t = np.minimum(
-                    (x + (ux >= 0) * (self.width - 2 * x)) / np.abs(ux),
-                    (y + (uy >= 0) * (self.height - 2 * y)) / np.abs(uy),
-                )
-            t = np.minimum(t, BIG)
-            for rx, ry, cn, solid in dense:
-                b = rx * ux + ry * uy
-                disc = b * b - cn
-                hit = np.maximum(b - np.sqrt(np.maximum(disc, 0.0)), 0.0)
-                t = np.minimum(t, hit + ~((disc >= 0) & (b >= 0) & solid) * BIG)
-            for near, rxn, ryn, cn, solid in close:
-                b = rxn * ux[near] + ryn * uy[near]  # how far along the ray the circle's centre lies
-                disc = b * b - cn
-                hit = np.maximum(b - np.sqrt(np.maximum(disc, 0.0)), 0.0)  # inside a circle: 0
-                tn = t[near]
-                t[near] = np.where((disc >= 0) & (b >= 0) & solid & (hit < tn), hit, tn)
-            o = clip(t - rad, 0.0, rng)
-            if self._noisy_sensors:
+        ray_index = _RAYS.get(tuple(rays))
+        if ray_index is None:
+            ray_index = np.asarray(rays, dtype=np.int64)
+        out = kernels.cast_rays(idx, ray_index, self.x, self.y, self.hc, self.hs, self.radius, self.sonar_range,
+                                self.obstacles, self.copy_of, self.per_copy, self.width, self.height, reach)
+        if self._noisy_sensors:
+            rng = self.sonar_range[idx]
+            for col, ray in enumerate(rays):
                 z = self._noise(f"sonar{ray}", (self.n_agents,))[idx]
-                o = clip(o * (1.0 + self.sensor_noise[idx] * z), 0.0, rng)
-            out[:, col] = o
+                out[:, col] = clip(out[:, col] * (1.0 + self.sensor_noise[idx] * z), 0.0, rng)
         return out
 
     @property
@@ -251,8 +211,10 @@ class ArenaSensing(ArenaState):
         on the goal's side, so a robot circles a round obstacle instead of
         stopping against it.
         """
-        cols = [(ox[agents], oy[agents], r[agents]) for ox, oy, r in self._robot_obstacles]
-        return steer_around(self.x[agents], self.y[agents], gx, gy, goal_distance, self.radius[agents], cols)
+        agents = np.asarray(agents, dtype=np.int64)
+        return kernels.steer_around(self.x[agents], self.y[agents], np.asarray(gx, dtype=float),
+                                    np.asarray(gy, dtype=float), np.asarray(goal_distance, dtype=float),
+                                    self.radius[agents], self.obstacles, self.copy_of[agents])
 
     def relative(self, agents: np.ndarray, ux: np.ndarray, uy: np.ndarray) -> np.ndarray:
         """The angle of the arena-frame directions ``(ux, uy)`` relative to each robot's heading."""

@@ -65,7 +65,6 @@ class ArenaState(World):
     _noise_key: int
     rng: np.random.Generator
     obstacles: np.ndarray
-    _copy_obstacles: Circles
     _robot_obstacles: Circles
     obj_pos: np.ndarray
     obj_heading: np.ndarray
@@ -90,6 +89,7 @@ class ArenaState(World):
     first_delivery: np.ndarray
     bumped: np.ndarray
     _cache: dict[str, object]
+    _all_agents: np.ndarray
 
     def _obj(self, k: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """x, y and presence of object ``k`` of each robot's copy (views when each copy has one robot)."""

@@ -5,11 +5,11 @@ from __future__ import annotations
 import numpy as np
 
 from hitab.errors import WorldError
+from hitab.world._arena import _kernels as kernels
 from hitab.world._arena.geometry import (
     CONTACT,
     clip,
     cos_sin,
-    push_out,
     wrap_angle,
 )
 from hitab.world._arena.motion import ArenaMotion
@@ -64,9 +64,8 @@ class ArenaStepping(ArenaMotion):
             # A second round settles bodies pushed from one obstacle into another or into a wall.
             if rnd and not bumped.any():
                 break
-            for ox, oy, orad in self._robot_obstacles:
-                x, y, over = push_out(x, y, r, ox, oy, orad)
-                bumped |= over
+            x, y, over = kernels.push_out_all(x, y, r, self.obstacles, self.copy_of)
+            bumped |= over
             if self.per_copy > 1:
                 P = self.per_copy
                 base = np.arange(self.n_agents) - np.arange(self.n_agents) % P
