@@ -602,15 +602,8 @@ def grow_node(
 
 @njit(cache=True)
 def _more(a: np.ndarray, size: int) -> np.ndarray:
-    """``a`` in a longer array (at least ``size``, at least twice as long), for buffers that grow."""
-    out = np.empty(max(size, 2 * a.shape[0]), dtype=a.dtype)
-    out[: a.shape[0]] = a
-    return out
-
-
-@njit(cache=True)
-def _more_rows(a: np.ndarray, size: int) -> np.ndarray:
-    out = np.empty((max(size, 2 * a.shape[0]), a.shape[1]), dtype=a.dtype)
+    """``a`` in an array with more rows (at least ``size``, at least twice as many), for buffers that grow."""
+    out = np.empty((max(size, 2 * a.shape[0]),) + a.shape[1:], dtype=a.dtype)
     out[: a.shape[0]] = a
     return out
 
@@ -683,7 +676,7 @@ def grow_tree(
         nb = dd.shape[0]
         kind[q], feature[q], threshold[q], lo[q], hi[q] = kd, j, thr, l_, h_
         if n_dist + nb > dist.shape[0]:
-            dist = _more_rows(dist, n_dist + nb)
+            dist = _more(dist, n_dist + nb)
         dist[n_dist : n_dist + nb] = dd
         dist_at[q] = n_dist
         n_dist += nb
@@ -692,7 +685,7 @@ def grow_tree(
             kind, feature = _more(kind, size), _more(feature, size)
             threshold, lo, hi = _more(threshold, size), _more(lo, size), _more(hi, size)
             first, n_children = _more(first, size), _more(n_children, size)
-            counts = _more_rows(counts, size)
+            counts = _more(counts, size)
             dist_at, case_at, n_cases = _more(dist_at, size), _more(case_at, size), _more(n_cases, size)
         if n_case_entries + ci.size > case_idx.shape[0]:
             case_idx = _more(case_idx, n_case_entries + ci.size)
