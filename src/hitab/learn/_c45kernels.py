@@ -603,7 +603,7 @@ def grow_node(
 @njit(cache=True)
 def _more(a: np.ndarray, size: int) -> np.ndarray:
     """``a`` in an array with more rows (at least ``size``, at least twice as many), for buffers that grow."""
-    out = np.empty((max(size, 2 * a.shape[0]),) + a.shape[1:], dtype=a.dtype)
+    out = np.empty((max(size, 2 * a.shape[0]), *a.shape[1:]), dtype=a.dtype)
     out[: a.shape[0]] = a
     return out
 

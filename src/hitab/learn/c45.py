@@ -33,7 +33,6 @@ from sklearn.exceptions import NotFittedError as _SkNotFittedError
 from sklearn.utils.multiclass import check_classification_targets
 from sklearn.utils.validation import validate_data
 
-from hitab.errors import LibraryFormatError
 from hitab.errors import NotFittedError as _HitabNotFittedError
 from hitab.learn._c45tree import (
     ARC,
@@ -50,6 +49,7 @@ from hitab.learn._c45tree import (
     max_class,
     node_to_dict,
 )
+from hitab.learn._treejson import check_header, check_params, envelope, fail, plain, sorted_classes
 
 __all__ = ["C45", "FEATURE_KINDS", "C45NotFittedError"]
 
@@ -370,21 +370,8 @@ class C45(ClassifierMixin, BaseEstimator):
             return k
 
         walk(self.tree_)
-        doc: dict[str, Any] = {
-            "format": _FORMAT,
-            "version": _FORMAT_VERSION,
-            "params": self._json_params(),
-            "classes": [_plain(c) for c in self.classes_],
-            "n_features": int(self.n_features_in_),
-            "feature_kinds": list(self.feature_kinds_),
-            "periods": list(self.periods_),
-            "categories": [None if c is None else [_plain(v) for v in c] for c in self.categories_],
-            "tree": nodes,
-        }
-        names_in = getattr(self, "feature_names_in_", None)
-        if names_in is not None:
-            doc["feature_names"] = [str(s) for s in names_in]
-        return doc
+        categories = [None if c is None else [plain(v) for v in c] for c in self.categories_]
+        return envelope(self, _FORMAT, _FORMAT_VERSION, {"categories": categories, "tree": nodes})
 
     def _json_params(self) -> dict[str, Any]:
         return {
@@ -437,10 +424,6 @@ def _category_index(col: np.ndarray, cats: np.ndarray) -> np.ndarray:
     return out
 
 
-def _plain(v: Any) -> Any:
-    return v.item() if isinstance(v, np.generic) else v
-
-
 def _java_double(x: float) -> str:
     """Java's Double.toString for the values J48 prints (rounded counts)."""
     if x == 0:
@@ -486,96 +469,76 @@ def _label(bag: np.ndarray, parent_counts: np.ndarray, cnames: Sequence[str]) ->
 
 
 # --------------------------------------------------------------- JSON reading
-def _fail(path: str, msg: str) -> LibraryFormatError:
-    return LibraryFormatError(msg, path=path)
-
-
 def _get(d: dict[str, Any], key: str, path: str) -> Any:
     if key not in d:
-        raise _fail(f"{path}.{key}", "is missing")
+        raise fail(f"{path}.{key}", "is missing")
     return d[key]
 
 
 def _real(v: Any, path: str, *, finite: bool = True, lo: float | None = None) -> float:
     if isinstance(v, bool) or not isinstance(v, int | float):
-        raise _fail(path, f"expected a number, got {type(v).__name__} {v!r}")
+        raise fail(path, f"expected a number, got {type(v).__name__} {v!r}")
     f = float(v)
     if finite and not math.isfinite(f):
-        raise _fail(path, f"expected a finite number, got {v!r}")
+        raise fail(path, f"expected a finite number, got {v!r}")
     if lo is not None and f < lo:
-        raise _fail(path, f"expected a number >= {lo}, got {v!r}")
+        raise fail(path, f"expected a number >= {lo}, got {v!r}")
     return f
 
 
 def _int(v: Any, path: str, lo: int, hi: int | None = None) -> int:
     if isinstance(v, bool) or not isinstance(v, int):
-        raise _fail(path, f"expected an integer, got {type(v).__name__} {v!r}")
+        raise fail(path, f"expected an integer, got {type(v).__name__} {v!r}")
     if v < lo or (hi is not None and v >= hi):
         rng = f">= {lo}" if hi is None else f"in [{lo}, {hi})"
-        raise _fail(path, f"expected an integer {rng}, got {v}")
+        raise fail(path, f"expected an integer {rng}, got {v}")
     return v
 
 
 def _list(v: Any, path: str, n: int | None = None) -> list[Any]:
     if not isinstance(v, list):
-        raise _fail(path, f"expected a list, got {type(v).__name__}")
+        raise fail(path, f"expected a list, got {type(v).__name__}")
     if n is not None and len(v) != n:
-        raise _fail(path, f"expected a list of {n} items, got {len(v)}")
+        raise fail(path, f"expected a list of {n} items, got {len(v)}")
     return v
 
 
 def _from_json(cls: type[C45], doc: Any, path: str) -> C45:
-    if not isinstance(doc, dict):
-        raise _fail(path, f"expected an object (a C45 model), got {type(doc).__name__}")
-    if doc.get("format") != _FORMAT:
-        raise _fail(f"{path}.format", f"expected {_FORMAT!r}, got {doc.get('format')!r}")
-    if doc.get("version") != _FORMAT_VERSION:
-        raise _fail(f"{path}.version", f"expected {_FORMAT_VERSION}, got {doc.get('version')!r}")
-    params = _get(doc, "params", path)
-    if not isinstance(params, dict):
-        raise _fail(f"{path}.params", "expected an object")
-    known = {"confidence", "min_leaf", "prune", "subtree_raising"}
-    for k in params:
-        if k not in known:
-            raise _fail(f"{path}.params.{k}", f"unknown parameter; expected one of {sorted(known)}")
+    check_header(doc, path, _FORMAT, _FORMAT_VERSION, "a C45 model")
+    params = check_params(_get(doc, "params", path), ("confidence", "min_leaf", "prune", "subtree_raising"), path)
     conf = _real(params.get("confidence", 0.25), f"{path}.params.confidence")
     if not 0 < conf <= 0.5:
-        raise _fail(f"{path}.params.confidence", f"expected a number in (0, 0.5], got {conf}")
+        raise fail(f"{path}.params.confidence", f"expected a number in (0, 0.5], got {conf}")
     min_leaf = _int(params.get("min_leaf", 2), f"{path}.params.min_leaf", 1)
     flags = {}
     for k in ("prune", "subtree_raising"):
         v = params.get(k, True)
         if not isinstance(v, bool):
-            raise _fail(f"{path}.params.{k}", f"expected true or false, got {v!r}")
+            raise fail(f"{path}.params.{k}", f"expected true or false, got {v!r}")
         flags[k] = v
     classes = _list(_get(doc, "classes", path), f"{path}.classes")
     if not classes:
-        raise _fail(f"{path}.classes", "expected at least one class")
+        raise fail(f"{path}.classes", "expected at least one class")
     for i, c in enumerate(classes):
         if not isinstance(c, str | int | float) or (isinstance(c, bool) and not all(isinstance(x, bool) for x in classes)):
-            raise _fail(f"{path}.classes[{i}]", f"expected a string or number, got {c!r}")
-    kinds_of = {type(c) for c in classes}
-    if len(kinds_of) > 1 and not kinds_of <= {int, float}:
-        raise _fail(f"{path}.classes", "expected classes all of one type (all strings or all numbers)")
-    classes_arr = np.asarray(classes)
-    if len(np.unique(classes_arr)) != len(classes) or np.any(np.sort(classes_arr) != classes_arr):
-        raise _fail(f"{path}.classes", "expected distinct classes in sorted order")
+            raise fail(f"{path}.classes[{i}]", f"expected a string or number, got {c!r}")
+    classes_arr = sorted_classes(classes, path)
     n_classes = len(classes)
     m = _int(_get(doc, "n_features", path), f"{path}.n_features", 1)
     kinds = _list(_get(doc, "feature_kinds", path), f"{path}.feature_kinds", m)
     for i, k in enumerate(kinds):
         if k not in FEATURE_KINDS:
-            raise _fail(f"{path}.feature_kinds[{i}]", f"expected one of {list(FEATURE_KINDS)}, got {k!r}")
+            raise fail(f"{path}.feature_kinds[{i}]", f"expected one of {list(FEATURE_KINDS)}, got {k!r}")
     periods_in = _list(_get(doc, "periods", path), f"{path}.periods", m)
     periods: list[float | None] = []
     for i, (k, p) in enumerate(zip(kinds, periods_in, strict=True)):
         if k == "toroidal":
             pv = _real(p, f"{path}.periods[{i}]")
             if pv <= 0:
-                raise _fail(f"{path}.periods[{i}]", f"expected a positive period, got {p!r}")
+                raise fail(f"{path}.periods[{i}]", f"expected a positive period, got {p!r}")
             periods.append(pv)
         elif p is not None:
-            raise _fail(f"{path}.periods[{i}]", f"expected null for a {k} column, got {p!r}")
+            raise fail(f"{path}.periods[{i}]", f"expected null for a {k} column, got {p!r}")
         else:
             periods.append(None)
     cats_in = _list(_get(doc, "categories", path), f"{path}.categories", m)
@@ -586,12 +549,12 @@ def _from_json(cls: type[C45], doc: Any, path: str) -> C45:
             vals = [_real(v, f"{cp}[{t}]") for t, v in enumerate(_list(c, cp))]
             arr = np.array(vals, dtype=np.float64)
             if np.any(arr != np.round(arr)) or np.any(np.diff(arr) <= 0):
-                raise _fail(cp, "expected distinct integer codes in increasing order")
+                raise fail(cp, "expected distinct integer codes in increasing order")
             if k == "boolean" and vals != [0.0, 1.0]:
-                raise _fail(cp, f"expected [0, 1] for a boolean column, got {c!r}")
+                raise fail(cp, f"expected [0, 1] for a boolean column, got {c!r}")
             categories.append(arr)
         elif c is not None:
-            raise _fail(cp, f"expected null for a {k} column, got {c!r}")
+            raise fail(cp, f"expected null for a {k} column, got {c!r}")
         else:
             categories.append(None)
     names = doc.get("feature_names")
@@ -599,24 +562,24 @@ def _from_json(cls: type[C45], doc: Any, path: str) -> C45:
         names = _list(names, f"{path}.feature_names", m)
         for i, s in enumerate(names):
             if not isinstance(s, str):
-                raise _fail(f"{path}.feature_names[{i}]", f"expected a string, got {s!r}")
+                raise fail(f"{path}.feature_names[{i}]", f"expected a string, got {s!r}")
     tree = _list(_get(doc, "tree", path), f"{path}.tree")
     if not tree:
-        raise _fail(f"{path}.tree", "expected at least one node")
+        raise fail(f"{path}.tree", "expected at least one node")
     seen = [False] * len(tree)
 
     def node_at(i: int, parent: int) -> Node:
         np_ = f"{path}.tree[{i}]"
         if seen[i]:
-            raise _fail(np_, "node is reached twice; each node must have exactly one parent")
+            raise fail(np_, "node is reached twice; each node must have exactly one parent")
         seen[i] = True
         d = tree[i]
         if not isinstance(d, dict):
-            raise _fail(np_, "expected an object (a tree node)")
+            raise fail(np_, "expected an object (a tree node)")
         kind_name = _get(d, "kind", np_)
         kinds_map = {"leaf": LEAF, "numeric": NUM, "categorical": CATS, "arc": ARC}
         if kind_name not in kinds_map:
-            raise _fail(f"{np_}.kind", f"expected one of {list(kinds_map)}, got {kind_name!r}")
+            raise fail(f"{np_}.kind", f"expected one of {list(kinds_map)}, got {kind_name!r}")
         kind = kinds_map[kind_name]
         nb = 1
         node = Node(kind, np.zeros((1, n_classes)))
@@ -625,7 +588,7 @@ def _from_json(cls: type[C45], doc: Any, path: str) -> C45:
             fk = kinds[f]
             want = {NUM: ("continuous",), CATS: ("categorical", "boolean"), ARC: ("toroidal",)}[kind]
             if fk not in want:
-                raise _fail(f"{np_}.feature", f"a {kind_name} test needs a {' or '.join(want)} column; column {f} is {fk}")
+                raise fail(f"{np_}.feature", f"a {kind_name} test needs a {' or '.join(want)} column; column {f} is {fk}")
             node.feature = f
             if kind == NUM:
                 node.threshold = _real(_get(d, "threshold", np_), f"{np_}.threshold")
@@ -635,14 +598,14 @@ def _from_json(cls: type[C45], doc: Any, path: str) -> C45:
                 assert p is not None
                 pv = _real(_get(d, "period", np_), f"{np_}.period")
                 if pv != p:
-                    raise _fail(f"{np_}.period", f"expected the column's period {p}, got {pv}")
+                    raise fail(f"{np_}.period", f"expected the column's period {p}, got {pv}")
                 for key in ("lo", "hi"):
                     v = _real(_get(d, key, np_), f"{np_}.{key}")
                     if not -p / 2 <= v < p / 2:
-                        raise _fail(f"{np_}.{key}", f"expected an angle in [{-p / 2}, {p / 2}), got {v}")
+                        raise fail(f"{np_}.{key}", f"expected an angle in [{-p / 2}, {p / 2}), got {v}")
                     setattr(node, key, v)
                 if node.lo == node.hi:
-                    raise _fail(f"{np_}.hi", "expected an arc end different from its start")
+                    raise fail(f"{np_}.hi", "expected an arc end different from its start")
                 node.period = p
                 nb = 2
             else:
@@ -650,7 +613,7 @@ def _from_json(cls: type[C45], doc: Any, path: str) -> C45:
                 assert cats is not None
                 nb = int(cats.size)
                 if nb < 2:
-                    raise _fail(f"{np_}.feature", f"column {f} has {nb} categories; a test needs two or more")
+                    raise fail(f"{np_}.feature", f"column {f} has {nb} categories; a test needs two or more")
         counts = _list(_get(d, "counts", np_), f"{np_}.counts", nb)
         rows = []
         for b, row in enumerate(counts):
@@ -659,11 +622,11 @@ def _from_json(cls: type[C45], doc: Any, path: str) -> C45:
         node.dist = np.array(rows, dtype=np.float64).reshape(nb, n_classes)
         empty = d.get("empty", False)
         if not isinstance(empty, bool) or (empty and kind != LEAF):
-            raise _fail(f"{np_}.empty", "expected true (leaves only) or false")
+            raise fail(f"{np_}.empty", "expected true (leaves only) or false")
         node.empty = empty
         if kind == LEAF:
             if "children" in d:
-                raise _fail(f"{np_}.children", "a leaf has no children")
+                raise fail(f"{np_}.children", "a leaf has no children")
             return node
         ch = _list(_get(d, "children", np_), f"{np_}.children", nb)
         for t, c in enumerate(ch):
@@ -673,7 +636,7 @@ def _from_json(cls: type[C45], doc: Any, path: str) -> C45:
 
     root = node_at(0, -1)
     if not all(seen):
-        raise _fail(f"{path}.tree[{seen.index(False)}]", "node is not reachable from the root")
+        raise fail(f"{path}.tree[{seen.index(False)}]", "node is not reachable from the root")
     est = cls(
         confidence=conf,
         min_leaf=min_leaf,

@@ -42,9 +42,9 @@ from sklearn.base import BaseEstimator, ClassifierMixin
 from sklearn.utils.multiclass import check_classification_targets
 from sklearn.utils.validation import validate_data
 
-from hitab.errors import LibraryFormatError
 from hitab.learn import _oc1kernels as K
 from hitab.learn._encode import Encoder
+from hitab.learn._treejson import check_header, check_params, envelope, fail, sorted_classes
 from hitab.learn.c45 import FEATURE_KINDS, C45NotFittedError, weka_number
 
 __all__ = ["IMPURITY_MEASURES", "OC1", "warm_up"]
@@ -392,21 +392,7 @@ class OC1(ClassifierMixin, BaseEstimator):
                 node["coef"] = [float(v) for v in self.coef_[k]]
                 node["children"] = [int(self.children_left_[k]), int(self.children_right_[k])]
             nodes.append(node)
-        doc: dict[str, Any] = {
-            "format": _FORMAT,
-            "version": _FORMAT_VERSION,
-            "params": self._json_params(),
-            "classes": [c.item() if isinstance(c, np.generic) else c for c in self.classes_],
-            "n_features": int(self.n_features_in_),
-            "feature_kinds": list(self.feature_kinds_),
-            "periods": list(self.periods_),
-            "encoding": self.encoder_.to_json(),
-            "tree": nodes,
-        }
-        names_in = getattr(self, "feature_names_in_", None)
-        if names_in is not None:
-            doc["feature_names"] = [str(s) for s in names_in]
-        return doc
+        return envelope(self, _FORMAT, _FORMAT_VERSION, {"encoding": self.encoder_.to_json(), "tree": nodes})
 
     def _json_params(self) -> dict[str, Any]:
         return {
@@ -524,70 +510,51 @@ def warm_up() -> None:
 
 
 # --------------------------------------------------------------- JSON reading
-def _fail(path: str, msg: str) -> LibraryFormatError:
-    return LibraryFormatError(msg, path=path)
-
-
 def _num_list(v: Any, path: str, n: int, *, lo: float | None = None) -> list[float]:
     if not isinstance(v, list) or len(v) != n:
-        raise _fail(path, f"expected a list of {n} numbers")
+        raise fail(path, f"expected a list of {n} numbers")
     for i, x in enumerate(v):
         if isinstance(x, bool) or not isinstance(x, int | float) or not math.isfinite(x) or (lo is not None and x < lo):
-            raise _fail(f"{path}[{i}]", f"expected a finite number{'' if lo is None else f' >= {lo}'}, got {x!r}")
+            raise fail(f"{path}[{i}]", f"expected a finite number{'' if lo is None else f' >= {lo}'}, got {x!r}")
     return [float(x) for x in v]
 
 
 def _from_json(cls: type[OC1], doc: Any, path: str) -> OC1:
-    if not isinstance(doc, dict):
-        raise _fail(path, f"expected an object (an OC1 model), got {type(doc).__name__}")
-    if doc.get("format") != _FORMAT:
-        raise _fail(f"{path}.format", f"expected {_FORMAT!r}, got {doc.get('format')!r}")
-    if doc.get("version") != _FORMAT_VERSION:
-        raise _fail(f"{path}.version", f"expected {_FORMAT_VERSION}, got {doc.get('version')!r}")
+    check_header(doc, path, _FORMAT, _FORMAT_VERSION, "an OC1 model")
     for key in ("params", "classes", "n_features", "feature_kinds", "periods", "encoding", "tree"):
         if key not in doc:
-            raise _fail(f"{path}.{key}", "is missing")
-    params = doc["params"]
-    if not isinstance(params, dict):
-        raise _fail(f"{path}.params", "expected an object")
-    known = set(OC1()._json_params())
-    for k in params:
-        if k not in known:
-            raise _fail(f"{path}.params.{k}", f"unknown parameter; expected one of {sorted(known)}")
+            raise fail(f"{path}.{key}", "is missing")
+    params = check_params(doc["params"], OC1()._json_params(), path)
     m = doc["n_features"]
     if isinstance(m, bool) or not isinstance(m, int) or m < 1:
-        raise _fail(f"{path}.n_features", f"expected an integer >= 1, got {m!r}")
+        raise fail(f"{path}.n_features", f"expected an integer >= 1, got {m!r}")
     kinds = doc["feature_kinds"]
     if not isinstance(kinds, list) or len(kinds) != m or any(k not in FEATURE_KINDS for k in kinds):
-        raise _fail(f"{path}.feature_kinds", f"expected a list of {m} kinds from {list(FEATURE_KINDS)}")
+        raise fail(f"{path}.feature_kinds", f"expected a list of {m} kinds from {list(FEATURE_KINDS)}")
     periods = doc["periods"]
     if not isinstance(periods, list) or len(periods) != m:
-        raise _fail(f"{path}.periods", f"expected a list of {m} periods or nulls")
+        raise fail(f"{path}.periods", f"expected a list of {m} periods or nulls")
     est = cls(**params)
     try:
         est.feature_kinds = list(kinds)
         est.periods = [p if k == "toroidal" else None for k, p in zip(kinds, periods, strict=True)]
         kinds_ok, periods_ok = est._check_params(m)
     except ValueError as exc:
-        raise _fail(f"{path}.params", str(exc)) from None
+        raise fail(f"{path}.params", str(exc)) from None
     classes = doc["classes"]
     if not isinstance(classes, list) or not classes or not all(
         isinstance(c, str | int | float) and not isinstance(c, bool) for c in classes
     ):
-        raise _fail(f"{path}.classes", "expected a non-empty list of strings or numbers")
-    if len({type(c) for c in classes}) > 1 and not {type(c) for c in classes} <= {int, float}:
-        raise _fail(f"{path}.classes", "expected classes all of one type (all strings or all numbers)")
-    classes_arr = np.asarray(classes)
-    if len(np.unique(classes_arr)) != len(classes) or np.any(np.sort(classes_arr) != classes_arr):
-        raise _fail(f"{path}.classes", "expected distinct classes in sorted order")
+        raise fail(f"{path}.classes", "expected a non-empty list of strings or numbers")
+    classes_arr = sorted_classes(classes, path)
     C = len(classes)
     encoder = Encoder.from_json(doc["encoding"], kinds_ok, periods_ok, path=f"{path}.encoding")
     if not encoder.scale:
-        raise _fail(f"{path}.encoding.scale", "expected true (OC1 standardises continuous columns)")
+        raise fail(f"{path}.encoding.scale", "expected true (OC1 standardises continuous columns)")
     d = encoder.width()
     tree = doc["tree"]
     if not isinstance(tree, list) or not tree:
-        raise _fail(f"{path}.tree", "expected a non-empty list of nodes")
+        raise fail(f"{path}.tree", "expected a non-empty list of nodes")
     n_nodes = len(tree)
     coef = np.zeros((n_nodes, d + 1))
     left = np.full(n_nodes, -1, dtype=np.int64)
@@ -597,30 +564,30 @@ def _from_json(cls: type[OC1], doc: Any, path: str) -> OC1:
     for k, node in enumerate(tree):
         npth = f"{path}.tree[{k}]"
         if not isinstance(node, dict):
-            raise _fail(npth, "expected an object (a tree node)")
+            raise fail(npth, "expected an object (a tree node)")
         extra = set(node) - {"counts", "coef", "children"}
         if extra:
-            raise _fail(f"{npth}.{sorted(extra)[0]}", "unknown field; expected counts, coef and children")
+            raise fail(f"{npth}.{sorted(extra)[0]}", "unknown field; expected counts, coef and children")
         counts[k] = _num_list(node.get("counts"), f"{npth}.counts", C, lo=0.0)
         if ("coef" in node) != ("children" in node):
-            raise _fail(npth, "expected both coef and children (an internal node) or neither (a leaf)")
+            raise fail(npth, "expected both coef and children (an internal node) or neither (a leaf)")
         if "coef" in node:
             coef[k] = _num_list(node["coef"], f"{npth}.coef", d + 1)
             ch = node["children"]
             if not isinstance(ch, list) or len(ch) != 2 or not all(
                 isinstance(c, int) and not isinstance(c, bool) and k < c < n_nodes for c in ch
             ) or ch[0] == ch[1]:
-                raise _fail(f"{npth}.children", f"expected two distinct node indices in ({k}, {n_nodes})")
+                raise fail(f"{npth}.children", f"expected two distinct node indices in ({k}, {n_nodes})")
             left[k], right[k] = ch
             for c in ch:
                 parents[c] += 1
     if parents[0] or np.any(parents[1:] != 1):
         bad = int(np.flatnonzero(parents[1:] != 1)[0]) + 1 if np.any(parents[1:] != 1) else 0
-        raise _fail(f"{path}.tree[{bad}]", "expected every node but the root to have exactly one parent")
+        raise fail(f"{path}.tree[{bad}]", "expected every node but the root to have exactly one parent")
     if "feature_names" in doc:
         names = doc["feature_names"]
         if not isinstance(names, list) or len(names) != m or not all(isinstance(s, str) for s in names):
-            raise _fail(f"{path}.feature_names", f"expected a list of {m} strings")
+            raise fail(f"{path}.feature_names", f"expected a list of {m} strings")
         est.feature_names_in_ = np.asarray(names, dtype=object)
     est.classes_ = classes_arr
     est.n_features_in_ = m
