@@ -28,7 +28,6 @@ from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
-from sklearn.base import BaseEstimator, ClassifierMixin
 from sklearn.exceptions import NotFittedError as _SkNotFittedError
 from sklearn.utils.multiclass import check_classification_targets
 from sklearn.utils.validation import validate_data
@@ -49,7 +48,16 @@ from hitab.learn._c45tree import (
     max_class,
     node_to_dict,
 )
-from hitab.learn._treejson import check_header, check_params, envelope, fail, plain, sorted_classes
+from hitab.learn._treeio import (
+    OwnTree,
+    check_header,
+    check_params,
+    envelope,
+    fail,
+    plain,
+    sorted_classes,
+    text_names,
+)
 
 __all__ = ["C45", "FEATURE_KINDS", "C45NotFittedError"]
 
@@ -63,7 +71,7 @@ class C45NotFittedError(_HitabNotFittedError, _SkNotFittedError):
     """A C45 used before ``fit``: both hitab's and scikit-learn's "not fitted" error."""
 
 
-class C45(ClassifierMixin, BaseEstimator):
+class C45(OwnTree):
     """C4.5 decision tree, the same trees and predictions as Weka's J48 with its defaults.
 
     Parameters
@@ -112,15 +120,7 @@ class C45(ClassifierMixin, BaseEstimator):
         self.prune = prune
         self.subtree_raising = subtree_raising
 
-    def __sklearn_tags__(self) -> Any:
-        tags = super().__sklearn_tags__()
-        tags.input_tags.allow_nan = True
-        return tags
-
     # ------------------------------------------------------------ parameters
-    def _bad(self, name: str, expected: str, got: Any) -> ValueError:
-        return ValueError(f"The {name!r} parameter of C45 must be {expected}. Got {got!r} instead.")
-
     def _check_params(self, n_features: int) -> tuple[list[str], list[float]]:
         c = self.confidence
         if isinstance(c, bool) or not isinstance(c, numbers.Real) or not (0 < c <= 0.5):
@@ -319,16 +319,7 @@ class C45(ClassifierMixin, BaseEstimator):
     def to_text(self, feature_names: Sequence[str] | None = None, class_names: Sequence[str] | None = None) -> str:
         """The tree as J48 prints it, one test per line, leaves with ``class (cases/errors)``."""
         self._check_fitted()
-        m = self.n_features_in_
-        if feature_names is None:
-            names_in = getattr(self, "feature_names_in_", None)
-            feature_names = [str(s) for s in names_in] if names_in is not None else [f"x{j}" for j in range(m)]
-        if len(feature_names) != m:
-            raise ValueError(f"feature_names must name the {m} columns of X; got {len(feature_names)} names.")
-        if class_names is None:
-            class_names = [str(c) for c in self.classes_]
-        if len(class_names) != len(self.classes_):
-            raise ValueError(f"class_names must name the {len(self.classes_)} classes; got {len(class_names)} names.")
+        feature_names, class_names = text_names(self, feature_names, class_names)
         root = self.tree_
         if root.kind == LEAF:
             return ": " + _label(root.dist[0], root.dist[0], class_names)

@@ -38,13 +38,20 @@ from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
-from sklearn.base import BaseEstimator, ClassifierMixin
 from sklearn.utils.multiclass import check_classification_targets
 from sklearn.utils.validation import validate_data
 
 from hitab.learn import _oc1kernels as K
 from hitab.learn._encode import Encoder
-from hitab.learn._treejson import check_header, check_params, envelope, fail, sorted_classes
+from hitab.learn._treeio import (
+    OwnTree,
+    check_header,
+    check_params,
+    envelope,
+    fail,
+    sorted_classes,
+    text_names,
+)
 from hitab.learn.c45 import FEATURE_KINDS, C45NotFittedError, weka_number
 
 __all__ = ["IMPURITY_MEASURES", "OC1", "warm_up"]
@@ -57,7 +64,7 @@ MAX_CYCLES = 100  # perturbation cycles per start; the search nearly always sett
 MIN_PRUNE_SET = 10  # fewer held-out examples than this cannot rank subtrees: grow on all, no pruning
 
 
-class OC1(ClassifierMixin, BaseEstimator):
+class OC1(OwnTree):
     """Oblique decision tree by OC1's randomised hill-climbing, pruned by cost complexity.
 
     Parameters
@@ -121,15 +128,7 @@ class OC1(ClassifierMixin, BaseEstimator):
         self.periods = periods
         self.random_state = random_state
 
-    def __sklearn_tags__(self) -> Any:
-        tags = super().__sklearn_tags__()
-        tags.input_tags.allow_nan = True
-        return tags
-
     # ------------------------------------------------------------ parameters
-    def _bad(self, name: str, expected: str, got: Any) -> ValueError:
-        return ValueError(f"The {name!r} parameter of OC1 must be {expected}. Got {got!r} instead.")
-
     def _check_params(self, m: int) -> tuple[list[str], list[float | None]]:
         if self.impurity not in IMPURITY_MEASURES:
             raise self._bad("impurity", f"one of {IMPURITY_MEASURES}", self.impurity)
@@ -352,16 +351,7 @@ class OC1(ClassifierMixin, BaseEstimator):
     def to_text(self, feature_names: Sequence[str] | None = None, class_names: Sequence[str] | None = None) -> str:
         """The tree as text: one hyperplane test per line, leaves with ``class (cases/errors)`` as C45 prints them."""
         self._check_fitted()
-        m = self.n_features_in_
-        if feature_names is None:
-            names_in = getattr(self, "feature_names_in_", None)
-            feature_names = [str(s) for s in names_in] if names_in is not None else [f"x{j}" for j in range(m)]
-        if len(feature_names) != m:
-            raise ValueError(f"feature_names must name the {m} columns of X; got {len(feature_names)} names.")
-        if class_names is None:
-            class_names = [str(c) for c in self.classes_]
-        if len(class_names) != len(self.classes_):
-            raise ValueError(f"class_names must name the {len(self.classes_)} classes; got {len(class_names)} names.")
+        feature_names, class_names = text_names(self, feature_names, class_names)
         if self.children_left_[0] < 0:
             return ": " + _label(self.counts_[0], class_names)
         lines: list[str] = []

@@ -1,4 +1,5 @@
-"""The JSON envelope hitab's own trees (C45, OC1) share: what is written around a tree, and its checks on reading.
+"""What hitab's own trees (C45, OC1) share around the tree itself: the estimator's face, the names they print
+with, and the JSON envelope.
 
 A model document is ``{"format", "version", "params", "classes",
 "n_features", "feature_kinds", "periods", <the tree's own fields>,
@@ -8,14 +9,44 @@ itself. Loading checks every field and raises LibraryFormatError naming it.
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable, Mapping, Sequence
 from typing import Any
 
 import numpy as np
+from sklearn.base import BaseEstimator, ClassifierMixin
 
 from hitab.errors import LibraryFormatError
 
-__all__ = ["check_header", "check_params", "envelope", "fail", "plain", "sorted_classes"]
+__all__ = ["OwnTree", "check_header", "check_params", "envelope", "fail", "plain", "sorted_classes", "text_names"]
+
+
+class OwnTree(ClassifierMixin, BaseEstimator):
+    """The scikit-learn face C45 and OC1 share: NaN (a missing value) allowed in X, one wording for a bad parameter."""
+
+    def __sklearn_tags__(self) -> Any:
+        tags = super().__sklearn_tags__()
+        tags.input_tags.allow_nan = True
+        return tags
+
+    def _bad(self, name: str, expected: str, got: Any) -> ValueError:
+        return ValueError(f"The {name!r} parameter of {type(self).__name__} must be {expected}. Got {got!r} instead.")
+
+
+def text_names(
+    est: Any, feature_names: Sequence[str] | None, class_names: Sequence[str] | None
+) -> tuple[Sequence[str], Sequence[str]]:
+    """The names a fitted tree prints its columns and classes with: the given ones, checked, or its own."""
+    m = est.n_features_in_
+    if feature_names is None:
+        names_in = getattr(est, "feature_names_in_", None)
+        feature_names = [str(s) for s in names_in] if names_in is not None else [f"x{j}" for j in range(m)]
+    if len(feature_names) != m:
+        raise ValueError(f"feature_names must name the {m} columns of X; got {len(feature_names)} names.")
+    if class_names is None:
+        class_names = [str(c) for c in est.classes_]
+    if len(class_names) != len(est.classes_):
+        raise ValueError(f"class_names must name the {len(est.classes_)} classes; got {len(class_names)} names.")
+    return feature_names, class_names
 
 
 def fail(path: str, msg: str) -> LibraryFormatError:
