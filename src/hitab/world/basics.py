@@ -30,6 +30,7 @@ from hitab.model.behaviours import Behaviour, Context, Flag
 from hitab.model.features import Feature, FeatureKind
 from hitab.model.library import Library, register_basics
 from hitab.world._arena.geometry import clip
+from hitab.world._motions import Motion, motions
 from hitab.world.arena import Arena
 
 __all__ = [
@@ -81,21 +82,13 @@ def _pairs(v: np.ndarray, w: np.ndarray) -> np.ndarray:
     return out
 
 
-class _Constant(Behaviour):
-    v = 0.0
-    w = 0.0
-
+class _Constant(Motion):
     def tick(self, ctx: Context, agents: np.ndarray) -> np.ndarray:
         a = _arena(ctx)
         return _pairs(self.v * a.max_speed[agents], self.w * a.max_turn[agents])
 
 
-class Forward(_Constant):
-    """Drive straight ahead at full speed."""
-
-    name = "forward"
-    doc = "Drive straight ahead at full speed."
-    v = 1.0
+Forward, TurnLeft, TurnRight, Stop = motions(_Constant)
 
 
 class Backward(_Constant):
@@ -104,29 +97,6 @@ class Backward(_Constant):
     name = "backward"
     doc = "Back up at half speed."
     v = -0.5
-
-
-class TurnLeft(_Constant):
-    """Turn left on the spot at the full turn rate."""
-
-    name = "turn_left"
-    doc = "Turn left on the spot."
-    w = 1.0
-
-
-class TurnRight(_Constant):
-    """Turn right on the spot at the full turn rate."""
-
-    name = "turn_right"
-    doc = "Turn right on the spot."
-    w = -1.0
-
-
-class Stop(_Constant):
-    """Stand still."""
-
-    name = "stop"
-    doc = "Stand still."
 
 
 class Wander(Behaviour):

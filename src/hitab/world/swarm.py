@@ -39,6 +39,7 @@ from hitab.model.behaviours import Behaviour, Context, Flag
 from hitab.model.features import Feature, FeatureKind
 from hitab.model.library import Library, register_basics
 from hitab.model.world import World
+from hitab.world._motions import Motion, motions
 
 __all__ = [
     "ABSENT",
@@ -55,6 +56,7 @@ __all__ = [
     "Wander",
     "box_radius",
     "swarm_field_basics",
+    "wander_turn",
 ]
 
 SPEED = 1.0
@@ -404,10 +406,7 @@ def _field(ctx: Context) -> SwarmField:
     return w
 
 
-class _Constant(Behaviour):
-    v = 0.0
-    w = 0.0
-
+class _Constant(Motion):
     def tick(self, ctx: Context, agents: np.ndarray) -> np.ndarray:
         out = np.zeros((len(agents), 3))
         out[:, 0] = self.v
@@ -415,27 +414,7 @@ class _Constant(Behaviour):
         return out
 
 
-class Forward(_Constant):
-    name = "forward"
-    doc = "Move straight ahead at full speed."
-    v = 1.0
-
-
-class TurnLeft(_Constant):
-    name = "turn_left"
-    doc = "Turn left on the spot."
-    w = 1.0
-
-
-class TurnRight(_Constant):
-    name = "turn_right"
-    doc = "Turn right on the spot."
-    w = -1.0
-
-
-class Stop(_Constant):
-    name = "stop"
-    doc = "Stand still."
+Forward, TurnLeft, TurnRight, Stop = motions(_Constant)
 
 
 class Wander(Behaviour):
@@ -450,20 +429,25 @@ class Wander(Behaviour):
         turn = mem.get("turn")
         if turn is None or len(turn) != f.n_agents:
             turn = mem["turn"] = np.zeros(f.n_agents)
-        turn[agents] = np.clip(0.8 * turn[agents] + ctx.rng.normal(0.0, 0.25, len(agents)), -1.0, 1.0)
-        w = turn[agents].copy()
-        # Near an edge, steer toward the centre.
-        edge = 2 * SIGHT
-        x, y = f.x[agents], f.y[agents]
-        out = (x < edge) | (y < edge) | (x > f.size - edge) | (y > f.size - edge)
-        if out.any():
-            rel = np.arctan2(f.home[1] - y[out], f.home[0] - x[out]) - f.heading[agents[out]]
-            rel = (rel + math.pi) % (2 * math.pi) - math.pi
-            w[out] = np.clip(2.0 * rel, -1.0, 1.0)
         a = np.zeros((len(agents), 3))
         a[:, 0] = 1.0
-        a[:, 1] = w
+        a[:, 1] = wander_turn(f, agents, turn, ctx.rng)
         return a
+
+
+def wander_turn(f: SwarmField, agents: np.ndarray, turn: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """The turn rates of the wander walk for ``agents``: each forager's ``turn`` drifted at random (updated in
+    place), except near the field's edge, where it steers toward the centre."""
+    turn[agents] = np.clip(0.8 * turn[agents] + rng.normal(0.0, 0.25, len(agents)), -1.0, 1.0)
+    w = turn[agents].copy()
+    edge = 2 * SIGHT
+    x, y = f.x[agents], f.y[agents]
+    out = (x < edge) | (y < edge) | (x > f.size - edge) | (y > f.size - edge)
+    if out.any():
+        rel = np.arctan2(f.home[1] - y[out], f.home[0] - x[out]) - f.heading[agents[out]]
+        rel = (rel + math.pi) % (2 * math.pi) - math.pi
+        w[out] = np.clip(2.0 * rel, -1.0, 1.0)
+    return w
 
 
 class Grip(Behaviour):

@@ -35,7 +35,7 @@ from hitab.world.scenarios.swarm_task import (
     swarm_field,
     trace,
 )
-from hitab.world.swarm import SIGHT, SwarmField
+from hitab.world.swarm import SIGHT, SwarmField, wander_turn
 
 __all__ = ["HandCodedSwarm", "run_baseline"]
 
@@ -96,16 +96,8 @@ class HandCodedSwarm:
         act[seen & (act[:, 2] > 0), :2] = 0.0
         roam = ~steer
         if roam.any():
-            self.turn[roam] = np.clip(0.8 * self.turn[roam] + self.rng.normal(0.0, 0.25, int(roam.sum())), -1.0, 1.0)
-            wv = self.turn[roam].copy()
-            x, y = w.x[roam], w.y[roam]
-            edge = 2 * SIGHT
-            out = (x < edge) | (y < edge) | (x > w.size - edge) | (y > w.size - edge)
-            if out.any():
-                r = np.arctan2(w.home[1] - y[out], w.home[0] - x[out]) - w.heading[roam][out]
-                wv[out] = np.clip(2.0 * ((r + math.pi) % (2 * math.pi) - math.pi), -1.0, 1.0)
             act[roam, 0] = 1.0
-            act[roam, 1] = wv
+            act[roam, 1] = wander_turn(w, np.flatnonzero(roam), self.turn, self.rng)
         w.apply(act)
 
 
