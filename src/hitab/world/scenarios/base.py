@@ -27,6 +27,7 @@ from typing import Any
 import numpy as np
 
 from hitab.errors import DefinitionError
+from hitab.model.behaviours import Flag
 from hitab.model.hfa import HFA, Decide, Rules, TransitionFunction
 from hitab.model.library import Library
 from hitab.model.runtime import Runtime
@@ -43,6 +44,7 @@ __all__ = [
     "evaluate",
     "lesson_world",
     "oracle_library",
+    "raised_done",
     "run_episodes",
     "takes_copies",
 ]
@@ -237,6 +239,12 @@ class Scenario(ABC):
         """Whether the episode may end early (the task is over for every agent)."""
         return False
 
+    def _take_curriculum(self, curriculum: str) -> None:
+        """Check that the scenario can be taught by ``curriculum`` and remember it (the subclass builds its lessons)."""
+        if curriculum not in self.curricula:
+            raise DefinitionError(f"scenario {self.name!r} has no curriculum {curriculum!r}; it has {list(self.curricula)}")
+        self.curriculum_name = curriculum
+
     @property
     def task(self) -> Lesson:
         """The lesson of the whole task: the last of the curriculum."""
@@ -253,6 +261,11 @@ class Scenario(ABC):
 
     def __repr__(self) -> str:
         return f"<scenario {self.name} v{self.version}: {' -> '.join(x.name for x in self.curriculum)}>"
+
+
+def raised_done(world: World, runtime: Runtime, agent: int) -> bool:
+    """A lesson's success when its HFA's job is to finish: it raised ``done``."""
+    return bool(runtime.root_raised[agent] == Flag.DONE)
 
 
 def with_policy(lesson: Lesson) -> HFA:
@@ -356,27 +369,14 @@ def evaluate(
     whole = les is scenario.task or les is scenario.monolithic
     make = scenario.make_world if whole or les.make_world is None else les.make_world
     size = batch if takes_copies(make) else 1
-    seeds: list[int] = []
-    copies: list[int] = []
-    ok: list[bool] = []
-    used: list[int] = []
-    left, b = episodes, 0
-    while left > 0:
-        n = min(size, left)
-        seed = first_seed + b
+    judge = scenario.success if whole or les.success is None else les.success
+    ticks_max = scenario.max_ticks if whole else les.episode_ticks
+
+    def run(seed: int, n: int) -> tuple[list[bool], list[int]]:
         world = lesson_world(scenario, les, seed, copies=n)
-        judge = scenario.success if whole or les.success is None else les.success
-        ticks_max = scenario.max_ticks if whole else les.episode_ticks
-        s, t = _run_batch(scenario, les.name, dict(les.bindings), judge, ticks_max, whole, lib, world, seed, n)
-        seeds += [seed] * n
-        copies += list(range(n))
-        ok += s
-        used += t
-        left -= n
-        b += 1
-        if progress is not None:
-            progress(len(ok))
-    return Evaluation(les.name, tuple(seeds), tuple(ok), tuple(used), tuple(copies))
+        return _run_batch(scenario, les.name, dict(les.bindings), judge, ticks_max, whole, lib, world, seed, n)
+
+    return _in_batches(les.name, episodes, size, first_seed, progress, run)
 
 
 def run_episodes(
@@ -403,6 +403,25 @@ def run_episodes(
     limit = scenario.max_ticks if ticks is None else int(ticks)
     if limit < 1:
         raise DefinitionError(f"episodes need at least one tick. Got ticks={ticks}.")
+
+    def run(seed: int, n: int) -> tuple[list[bool], list[int]]:
+        world = scenario.make_world(seed, copies=n) if n > 1 else scenario.make_world(seed)
+        return _run_batch(scenario, behaviour, dict(bindings or {}), scenario.success, limit, True, library,
+                          world, seed, n)
+
+    return _in_batches(behaviour, episodes, size, first_seed, progress, run)
+
+
+def _in_batches(
+    behaviour: str,
+    episodes: int,
+    size: int,
+    first_seed: int,
+    progress: Callable[[int], None] | None,
+    run: Callable[[int, int], tuple[list[bool], list[int]]],
+) -> Evaluation:
+    """``episodes`` judged ``size`` at a time by ``run(seed, n)``: the ``b``-th batch is ``n`` copies from seed
+    ``first_seed + b``; ``progress`` hears how many were judged after each batch."""
     seeds: list[int] = []
     copies: list[int] = []
     ok: list[bool] = []
@@ -411,9 +430,7 @@ def run_episodes(
     while left > 0:
         n = min(size, left)
         seed = first_seed + b
-        world = scenario.make_world(seed, copies=n) if n > 1 else scenario.make_world(seed)
-        s, t = _run_batch(scenario, behaviour, dict(bindings or {}), scenario.success, limit, True, library,
-                          world, seed, n)
+        s, t = run(seed, n)
         seeds += [seed] * n
         copies += list(range(n))
         ok += s

@@ -48,7 +48,7 @@ from hitab.team.command import TeamBehaviour
 from hitab.team.hierarchy import Team
 from hitab.world.arena import Arena, ObjectSpec, RobotSpec
 from hitab.world.basics import arena_basics
-from hitab.world.scenarios.base import Evaluation, Lesson, RulePolicy, Scenario
+from hitab.world.scenarios.base import Evaluation, Lesson, RulePolicy, Scenario, raised_done
 from hitab.world.scenarios.patrol_swarm import TeamLesson
 
 __all__ = ["NEED", "PUSHER", "SCOUT", "ForageArena", "ForageScenario", "Recruit", "forage_arena", "forage_basics"]
@@ -235,9 +235,6 @@ def _found_one(world: World, runtime: Runtime, agent: int) -> bool:
     return bool(world.found[world.copy_of[agent]].any())
 
 
-def _reached(world: World, runtime: Runtime, agent: int) -> bool:
-    return bool(runtime.root_raised[agent] == Flag.DONE)
-
 
 def _box0_home(world: World, runtime: Runtime, agent: int) -> bool:
     assert isinstance(world, ForageArena)
@@ -278,7 +275,7 @@ class ForageScenario(Scenario):
             policy=RulePolicy({"start": Rules([], otherwise="go"), "go": Rules([("done", "done")])}),
             episode_ticks=600,
             bindings={"T": "box0"},
-            success=_reached,
+            success=raised_done,
             make_world=lambda seed, copies=1: forage_arena(seed, copies=copies, scouts=0, pushers=1, boxes=1),
         )
         explore = TeamLesson(

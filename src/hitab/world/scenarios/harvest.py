@@ -28,15 +28,14 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from hitab.errors import DefinitionError
-from hitab.model.behaviours import Behaviour, Context, Flag
+from hitab.model.behaviours import Behaviour, Context
 from hitab.model.features import Feature, FeatureKind, FeatureUse
 from hitab.model.hfa import HFA, Rules, State
 from hitab.model.library import Library, register_basics
 from hitab.model.runtime import Runtime
 from hitab.model.world import World
 from hitab.world.arena import Arena, ObjectSpec, RobotSpec
-from hitab.world.scenarios.base import Lesson, RulePolicy, Scenario
+from hitab.world.scenarios.base import Lesson, RulePolicy, Scenario, raised_done
 
 __all__ = ["CAPACITY", "GOAL", "HarvestArena", "HarvestScenario", "Load", "Unload", "harvest_arena"]
 
@@ -154,9 +153,6 @@ def harvest_arena(seed: int, *, copies: int = 1, start_stored: int = 0) -> Harve
                         start_stored=start_stored)
 
 
-def _raised_done(world: World, runtime: Runtime, agent: int) -> bool:
-    return runtime.root_raised[agent] == Flag.DONE
-
 
 class HarvestScenario(Scenario):
     """Load food at the food sources, unload it at the station; GOAL units for success."""
@@ -169,9 +165,7 @@ class HarvestScenario(Scenario):
     curricula = ("basic", "atomic")
 
     def __init__(self, curriculum: str = "basic") -> None:
-        if curriculum not in self.curricula:
-            raise DefinitionError(f"scenario 'harvest' has no curriculum {curriculum!r}; it has {list(self.curricula)}")
-        self.curriculum_name = curriculum
+        self._take_curriculum(curriculum)
         full = lambda seed, copies=1: harvest_arena(seed, copies=copies, start_stored=CAPACITY)  # noqa: E731
         harvest = Lesson(
             hfa=HFA(
@@ -186,7 +180,7 @@ class HarvestScenario(Scenario):
                 "load": Rules([(("stored", ">=", CAPACITY), "done"), (("food_below", "==", 0), "go")]),
             }),
             episode_ticks=600,
-            success=_raised_done,
+            success=raised_done,
         )
         deposit = Lesson(
             hfa=HFA(
@@ -201,7 +195,7 @@ class HarvestScenario(Scenario):
                 "unload": Rules([(("stored", "<=", 0), "done")]),
             }),
             episode_ticks=600,
-            success=_raised_done,
+            success=raised_done,
             make_world=full,
         )
         forage = Lesson(
@@ -221,7 +215,7 @@ class HarvestScenario(Scenario):
         if curriculum == "atomic":
             from hitab.world.scenarios.atomic import goto_lesson
 
-            goto = goto_lesson(arrive=ARRIVE, bindings={"T": "station"}, make_world=None, success=_raised_done)
+            goto = goto_lesson(arrive=ARRIVE, bindings={"T": "station"}, make_world=None, success=raised_done)
             self.curriculum = (goto, harvest, deposit, forage)
         else:
             self.curriculum = (harvest, deposit, forage)

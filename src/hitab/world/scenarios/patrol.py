@@ -30,8 +30,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from hitab.errors import DefinitionError
-from hitab.model.behaviours import Flag
 from hitab.model.features import FeatureUse
 from hitab.model.hfa import HFA, Rules, State
 from hitab.model.library import Library
@@ -39,7 +37,7 @@ from hitab.model.params import Param
 from hitab.model.runtime import Runtime
 from hitab.model.world import World
 from hitab.world.arena import Arena, ObjectSpec, RobotSpec
-from hitab.world.scenarios.base import Lesson, RulePolicy, Scenario
+from hitab.world.scenarios.base import Lesson, RulePolicy, Scenario, raised_done
 
 __all__ = ["BOSS_REACH", "PIONEER", "PatrolScenario", "patrol_arena"]
 
@@ -85,13 +83,10 @@ def _captured(world: World, runtime: Runtime, agent: int) -> bool:
     return bool(world.captures[agent] >= 1)
 
 
-def _came_back(world: World, runtime: Runtime, agent: int) -> bool:
-    return runtime.root_raised[agent] == Flag.DONE
-
 
 def _evaded(world: World, runtime: Runtime, agent: int) -> bool:
     assert isinstance(world, Arena)
-    return bool(world.violations[agent] == 0) and _boss_gone(world, agent) and runtime.root_raised[agent] == Flag.DONE
+    return bool(world.violations[agent] == 0) and _boss_gone(world, agent) and raised_done(world, runtime, agent)
 
 
 def _evade_lesson(more: tuple[FeatureUse, ...]) -> Lesson:
@@ -154,9 +149,7 @@ class PatrolScenario(Scenario):
     curricula = ("basic", "atomic")
 
     def __init__(self, curriculum: str = "basic") -> None:
-        if curriculum not in self.curricula:
-            raise DefinitionError(f"scenario 'patrol' has no curriculum {curriculum!r}; it has {list(self.curricula)}")
-        self.curriculum_name = curriculum
+        self._take_curriculum(curriculum)
         if curriculum == "atomic":
             self._atomic()
             return
@@ -195,7 +188,7 @@ class PatrolScenario(Scenario):
             }),
             episode_ticks=600,
             bindings={"T": "home"},
-            success=_came_back,
+            success=raised_done,
             make_world=lambda seed, copies=1: patrol_arena(seed, copies=copies, boss=False),
         )
         evade = _evade_lesson((FeatureUse("done"),))
@@ -236,7 +229,7 @@ class PatrolScenario(Scenario):
 
         T = Param("T")
         quiet = lambda seed, copies=1: patrol_arena(seed, copies=copies, boss=False)  # noqa: E731
-        goto = goto_lesson(arrive=0.5, avoid=True, bindings={"T": "home"}, make_world=quiet, success=_came_back)
+        goto = goto_lesson(arrive=0.5, avoid=True, bindings={"T": "home"}, make_world=quiet, success=raised_done)
         explore = explore_lesson(make_world=quiet)
         flee = flee_lesson(
             bindings={"T": "boss"},

@@ -22,15 +22,13 @@ import math
 
 import numpy as np
 
-from hitab.errors import DefinitionError
-from hitab.model.behaviours import Flag
 from hitab.model.features import FeatureUse
 from hitab.model.hfa import HFA, Rules, State
 from hitab.model.library import Library
 from hitab.model.runtime import Runtime
 from hitab.model.world import World
 from hitab.world.arena import Arena, ObjectSpec, RobotSpec
-from hitab.world.scenarios.base import Lesson, RulePolicy, Scenario
+from hitab.world.scenarios.base import Lesson, RulePolicy, Scenario, raised_done
 
 __all__ = ["HUMANOID", "REACH", "ServoScenario"]
 
@@ -47,9 +45,6 @@ def _stopped(world: Arena, agent: int) -> bool:
     return abs(float(world.v[agent])) < 1e-3 and abs(float(world.w[agent])) < 1e-3
 
 
-def _reached(world: World, runtime: Runtime, agent: int) -> bool:
-    return runtime.root_raised[agent] == Flag.DONE
-
 
 class ServoScenario(Scenario):
     """Search for the ball, approach it, stop within reach; trained as approach_ball, then servo."""
@@ -62,9 +57,7 @@ class ServoScenario(Scenario):
     curricula = ("basic", "atomic")
 
     def __init__(self, curriculum: str = "basic") -> None:
-        if curriculum not in self.curricula:
-            raise DefinitionError(f"scenario 'servo' has no curriculum {curriculum!r}; it has {list(self.curricula)}")
-        self.curriculum_name = curriculum
+        self._take_curriculum(curriculum)
         vis = "visible(ball)"
         approach = Lesson(
             hfa=HFA(
@@ -79,7 +72,7 @@ class ServoScenario(Scenario):
                 "approach": Rules([("done", "done"), ((vis, "==", 0), "search")]),
             }),
             episode_ticks=600,
-            success=_reached,
+            success=raised_done,
         )
         servo = Lesson(
             hfa=HFA(
@@ -99,7 +92,7 @@ class ServoScenario(Scenario):
             from hitab.world.scenarios.atomic import goto_lesson
             from hitab.world.scenarios.flat import flat_lesson
 
-            goto = goto_lesson(arrive=REACH - 0.1, bindings={"T": "ball"}, make_world=None, success=_reached)
+            goto = goto_lesson(arrive=REACH - 0.1, bindings={"T": "ball"}, make_world=None, success=raised_done)
             self.curriculum = (goto, approach, servo)
             self.monolithic = flat_lesson(self)
             return
