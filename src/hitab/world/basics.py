@@ -82,6 +82,14 @@ def _pairs(v: np.ndarray, w: np.ndarray) -> np.ndarray:
     return out
 
 
+def _flags(ctx: Context, agents: np.ndarray, present: np.ndarray, there: np.ndarray) -> None:
+    """What a behaviour toward T raises: ``failed`` for the agents whose T is absent, ``done`` for those ``there``."""
+    if not present.all():
+        ctx.raise_flag(agents[np.nonzero(~present)[0]], Flag.FAILED)
+    if there.any():
+        ctx.raise_flag(agents[np.nonzero(there)[0]], Flag.DONE)
+
+
 class _Constant(Motion):
     def tick(self, ctx: Context, agents: np.ndarray) -> np.ndarray:
         a = _arena(ctx)
@@ -155,10 +163,7 @@ class Goto(Behaviour):
         s = w.sight(t)
         present = s.present[agents]
         touching = w.touching(t)[agents]
-        if not present.all():
-            ctx.raise_flag(agents[np.nonzero(~present)[0]], Flag.FAILED)
-        if touching.any():
-            ctx.raise_flag(agents[np.nonzero(touching)[0]], Flag.DONE)
+        _flags(ctx, agents, present, touching)
         dist = s.distance[agents]
         hx, hy = w.steer(agents, s.ux[agents], s.uy[agents], dist)
         gap = dist - w.contact_distance(t)[agents]
@@ -180,10 +185,7 @@ class Face(Behaviour):
         present = s.present[agents]
         b = s.bearing[agents]
         facing = present & (np.abs(b) <= FACING)
-        if not present.all():
-            ctx.raise_flag(agents[np.nonzero(~present)[0]], Flag.FAILED)
-        if facing.any():
-            ctx.raise_flag(agents[np.nonzero(facing)[0]], Flag.DONE)
+        _flags(ctx, agents, present, facing)
         mt = w.max_turn[agents]
         turn = clip(TURN_GAIN * b, -mt, mt) * (present & ~facing)
         return _pairs(np.zeros(len(agents)), turn)
