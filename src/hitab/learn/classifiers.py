@@ -128,9 +128,15 @@ def _check_fit_args(X: Any, y: Any, kinds: Sequence[str], periods: Sequence[floa
     return X, y.astype(np.int64), kinds, periods
 
 
-def _rows_to_json(X: np.ndarray) -> list[list[float | None]]:
-    """Training rows as JSON: NaN (missing) as null."""
-    return [[None if math.isnan(v) else v for v in row] for row in X.tolist()]
+def _stored_as_data(
+    clf: TransitionClassifier, params: dict[str, Any], X: np.ndarray, y: np.ndarray, kinds: Sequence[str],
+    periods: Sequence[float | None], seed: int, **more: Any,
+) -> dict[str, Any]:
+    """The saved form of a classifier stored as what it was trained on (NaN as null), read back by
+    ``SklearnClassifier._training_data``; ``more`` adds fields of the model's own."""
+    rows = [[None if math.isnan(v) else v for v in row] for row in X.tolist()]
+    model = {"X": rows, "y": y.tolist(), "kinds": list(kinds), "periods": list(periods), "seed": seed, **more}
+    return {"classifier": clf.name, "params": dict(params), "model": model}
 
 
 def _refit_from(cls: type[_C], doc: dict[str, Any], what: str) -> tuple[_C, dict[str, Any]]:
@@ -311,7 +317,11 @@ class SklearnClassifier(TransitionClassifier):
         X = np.asarray(X, dtype=np.float64)
         if self.estimator_ is None or X.shape[0] == 0:
             return np.ones((X.shape[0], self.classes_.size)) / self.classes_.size
-        return np.asarray(self.estimator_.predict_proba(self.encoder_.transform(X)), dtype=np.float64)
+        return self._proba(self.encoder_.transform(X))
+
+    def _proba(self, E: np.ndarray) -> np.ndarray:
+        """The fitted estimator's probabilities for the encoded rows ``E``."""
+        return np.asarray(self.estimator_.predict_proba(E), dtype=np.float64)
 
     def predict(self, X: np.ndarray) -> np.ndarray:
         self._fitted()
@@ -333,17 +343,7 @@ class SklearnClassifier(TransitionClassifier):
     def to_json(self) -> dict[str, Any]:
         self._fitted()
         X, y, kinds, periods, seed = self._train
-        return {
-            "classifier": self.name,
-            "params": dict(self.params),
-            "model": {
-                "X": _rows_to_json(X),
-                "y": y.tolist(),
-                "kinds": kinds,
-                "periods": periods,
-                "seed": seed,
-            },
-        }
+        return _stored_as_data(self, self.params, X, y, kinds, periods, seed)
 
     @classmethod
     def from_json(cls, doc: dict[str, Any]) -> SklearnClassifier:
@@ -410,12 +410,8 @@ class SVMClassifier(SklearnClassifier):
 
         return SVC(**{"break_ties": True, **self.params, "random_state": seed})
 
-    def predict_proba(self, X: np.ndarray) -> np.ndarray:
-        self._fitted()
-        X = np.asarray(X, dtype=np.float64)
-        if self.estimator_ is None or X.shape[0] == 0:
-            return np.ones((X.shape[0], self.classes_.size)) / self.classes_.size
-        d = np.asarray(self.estimator_.decision_function(self.encoder_.transform(X)), dtype=np.float64)
+    def _proba(self, E: np.ndarray) -> np.ndarray:
+        d = np.asarray(self.estimator_.decision_function(E), dtype=np.float64)
         if d.ndim == 1:
             p1 = 1.0 / (1.0 + np.exp(-d))
             return np.column_stack([1.0 - p1, p1])

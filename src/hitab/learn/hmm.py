@@ -56,7 +56,7 @@ from hitab.learn.classifiers import (
     _check_fit_args,
     _names_for,
     _refit_from,
-    _rows_to_json,
+    _stored_as_data,
     register_classifier,
 )
 
@@ -288,18 +288,8 @@ class HMMClassifier(TransitionClassifier):
         """The training windows and seed; loading fits again (Baum-Welch is deterministic given both)."""
         self._fitted()
         X, y = self._train
-        return {
-            "classifier": self.name,
-            "params": dict(self.params),
-            "model": {
-                "X": _rows_to_json(X),
-                "y": y.tolist(),
-                "kinds": self.kinds_ * (self.history + 1),
-                "periods": self.periods_ * (self.history + 1),
-                "seed": self.seed_,
-                "stay": self.stay_,
-            },
-        }
+        L = self.history + 1
+        return _stored_as_data(self, self.params, X, y, self.kinds_ * L, self.periods_ * L, self.seed_, stay=self.stay_)
 
     @classmethod
     def from_json(cls, doc: dict[str, Any]) -> HMMClassifier:
