@@ -33,6 +33,7 @@ from sklearn.utils.multiclass import check_classification_targets
 from sklearn.utils.validation import validate_data
 
 from hitab.errors import NotFittedError as _HitabNotFittedError
+from hitab.learn._c45kernels import first_max
 from hitab.learn._c45tree import (
     ARC,
     CAT,
@@ -216,6 +217,7 @@ class C45(OwnTree):
                     X[:, j] = _reduce(col, periods[j])
         self.feature_kinds_ = tuple(kinds)
         self.periods_ = tuple(p if k == "toroidal" else None for k, p in zip(kinds, periods, strict=True))
+        self._tor_plan = _toroidal_plan(self.feature_kinds_, self.periods_)
         self.categories_ = tuple(categories)
         codes = self._codes(X)
         builder = Builder(
@@ -269,18 +271,16 @@ class C45(OwnTree):
         return self._proba(X)
 
     def _predict_arrays(self, X: np.ndarray) -> np.ndarray:
-        from hitab.learn._c45kernels import first_max
-
         return self.classes_[first_max(self._proba_arrays(X))]
 
     def _proba(self, X: np.ndarray) -> np.ndarray:
         if X.shape[0] == 0:
             return np.zeros((0, len(self.classes_)))
-        tor = [j for j, k in enumerate(self.feature_kinds_) if k == "toroidal"]
+        tor, periods = self._tor_plan
         if tor:
             X = X.copy()
             # Every toroidal column at once: the same arithmetic, element by element, as one at a time.
-            X[:, tor] = _reduce(X[:, tor], np.array([self.periods_[j] for j in tor], dtype=np.float64))
+            X[:, tor] = _reduce(X[:, tor], periods)
         return self._compiled.predict_proba(X, *self._category_table())
 
     def _category_table(self) -> tuple[np.ndarray, np.ndarray]:
@@ -379,6 +379,12 @@ class C45(OwnTree):
 
 
 # ---------------------------------------------------------------------- helpers
+def _toroidal_plan(kinds: tuple[str, ...], periods: tuple[float | None, ...]) -> tuple[list[int], np.ndarray]:
+    """The toroidal columns and their periods, found once when the kinds are set (every tick predicts)."""
+    tor = [j for j, k in enumerate(kinds) if k == "toroidal"]
+    return tor, np.array([periods[j] for j in tor], dtype=np.float64)
+
+
 def _reduce(col: np.ndarray, period: float | np.ndarray) -> np.ndarray:
     """Angles into [-P/2, P/2) (``period`` a number, or one per column of ``col``)."""
     half = period / 2
@@ -642,6 +648,7 @@ def _from_json(cls: type[C45], doc: Any, path: str) -> C45:
         est.feature_names_in_ = np.asarray(names, dtype=object)
     est.feature_kinds_ = tuple(kinds)
     est.periods_ = tuple(periods)
+    est._tor_plan = _toroidal_plan(est.feature_kinds_, est.periods_)
     est.categories_ = tuple(categories)
     est.tree_ = root
     est._finish()

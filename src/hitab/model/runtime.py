@@ -442,7 +442,7 @@ class Runtime:
             return {}
         node = self._nodes[nid]
         x = self._features(node, level, np.array([agent]))
-        return {c: float(v) for c, v in zip(node.columns, x[0], strict=True)}
+        return dict(zip(node.columns, x[0].tolist(), strict=True))
 
     def peek(self, agent: int, level: int = 0) -> str | None:
         """The state ``agent``'s HFA at ``level`` would move to if it decided now (held or not)."""

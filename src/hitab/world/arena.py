@@ -122,6 +122,7 @@ class Arena(ArenaStepping, ArenaSensing):
             raise WorldError(f"n_agents ({n_agents}) must be a positive multiple of copies ({copies}).")
         self.n_agents = int(n_agents)
         self._all_agents = np.arange(self.n_agents)
+        self._objects_of: dict[str, np.ndarray] = {}  # a target's object indices, looked up once
         self.copies = int(copies)
         self.per_copy = self.n_agents // self.copies
         self.width, self.height = float(size[0]), float(size[1])

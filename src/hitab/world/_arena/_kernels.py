@@ -176,3 +176,71 @@ def steer_around(
         inv = 1.0 / (norm if norm > 1e-12 else 1e-12)
         ox_[i], oy_[i] = hx * inv, hy * inv
     return ox_, oy_
+
+
+@njit(cache=True)
+def locate(
+    ks: np.ndarray, obj_pos: np.ndarray, present: np.ndarray, copy_of: np.ndarray, x: np.ndarray, y: np.ndarray,
+    far: float,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """For every robot: the nearest present object of ``ks`` in its copy (index, -1 if none), its distance, x, y.
+
+    The distance is capped at ``far`` and is ``far`` when none is present. With
+    one object the position is the object's even when it is absent; with
+    several, that of the nearest present one (0, 0 when none is). Masks are
+    multiplied in as 0.0 or 1.0, as the vectorised code did, down to the sign
+    of a zero.
+    """
+    n = x.size
+    idx = np.empty(n, dtype=np.int64)
+    dist, px, py = np.empty(n), np.empty(n), np.empty(n)
+    for a in range(n):
+        cp = copy_of[a]
+        if ks.size == 1:
+            k = ks[0]
+            bx, by = obj_pos[cp, k, 0], obj_pos[cp, k, 1]
+            dx, dy = bx - x[a], by - y[a]
+            best = math.sqrt(dx * dx + dy * dy)
+            here = present[cp, k]
+            i = k if here else -1
+            best = best + (0.0 if here else 1.0) * (far - best)
+        else:
+            best, i, bx, by = BIG, -1, 0.0, 0.0
+            for k in ks:
+                ox, oy = obj_pos[cp, k, 0], obj_pos[cp, k, 1]
+                dx, dy = ox - x[a], oy - y[a]
+                d = math.sqrt(dx * dx + dy * dy) + (0.0 if present[cp, k] else 1.0) * BIG
+                c = 1.0 if d < best else 0.0
+                if d < best:
+                    best, i = d, k
+                bx = bx + c * (ox - bx)
+                by = by + c * (oy - by)
+        idx[a] = i
+        dist[a] = far if far < best else best
+        px[a], py[a] = bx, by
+    return idx, dist, px, py
+
+
+@njit(cache=True)
+def sight_geometry(
+    idx: np.ndarray, dist: np.ndarray, px: np.ndarray, py: np.ndarray, x: np.ndarray, y: np.ndarray,
+    hc: np.ndarray, hs: np.ndarray, far: float,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Noise-free sighting from ``locate``'s answer: forward and left offsets (for the bearing), distance, ux, uy.
+
+    Absent targets read ``far`` and the robot's own heading as the direction
+    (masks multiplied in as 0.0 or 1.0, as the vectorised code did).
+    """
+    n = x.size
+    fwd, left, dout, ux, uy = np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n)
+    for a in range(n):
+        dx, dy = px[a] - x[a], py[a] - y[a]
+        fwd[a] = dx * hc[a] + dy * hs[a]
+        left[a] = dy * hc[a] - dx * hs[a]
+        d = dist[a]
+        inv = 1.0 / (d if d > 1e-12 else 1e-12)
+        p = 1.0 if idx[a] >= 0 else 0.0
+        dout[a] = d + (1.0 - p) * (far - d)
+        ux[a] = hc[a] + p * (dx * inv - hc[a])
+        uy[a] = hs[a] + p * (dy * inv - hs[a])
+    return fwd, left, dout, ux, uy

@@ -10,7 +10,6 @@ import numpy as np
 from hitab.errors import WorldError
 from hitab.world._arena import _kernels as kernels
 from hitab.world._arena.geometry import (
-    BIG,
     CONTACT,
     Circles,
     blocked,
@@ -40,35 +39,18 @@ class ArenaSensing(ArenaState):
         hit = self._cache.get(key)
         if hit is not None:
             return hit  # type: ignore[return-value]
-        if target in self.object_names:
-            ks = [self.object_names.index(target)]
-        else:
-            m = NEAREST.match(target)
-            if not m or m.group(1) not in self._kind_index:
-                raise WorldError(f"unknown target {target!r}; this arena has {self._targets}")
-            ks = self._kind_index[m.group(1)]
-        if len(ks) == 1:
-            k = ks[0]
-            px, py, here = self._obj(k)
-            dx, dy = px - self.x, py - self.y
-            best = np.sqrt(dx * dx + dy * dy)
-            idx = here * (k + 1) - 1
-            best = best + ~here * (self.far - best)
-        else:
-            best = np.full(self.n_agents, BIG)
-            idx = np.full(self.n_agents, -1, dtype=np.int64)
-            px, py = np.zeros(self.n_agents), np.zeros(self.n_agents)
-            for k in ks:
-                ox, oy, here = self._obj(k)
-                dx, dy = ox - self.x, oy - self.y
-                d = np.sqrt(dx * dx + dy * dy) + ~here * BIG
-                closer = d < best
-                best = np.minimum(best, d)
-                idx += closer * (k - idx)
-                px += closer * (ox - px)
-                py += closer * (oy - py)
-        # No true distance exceeds the diagonal: an absent target reads exactly ``far``.
-        out = (idx, np.minimum(best, self.far), px, py)
+        ks = self._objects_of.get(target)
+        if ks is None:
+            if target in self.object_names:
+                ks = np.array([self.object_names.index(target)], dtype=np.int64)
+            else:
+                m = NEAREST.match(target)
+                if not m or m.group(1) not in self._kind_index:
+                    raise WorldError(f"unknown target {target!r}; this arena has {self._targets}")
+                ks = np.asarray(self._kind_index[m.group(1)], dtype=np.int64)
+            self._objects_of[target] = ks
+        out = kernels.locate(ks, self.obj_pos, self.present, self.copy_of, self.x, self.y,
+                             self.far)
         self._cache[key] = out
         return out
 
@@ -85,21 +67,22 @@ class ArenaSensing(ArenaState):
             return hit  # type: ignore[return-value]
         idx, d, px, py = self._locate(target)
         present = idx >= 0
+        if not self._noisy_sensors:
+            fwd, left, distance, ux, uy = kernels.sight_geometry(idx, d, px, py, self.x, self.y, self.hc, self.hs,
+                                                                 self.far)
+            # The bearing is the angle of (dx, dy) in the robot's frame.
+            s = Sighting(present=present, distance=distance, bearing=np.arctan2(left, fwd) * present, ux=ux, uy=uy,
+                         true_distance=d, slot=idx)
+            self._cache[key] = s
+            return s
         dx, dy = px - self.x, py - self.y
-        # The bearing is the angle of (dx, dy) in the robot's frame.
         fwd = dx * self.hc + dy * self.hs
         left = dy * self.hc - dx * self.hs
-        bearing = np.arctan2(left, fwd)
-        dist = d
-        if self._noisy_sensors:
-            z = self._noise("sight:" + target, (2, self.n_agents))
-            dist = np.maximum(d * (1.0 + self.sensor_noise * z[0]), 0.0)
-            bearing = wrap_angle(bearing + self.sensor_noise * z[1])
-            c, s_ = cos_sin(bearing)
-            ux, uy = c * self.hc - s_ * self.hs, s_ * self.hc + c * self.hs
-        else:
-            inv = 1.0 / np.maximum(d, 1e-12)
-            ux, uy = dx * inv, dy * inv
+        z = self._noise("sight:" + target, (2, self.n_agents))
+        dist = np.maximum(d * (1.0 + self.sensor_noise * z[0]), 0.0)
+        bearing = wrap_angle(np.arctan2(left, fwd) + self.sensor_noise * z[1])
+        c, s_ = cos_sin(bearing)
+        ux, uy = c * self.hc - s_ * self.hs, s_ * self.hc + c * self.hs
         s = Sighting(
             present=present,
             distance=dist + ~present * (self.far - dist),

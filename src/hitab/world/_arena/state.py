@@ -90,6 +90,7 @@ class ArenaState(World):
     bumped: np.ndarray
     _cache: dict[str, object]
     _all_agents: np.ndarray
+    _objects_of: dict[str, np.ndarray]
 
     def _obj(self, k: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """x, y and presence of object ``k`` of each robot's copy (views when each copy has one robot)."""
