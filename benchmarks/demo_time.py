@@ -9,6 +9,7 @@ the teaching and evaluation seconds each demo reports, and whether the two
 versions printed the same figures (everything but the timings).
 
     python benchmarks/demo_time.py [--scenarios patrol patrol-swarm] [--seeds 0 1 2] [--against REV]
+                                   [--curriculum atomic] [--monolithic]
 
 The default ``--against`` is the last revision before the teaching speed-ups.
 """
@@ -29,14 +30,14 @@ ROOT = Path(__file__).resolve().parents[1]
 BEFORE_SPEEDUPS = "ad07085"
 
 
-def _demo(src: Path, scenario: str, seed: int) -> tuple[dict[str, Any], float]:
+def _demo(src: Path, scenario: str, seed: int, extra: list[str]) -> tuple[dict[str, Any], float]:
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     env = {**os.environ, "PYTHONPATH": str(src)}
-    r = subprocess.run([sys.executable, "-m", "hitab.cli", "demo", scenario, "--seed", str(seed), "--json", "--quiet"],
+    r = subprocess.run([sys.executable, "-m", "hitab.cli", "demo", scenario, "--seed", str(seed), *extra, "--json", "--quiet"],
                        capture_output=True, text=True, env=env, cwd=tempfile.gettempdir(), check=False)
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     if r.returncode != 0:
-        raise SystemExit(f"hitab demo {scenario} --seed {seed} failed with the code in {src}:\n{r.stderr}")
+        raise SystemExit(f"hitab demo {scenario} --seed {seed} {' '.join(extra)} failed with the code in {src}:\n{r.stderr}")
     cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
     return json.loads(r.stdout), cpu
 
@@ -53,7 +54,10 @@ def main() -> None:
     ap.add_argument("--scenarios", nargs="+", default=["patrol", "patrol-swarm"])
     ap.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2])
     ap.add_argument("--against", default=BEFORE_SPEEDUPS, help="git revision to compare with")
+    ap.add_argument("--curriculum", choices=["basic", "atomic"], help="pass --curriculum to every demo")
+    ap.add_argument("--monolithic", action="store_true", help="pass --monolithic to every demo (the flat HFA)")
     args = ap.parse_args()
+    extra = (["--curriculum", args.curriculum] if args.curriculum else []) + (["--monolithic"] if args.monolithic else [])
     with tempfile.TemporaryDirectory(prefix="hitab-bench-") as tmp:
         old = Path(tmp) / "old"
         subprocess.run(["git", "-C", str(ROOT), "worktree", "add", "--detach", "-q", str(old), args.against], check=True)
@@ -66,8 +70,8 @@ def main() -> None:
             total_old = total_new = 0.0
             for scenario in args.scenarios:
                 for seed in args.seeds:
-                    then, cpu_old = _demo(old / "src", scenario, seed)
-                    now, cpu_new = _demo(ROOT / "src", scenario, seed)
+                    then, cpu_old = _demo(old / "src", scenario, seed, extra)
+                    now, cpu_new = _demo(ROOT / "src", scenario, seed, extra)
                     total_old, total_new = total_old + cpu_old, total_new + cpu_new
                     same = _figures(then) == _figures(now)
                     t, n = then["seconds"], now["seconds"]

@@ -200,12 +200,16 @@ def test_cli_list_run_report(tmp_path: Path, capsys: pytest.CaptureFixture[str])
     report = (out / "report.md").read_text()
     assert "## iris" in report and "![iris](learning-curve-iris.png)" in report
     assert "Runs: 12 of the grid's 12; seeds 0" in report and "Baselines' rule" in report
+    (inv,) = meta["invocations"]
+    assert inv["runs"] == 12 and inv["wall_seconds"] >= 0 and inv["finished"] >= inv["started"]
+    assert f"- Invocation started {inv['started']}: 12 runs in " in report and "(serial, 1 workers)" in report
     png = (out / "learning-curve-wine.png").read_bytes()
     assert png.startswith(b"\x89PNG")
     summary = (out / "summary.json").read_text()
 
     assert main(argv) == 0  # everything is done: nothing runs again
     assert "12 runs (0 run now on serial, 12 already in" in capsys.readouterr().out
+    assert [i["runs"] for i in json.loads((out / "experiment.json").read_text())["invocations"]] == [12, 0]
     for f in ("report.md", "summary.json", "learning-curve-iris.png"):
         (out / f).unlink()
     assert main(["experiment", "report", str(out)]) == 0

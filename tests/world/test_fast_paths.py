@@ -249,3 +249,34 @@ def test_compiled_push_out_and_sonar_give_the_bits_of_the_vectorised_code() -> N
             _wander(w, 5, seed=31 * i + t)
             idx = np.arange(w.n_agents)
             assert np.array_equal(w.sonar(idx), _rays_one_circle_at_a_time(w, idx)), (i, t)
+
+
+def _occluded_one_circle_at_a_time(px, py, qx, qy, circles):  # type: ignore[no-untyped-def]
+    """Segments p→q through circles as the vectorised code tested them: one circle after the other."""
+    dx, dy = qx - px, qy - py
+    L2 = np.maximum(dx * dx + dy * dy, 1e-12)
+    out = np.zeros(len(px), dtype=bool)
+    for ox, oy, r in circles:
+        t = np.clip(((ox - px) * dx + (oy - py) * dy) / L2, 0.0, 1.0)
+        cx, cy = px + t * dx - ox, py + t * dy - oy
+        out |= cx * cx + cy * cy < r * r
+    return out
+
+
+def test_compiled_occlusion_gives_the_answers_of_the_vectorised_code() -> None:
+    from hitab.world._arena._kernels import occluded
+
+    rng = np.random.default_rng(17)
+    hidden = 0
+    for n in (1, 5, 80):
+        for k in (0, 1, 6):
+            for _ in range(20):
+                px, py, qx, qy = (rng.uniform(0, 10, n) for _ in range(4))
+                qx[: n // 3] = px[: n // 3]  # some segments of length 0
+                qy[: n // 3] = py[: n // 3]
+                circles = [(rng.uniform(0, 10, n), rng.uniform(0, 10, n), rng.uniform(0.3, 2.5, n)) for _ in range(k)]
+                got = occluded(np.arange(n), qx, qy, px, py, _obstacle_rows(circles, n), np.arange(n))
+                want = _occluded_one_circle_at_a_time(px, py, qx, qy, circles)
+                assert np.array_equal(got, want)
+                hidden += int(want.sum())
+    assert hidden > 100  # the comparison saw many blocked segments, not only clear ones

@@ -258,10 +258,17 @@ def run_experiment(experiment: str | Experiment, options: Options | None = None,
 
     todo = [c for c in grid if config_key(c) not in results.records]
     skipped = len(grid) - len(todo)
+    before = len(results.records)
     t0 = time.perf_counter()
-    if todo:
-        _execute(exp, todo, results, backend, n_workers, address, progress, skipped, len(grid))
-    seconds = time.perf_counter() - t0
+    try:
+        if todo:
+            _execute(exp, todo, results, backend, n_workers, address, progress, skipped, len(grid))
+    finally:
+        # How long this invocation took and how many runs it finished, even when it was stopped part way.
+        seconds = time.perf_counter() - t0
+        invocation.update(finished=datetime.now(UTC).isoformat(timespec="seconds"),
+                          wall_seconds=round(seconds, 1), runs=len(results.records) - before)
+        _write_json(dest / EXPERIMENT_JSON, doc)
     records, summary = _report(exp, options, dest, results, grid, doc)
     return Outcome(exp, dest, records, len(grid), skipped, len(todo), seconds, summary)
 
@@ -327,6 +334,9 @@ def _provenance(exp: Experiment, options: Options, dest: Path, records: list[dic
         f"- Runs: {len(records)} of the grid's {grid}" + ("" if len(records) == grid else " (incomplete: rerun the "
                                                             "command to finish it)") + f"; seeds {_seed_text(records)}",
         f"- Run time: {run_time:.1f} s summed over runs (wall time of each run; machines and load vary)",
+        *(f"- Invocation started {inv['started']}: {inv['runs']} runs in {inv['wall_seconds']:.0f} s of wall time "
+          f"({inv['backend']}, {inv['workers']} workers)" for inv in meta.get("invocations", [])
+          if inv.get("runs")),  # the invocations that ran something
         "- Every record is in `results.jsonl`; `hitab experiment report DIR` renders this page again from it.",
     ]
     if others:

@@ -10,18 +10,29 @@ itself. Loading checks every field and raises LibraryFormatError naming it.
 from __future__ import annotations
 
 from collections.abc import Iterable, Mapping, Sequence
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 from sklearn.base import BaseEstimator, ClassifierMixin
+from sklearn.exceptions import NotFittedError as _SkNotFittedError
+from sklearn.utils.validation import validate_data
 
 from hitab.errors import LibraryFormatError
+from hitab.errors import NotFittedError as _HitabNotFittedError
 
-__all__ = ["OwnTree", "check_header", "check_params", "envelope", "fail", "plain", "sorted_classes", "text_names"]
+__all__ = ["C45NotFittedError", "OwnTree", "check_header", "check_params", "envelope", "fail", "plain", "sorted_classes", "text_names"]
+
+
+class C45NotFittedError(_HitabNotFittedError, _SkNotFittedError):
+    """One of hitab's trees (C45, OC1) used before ``fit``: both hitab's and scikit-learn's "not fitted" error."""
 
 
 class OwnTree(ClassifierMixin, BaseEstimator):
-    """The scikit-learn face C45 and OC1 share: NaN (a missing value) allowed in X, one wording for a bad parameter."""
+    """The scikit-learn face C45 and OC1 share: NaN (a missing value) allowed in X, one wording for a bad
+    parameter, the not-fitted check and the way rows reach the tree's own ``_proba``."""
+
+    _fitted_by: ClassVar[str]
+    """The attribute ``fit`` sets last: present once fitted."""
 
     def __sklearn_tags__(self) -> Any:
         tags = super().__sklearn_tags__()
@@ -30,6 +41,31 @@ class OwnTree(ClassifierMixin, BaseEstimator):
 
     def _bad(self, name: str, expected: str, got: Any) -> ValueError:
         return ValueError(f"The {name!r} parameter of {type(self).__name__} must be {expected}. Got {got!r} instead.")
+
+    def _check_fitted(self) -> None:
+        if not hasattr(self, self._fitted_by):
+            raise C45NotFittedError(
+                f"This {type(self).__name__} instance is not fitted yet. Call 'fit' with appropriate arguments "
+                "before using this estimator."
+            )
+
+    def predict_proba(self, X: Any) -> np.ndarray:
+        """Class probabilities, columns in the order of ``classes_``."""
+        self._check_fitted()
+        X = validate_data(self, X, dtype=np.float64, ensure_all_finite="allow-nan", reset=False, ensure_min_samples=0)
+        return self._proba(np.asarray(X, dtype=np.float64))
+
+    def _proba_arrays(self, X: np.ndarray) -> np.ndarray:
+        """``predict_proba`` for callers that hand over a float64 matrix (hitab's runtime, every tick)."""
+        self._check_fitted()
+        if X.ndim != 2 or X.shape[1] != self.n_features_in_:
+            raise ValueError(f"X has shape {X.shape}; this {type(self).__name__} was fitted on "
+                             f"{self.n_features_in_} columns")
+        return self._proba(X)
+
+    def _proba(self, X: np.ndarray) -> np.ndarray:
+        """The tree's class probabilities for a checked float64 matrix."""
+        raise NotImplementedError
 
 
 def text_names(

@@ -28,11 +28,9 @@ from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
-from sklearn.exceptions import NotFittedError as _SkNotFittedError
 from sklearn.utils.multiclass import check_classification_targets
 from sklearn.utils.validation import validate_data
 
-from hitab.errors import NotFittedError as _HitabNotFittedError
 from hitab.learn._c45kernels import first_max
 from hitab.learn._c45tree import (
     ARC,
@@ -50,6 +48,7 @@ from hitab.learn._c45tree import (
     node_to_dict,
 )
 from hitab.learn._treeio import (
+    C45NotFittedError,
     OwnTree,
     check_header,
     check_params,
@@ -66,10 +65,6 @@ FEATURE_KINDS = ("continuous", "categorical", "boolean", "toroidal")
 _KIND_CODE = {"continuous": CONT, "categorical": CAT, "boolean": CAT, "toroidal": TOR}
 _FORMAT = "hitab.c45"
 _FORMAT_VERSION = 1
-
-
-class C45NotFittedError(_HitabNotFittedError, _SkNotFittedError):
-    """A C45 used before ``fit``: both hitab's and scikit-learn's "not fitted" error."""
 
 
 class C45(OwnTree):
@@ -103,6 +98,8 @@ class C45(OwnTree):
         The kinds, periods and (for categorical and boolean columns) the
         values of each column as used by the fitted tree.
     """
+
+    _fitted_by = "tree_"
 
     def __init__(
         self,
@@ -250,26 +247,6 @@ class C45(OwnTree):
         return codes
 
     # ------------------------------------------------------------- predicting
-    def _check_fitted(self) -> None:
-        if not hasattr(self, "tree_"):
-            raise C45NotFittedError(
-                "This C45 instance is not fitted yet. Call 'fit' with appropriate arguments "
-                "before using this estimator."
-            )
-
-    def predict_proba(self, X: Any) -> np.ndarray:
-        """Class probabilities, columns in the order of ``classes_``."""
-        self._check_fitted()
-        X = validate_data(self, X, dtype=np.float64, ensure_all_finite="allow-nan", reset=False, ensure_min_samples=0)
-        return self._proba(np.asarray(X, dtype=np.float64))
-
-    def _proba_arrays(self, X: np.ndarray) -> np.ndarray:
-        """``predict_proba`` for callers that hand over a float64 matrix (hitab's runtime, every tick)."""
-        self._check_fitted()
-        if X.ndim != 2 or X.shape[1] != self.n_features_in_:
-            raise ValueError(f"X has shape {X.shape}; this C45 was fitted on {self.n_features_in_} columns")
-        return self._proba(X)
-
     def _predict_arrays(self, X: np.ndarray) -> np.ndarray:
         return self.classes_[first_max(self._proba_arrays(X))]
 

@@ -52,7 +52,7 @@ from hitab.learn._treeio import (
     sorted_classes,
     text_names,
 )
-from hitab.learn.c45 import FEATURE_KINDS, C45NotFittedError, weka_number
+from hitab.learn.c45 import FEATURE_KINDS, weka_number
 
 __all__ = ["IMPURITY_MEASURES", "OC1", "warm_up"]
 
@@ -104,6 +104,8 @@ class OC1(OwnTree):
     node_count_ : int
         Internal nodes plus leaves.
     """
+
+    _fitted_by = "coef_"
 
     def __init__(
         self,
@@ -277,23 +279,8 @@ class OC1(OwnTree):
         self.node_count_ = int(left.size)
 
     # ------------------------------------------------------------- predicting
-    def _check_fitted(self) -> None:
-        if not hasattr(self, "coef_"):
-            raise C45NotFittedError(
-                "This OC1 instance is not fitted yet. Call 'fit' with appropriate arguments before using this estimator."
-            )
-
-    def predict_proba(self, X: Any) -> np.ndarray:
-        """Class probabilities (the training distribution at the leaf), columns in the order of ``classes_``."""
-        self._check_fitted()
-        X = validate_data(self, X, dtype=np.float64, ensure_all_finite="allow-nan", reset=False, ensure_min_samples=0)
-        return self._proba_arrays(np.asarray(X, dtype=np.float64))
-
-    def _proba_arrays(self, X: np.ndarray) -> np.ndarray:
-        """``predict_proba`` for callers that hand over a float64 matrix (hitab's runtime, every tick)."""
-        self._check_fitted()
-        if X.ndim != 2 or X.shape[1] != self.n_features_in_:
-            raise ValueError(f"X has shape {X.shape}; this OC1 was fitted on {self.n_features_in_} columns")
+    def _proba(self, X: np.ndarray) -> np.ndarray:
+        """The training distribution at each row's leaf."""
         if X.shape[0] == 0:
             return np.zeros((0, len(self.classes_)))
         Z = np.ascontiguousarray(self.encoder_.transform(X))

@@ -244,3 +244,28 @@ def sight_geometry(
         ux[a] = hc[a] + p * (dx * inv - hc[a])
         uy[a] = hs[a] + p * (dy * inv - hs[a])
     return fwd, left, dout, ux, uy
+
+
+@njit(cache=True)
+def occluded(
+    who: np.ndarray, qx: np.ndarray, qy: np.ndarray, x: np.ndarray, y: np.ndarray, obstacles: np.ndarray,
+    copy_of: np.ndarray,
+) -> np.ndarray:
+    """Whether the segment from robot ``who[i]`` to (qx[i], qy[i]) passes through an obstacle of its copy."""
+    n = who.size
+    out = np.zeros(n, dtype=np.bool_)
+    for i in range(n):
+        a = who[i]
+        px, py, cp = x[a], y[a], copy_of[a]
+        dx, dy = qx[i] - px, qy[i] - py
+        L2 = dx * dx + dy * dy
+        if L2 < 1e-12:
+            L2 = 1e-12
+        for j in range(obstacles.shape[1]):
+            ox, oy, r = obstacles[cp, j, 0], obstacles[cp, j, 1], obstacles[cp, j, 2]
+            t = ((ox - px) * dx + (oy - py) * dy) / L2
+            t = 0.0 if t < 0.0 else (1.0 if t > 1.0 else t)
+            cx, cy = px + t * dx - ox, py + t * dy - oy
+            if cx * cx + cy * cy < r * r:
+                out[i] = True
+    return out

@@ -1,4 +1,4 @@
-"""Plane geometry for the arena, vectorised over robots: angles, blocked segments (the loops over obstacles are compiled, in ``_kernels``)."""
+"""Plane geometry for the arena, vectorised over robots: angles and clipping (loops over obstacles: ``_kernels``)."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import numpy as np
 
 from hitab.world._arena._kernels import BIG
 
-__all__ = ["BIG", "CONTACT", "TAU", "Circles", "blocked", "clip", "cos_sin", "wrap_angle"]
+__all__ = ["BIG", "CONTACT", "TAU", "Circles", "clip", "cos_sin", "wrap_angle"]
 
 TAU = 2.0 * math.pi
 CONTACT = 0.05
@@ -48,15 +48,3 @@ def cos_sin(a: np.ndarray | float) -> tuple[np.ndarray, np.ndarray]:
 
 Circles = list[tuple[np.ndarray, np.ndarray, np.ndarray]]
 """Obstacles as columns: for each obstacle, its x, y and radius aligned with a batch."""
-
-
-def blocked(px: np.ndarray, py: np.ndarray, qx: np.ndarray, qy: np.ndarray, circles: Circles) -> np.ndarray:
-    """Whether the segments p→q pass through one of the circles."""
-    dx, dy = qx - px, qy - py
-    L2 = np.maximum(dx * dx + dy * dy, 1e-12)
-    out = np.zeros(len(px), dtype=bool)
-    for ox, oy, r in circles:
-        t = clip(((ox - px) * dx + (oy - py) * dy) / L2, 0.0, 1.0)
-        cx, cy = px + t * dx - ox, py + t * dy - oy
-        out |= cx * cx + cy * cy < r * r
-    return out

@@ -12,7 +12,6 @@ from hitab.world._arena import _kernels as kernels
 from hitab.world._arena.geometry import (
     CONTACT,
     Circles,
-    blocked,
     clip,
     cos_sin,
     wrap_angle,
@@ -103,11 +102,10 @@ class ArenaSensing(ArenaState):
             return hit  # type: ignore[return-value]
         s = self.sight(target)
         vis = s.present & (s.true_distance <= self.camera_range) & (np.abs(s.bearing) <= self.fov / 2 + 1e-9)
-        if self.occlusion and self._robot_obstacles and vis.any():
+        if self.occlusion and self.obstacles.shape[1] and vis.any():
             who = np.nonzero(vis)[0]
             q = self.obj_pos[self.copy_of[who], s.slot[who]]
-            cols = [(ox[who], oy[who], r[who]) for ox, oy, r in self._robot_obstacles]
-            vis[who] = ~blocked(self.x[who], self.y[who], q[:, 0], q[:, 1], cols)
+            vis[who] = ~kernels.occluded(who, q[:, 0], q[:, 1], self.x, self.y, self.obstacles, self.copy_of)
         self._cache[key] = vis
         return vis
 
