@@ -66,3 +66,23 @@ def test_error_models_are_checked_and_named() -> None:
         Demonstrator(scenario("servo"), mistakes=0.1, errors=ErrorModel(wrong_key=0.1))
     with pytest.raises(ValueError, match="'total_budget' must be at least 1"):
         Demonstrator(scenario("servo"), total_budget=0)
+
+
+def test_a_late_press_lands_even_when_the_need_has_passed(tmp_path: Path) -> None:
+    """A reaction under way is not taken back: the key meant at tick 10 is pressed at tick 10 + delay."""
+    from dataclasses import replace
+
+    sc = scenario("servo")
+    lesson = sc.curriculum[0]
+    other = next(s for s in lesson.hfa.state_names if s not in ("start", "done", "failed"))
+
+    def blink(view):  # type: ignore[no-untyped-def]
+        return other if view.tick == 10 else view.state  # wanted for one tick only
+
+    lesson = replace(lesson, policy=blink)
+    for delay, tick in [((0, 0), 10), ((5, 5), 15)]:
+        with Session(Project.open(tmp_path / f"d{delay[0]}.hitab"), sc.make_world(1), basics=sc.library(), seed=1) as s:
+            Demonstrator(sc, seed=1, errors=ErrorModel(delay=delay), train_episodes=1, rounds=1).teach_lesson(s, lesson)
+            demos = [(e.from_state, e.to_state, e.tick) for e in s.project.examples(lesson.name)
+                     if e.kind is ExampleKind.DEMONSTRATION]
+        assert demos == [("start", other, tick)], delay

@@ -36,8 +36,11 @@ class ErrorModel:
     """How a simulated demonstrator errs; the default errs never.
 
     ``delay``: each press comes ``d`` ticks after the moment it was needed,
-    ``d`` drawn uniformly from ``delay[0]..delay[1]`` (inclusive) per press;
-    if the need goes away meanwhile, no key is pressed. ``wrong_key``: the
+    ``d`` drawn uniformly from ``delay[0]..delay[1]`` (inclusive) per press:
+    the key meant then is pressed then, whatever the agent does by that time
+    (a reaction under way is not taken back; a demonstration of the state the
+    agent is already in changes nothing and is not recorded), and nothing
+    new is noticed while a press is on its way. ``wrong_key``: the
     probability that a press hits the key of another state (never ``start``,
     the current state or the right one). ``missed``: the probability that a
     mistake of the agent seen while testing is let go: it is not corrected
@@ -263,17 +266,15 @@ class Demonstrator:
                 self._new_episode(session, lesson)
             session.training()
             result.episodes += 1
-            due = -1  # the tick a needed press comes (reaction delay); -1: none needed
+            pending: tuple[int, str] | None = None  # a press on its way: the tick it lands, the key meant
             for _ in range(lesson.episode_ticks):
                 want = self._want(session, lesson)
-                if want == session.state():
-                    due = -1
-                else:
-                    if due < 0:
-                        due = session.runtime.tick + self._delay()
-                    if session.runtime.tick >= due:
-                        due = -1
-                        recorded = session.choose(self._press(session, lesson, want, result))
+                if pending is None and want != session.state():
+                    pending = (session.runtime.tick + self._delay(), want)
+                if pending is not None and session.runtime.tick >= pending[0]:
+                    key, pending = pending[1], None
+                    if key != session.state():  # the key of the state it is in changes nothing
+                        recorded = session.choose(self._press(session, lesson, key, result))
                         if recorded[0].kind is ExampleKind.DEMONSTRATION:
                             result.demonstrations += 1
                             self._recorded(result)
@@ -291,34 +292,34 @@ class Demonstrator:
             result.episodes += 1
             corrected = False
             over = -1  # ticks watched since the task was over
-            due = -1
+            fix: tuple[int, str] | None = None  # a correction on its way: the tick it lands, the key meant
             let_go: tuple[str, str, str] | None = None  # a mistake the demonstrator did not notice
             for _ in range(lesson.episode_ticks):
                 # Watch what the agent is about to do and correct it before it goes wrong,
                 # so the correction carries the features the agent decided on.
                 want = self._want(session, lesson)
                 nxt = session.next_state()
-                if want == nxt:
-                    due, let_go = -1, None
-                else:
-                    seen = (session.state(), nxt, want)
-                    if seen != let_go:
+                if fix is None:
+                    if want == nxt:
                         let_go = None
-                        if due < 0:
+                    else:
+                        seen = (session.state(), nxt, want)
+                        if seen != let_go:
+                            let_go = None
                             if self.errors.missed and self.rng.random() < self.errors.missed:
                                 let_go = seen
                                 result.missed += 1
                             else:
-                                due = session.runtime.tick + self._delay()
-                        if let_go is None and session.runtime.tick >= due:
-                            due = -1
-                            session.correct(self._press(session, lesson, want, result), unlearn=self.unlearn)
-                            result.corrections += 1
-                            self._recorded(result)
-                            corrected = True
-                            self._test(session, result)
-                            if self._spent(result):
-                                break
+                                fix = (session.runtime.tick + self._delay(), want)
+                if fix is not None and session.runtime.tick >= fix[0]:
+                    key, fix = fix[1], None
+                    session.correct(self._press(session, lesson, key, result), unlearn=self.unlearn)
+                    result.corrections += 1
+                    self._recorded(result)
+                    corrected = True
+                    self._test(session, result)
+                    if self._spent(result):
+                        break
                 session.step()
                 self._watched(result)
                 over = over + 1 if over >= 0 or self._finished(session, lesson) else -1
