@@ -272,6 +272,11 @@ def report(records: list[dict[str, Any]], out: Path) -> dict[str, Any]:
              "corrections; default examples not counted); `used` is the mean number of examples actually "
              "spent (less than the budget once a method's teaching ended on its own). The rules every method "
              "follows, and the flat baseline's, are at the end of this page.", "", f"> {FLAT_RULE}", "", ""]
+    if errors != ["none"]:
+        lines[3:3] = ["", "With an erring demonstrator `bc` is not a like-for-like comparison: by its rule its labels "
+                      "are the atoms the hierarchical oracle ran at each tick, so the demonstrator's late and "
+                      "wrong presses never reach it (it only learns on the states the erring teaching visited). "
+                      "Read it as what a perfect labeller would give on the same ticks."]
     summary: dict[str, Any] = {}
     headline: list[list[Any]] = []
     for sc in [s for s in SCENARIOS if s in data]:
