@@ -6,7 +6,8 @@ revision, checked out into a temporary worktree), alternating so both see the
 same machine load, and prints the CPU seconds of each (the child process's
 user + system time: fairer than wall time on a shared machine), their ratio,
 the teaching and evaluation seconds each demo reports, and whether the two
-versions printed the same figures (everything but the timings).
+versions printed the same figures (everything but the timings, over the
+fields both versions report).
 
     python benchmarks/demo_time.py [--scenarios patrol patrol-swarm] [--seeds 0 1 2] [--against REV]
                                    [--curriculum atomic] [--monolithic]
@@ -73,7 +74,9 @@ def main() -> None:
                     then, cpu_old = _demo(old / "src", scenario, seed, extra)
                     now, cpu_new = _demo(ROOT / "src", scenario, seed, extra)
                     total_old, total_new = total_old + cpu_old, total_new + cpu_new
-                    same = _figures(then) == _figures(now)
+                    # Fields one version reports and the other does not (a newer report says more) are left out.
+                    a, b = _figures(then), _figures(now)
+                    same = all(a[k] == b[k] for k in a.keys() & b.keys())
                     t, n = then["seconds"], now["seconds"]
                     print(f"{scenario + ' --seed ' + str(seed):<22} {cpu_old:>10.1f} {cpu_new:>10.1f} "
                           f"{cpu_old / cpu_new:>8.2f}x  {t['teaching']:>8.1f}/{n['teaching']:<8.1f} "
