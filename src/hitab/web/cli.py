@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import errno
 import secrets
+import signal
 import socket
 import sys
 from pathlib import Path
@@ -124,13 +125,16 @@ def cmd_serve(args: argparse.Namespace) -> int:
         webbrowser.open(url)
     config = uvicorn.Config(app, host=args.host, port=args.port, log_level="warning", ws_max_size=TRANSPORT_MAX_BYTES,
                             ws_ping_interval=20.0)
+    server = uvicorn.Server(config)
     try:
-        uvicorn.Server(config).run(sockets=[sock])
+        server.run(sockets=[sock])
     finally:
         sock.close()
         trainer.session.close()
         held.release()
-    return 0
+    # The server stops only on a signal. Ctrl+C usually comes back as KeyboardInterrupt (exit 130); when
+    # uvicorn's shutdown swallowed it (a race in asyncio's handling of the re-raised signal), exit as it would.
+    return 130 if signal.SIGINT in getattr(server, "_captured_signals", ()) else 0
 
 
 def add_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
