@@ -170,16 +170,23 @@ async def bench_live(url: str, seconds: float, presses: int, tps: float) -> dict
                 "reply_ms": reply_ms, "tps": tps}
 
 
+CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+                 "--disable-background-networking", "--disable-component-update", "--disable-sync"]
+
+
+def _open_page(p: Any) -> tuple[Any, Any]:
+    """Debian's Chromium, headless with background networking off, and one large page in it."""
+    b = p.chromium.launch(executable_path=CHROMIUM, headless=True, args=CHROMIUM_ARGS)
+    return b, b.new_page(viewport={"width": 1400, "height": 1000})
+
+
 def bench_browser(url: str, seconds: float, presses: int) -> dict[str, Any] | None:
     if not os.path.exists(CHROMIUM):
         return None
     from playwright.sync_api import sync_playwright
 
-    args = ["--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run", "--disable-background-networking",
-            "--disable-component-update", "--disable-sync"]
     with sync_playwright() as p:
-        b = p.chromium.launch(executable_path=CHROMIUM, headless=True, args=args)
-        page = b.new_page(viewport={"width": 1400, "height": 1000})
+        b, page = _open_page(p)
         page.goto(url)
         page.wait_for_selector("#drive-badge:text('driving')")
         page.wait_for_selector('#state-buttons .state-btn[data-state="search"]')
@@ -276,11 +283,8 @@ async def bench_live_frames(url: str, seconds: float) -> dict[str, Any]:
 def bench_swarm_paint(url: str, seconds: float) -> float:
     from playwright.sync_api import sync_playwright
 
-    args = ["--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run", "--disable-background-networking",
-            "--disable-component-update", "--disable-sync"]
     with sync_playwright() as p:
-        b = p.chromium.launch(executable_path=CHROMIUM, headless=True, args=args)
-        page = b.new_page(viewport={"width": 1400, "height": 1000})
+        b, page = _open_page(p)
         page.goto(url)
         page.wait_for_function("() => window.hitabPage && window.hitabPage.painted > 0")
         painted0 = page.evaluate("() => window.hitabPage.painted")

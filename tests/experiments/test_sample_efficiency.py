@@ -57,3 +57,32 @@ def test_a_smaller_budget_is_the_same_teaching_stopped_there(tmp_path: Path) -> 
 def test_examples_to_90_is_the_first_budget_reaching_it() -> None:
     assert examples_to({4: 0.0, 8: 0.95, 16: 0.85, 32: 1.0}) == 8
     assert examples_to({4: 0.5, 8: 0.89}) is None
+
+
+def test_the_report_says_bc_is_not_like_for_like_under_an_erring_demonstrator(tmp_path: Path) -> None:
+    docs = Path(__file__).resolve().parents[2] / "docs" / "experiments"
+    for folder, said in [("sample-efficiency", False), ("sample-efficiency-novice", True)]:
+        lines = (docs / folder / "results.jsonl").read_text().splitlines()
+        records = [json.loads(x) for x in lines if '"scenario":"servo"' in x]
+        out = tmp_path / folder
+        out.mkdir()
+        report(records, out)
+        assert ("`bc` is not a like-for-like comparison" in (out / "report.md").read_text()) is said, folder
+
+
+def test_the_committed_rerun_repeats_the_committed_grid_but_for_its_timings() -> None:
+    docs = Path(__file__).resolve().parents[2] / "docs" / "experiments"
+
+    def results(folder: str) -> dict[str, Any]:
+        out = {}
+        for line in (docs / folder / "results.jsonl").read_text().splitlines():
+            r = json.loads(line)
+            res = r["result"]
+            res.pop("cpu_seconds")
+            for lesson in res["per_lesson"].values():
+                lesson.pop("seconds")
+            out[r["key"]] = res
+        return out
+
+    first, again = results("sample-efficiency"), results("sample-efficiency-rerun")
+    assert len(first) == 120 and first == again

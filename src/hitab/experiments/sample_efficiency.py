@@ -265,18 +265,19 @@ def report(records: list[dict[str, Any]], out: Path) -> dict[str, Any]:
     """``report.md``: per scenario a success-against-budget table and plot; summary in the issue's shape."""
     data = _by_method(records)
     errors = sorted({r["config"].get("errors", "none") for r in records}) or ["none"]
+    # With an erring demonstrator bc's labels (the oracle's, by its rule) do not carry the errors: said up front.
+    caveat = [] if errors == ["none"] else [
+        "", "With an erring demonstrator `bc` is not a like-for-like comparison: by its rule its labels are the "
+        "atoms the hierarchical oracle ran at each tick, so the demonstrator's late and wrong presses never reach "
+        "it (it only learns on the states the erring teaching visited). Read it as what a perfect labeller would "
+        "give on the same ticks."]
     lines = ["# Sample efficiency: hierarchical against flat and behaviour cloning, from atomic behaviours", "",
              f"Demonstrator error model: {', '.join(errors)}. Each cell is the mean success rate over seeds on "
              "held-out episodes, with its 95% confidence interval (Student's t over seeds); `n` is the seeds "
              "behind the cell. The x-axis is the demonstrator's budget of examples (demonstrations + "
              "corrections; default examples not counted); `used` is the mean number of examples actually "
              "spent (less than the budget once a method's teaching ended on its own). The rules every method "
-             "follows, and the flat baseline's, are at the end of this page.", "", f"> {FLAT_RULE}", "", ""]
-    if errors != ["none"]:
-        lines[3:3] = ["", "With an erring demonstrator `bc` is not a like-for-like comparison: by its rule its labels "
-                      "are the atoms the hierarchical oracle ran at each tick, so the demonstrator's late and "
-                      "wrong presses never reach it (it only learns on the states the erring teaching visited). "
-                      "Read it as what a perfect labeller would give on the same ticks."]
+             "follows, and the flat baseline's, are at the end of this page.", *caveat, "", f"> {FLAT_RULE}", "", ""]
     summary: dict[str, Any] = {}
     headline: list[list[Any]] = []
     for sc in [s for s in SCENARIOS if s in data]:
