@@ -27,7 +27,7 @@ from pathlib import Path
 
 import pytest
 
-from hitab.cli import _example_path, build_parser, main
+from hitab.cli import build_parser, example_path, main
 from hitab.store._schema import SCHEMA_VERSION
 
 HITAB = str(Path(sys.executable).with_name("hitab"))
@@ -40,7 +40,7 @@ def good_project(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """A real project holding the built-in line library (made by ``hitab import``)."""
     folder = tmp_path_factory.mktemp("good")
     p = folder / "good.hitab"
-    assert main(["import", str(p), str(_example_path())]) == 0
+    assert main(["import", str(p), str(example_path())]) == 0
     for side in folder.glob("good.hitab-*"):  # the project alone, closed
         side.unlink()
     return p
@@ -87,7 +87,7 @@ def _folder(path: Path, good: Path) -> None:
 
 
 def _library_json(path: Path, good: Path) -> None:
-    shutil.copy(_example_path(), path)
+    shutil.copy(example_path(), path)
 
 
 # kind -> (how to make it, what the error must say); "missing" makes nothing.
@@ -118,7 +118,7 @@ def _lib_empty(path: Path) -> None:
 
 
 def _lib_truncated(path: Path) -> None:
-    text = _example_path().read_text()
+    text = example_path().read_text()
     path.write_text(text[: len(text) // 2])
 
 
@@ -131,13 +131,13 @@ def _lib_object(path: Path) -> None:
 
 
 def _lib_newer(path: Path) -> None:
-    doc = json.loads(_example_path().read_text())
+    doc = json.loads(example_path().read_text())
     doc["version"] = 99
     path.write_text(json.dumps(doc))
 
 
 def _lib_nan(path: Path) -> None:
-    path.write_text(_example_path().read_text().replace('"version": 1', '"version": NaN', 1))
+    path.write_text(example_path().read_text().replace('"version": 1', '"version": NaN', 1))
 
 
 def _lib_folder(path: Path) -> None:
@@ -149,7 +149,7 @@ def _lib_deep(path: Path) -> None:
 
 
 def _lib_deep_field(path: Path) -> None:
-    doc = json.loads(_example_path().read_text())
+    doc = json.loads(example_path().read_text())
     doc["version"] = json.loads("[" * 900 + "]" * 900)
     path.write_text(json.dumps(doc))
 
@@ -266,7 +266,7 @@ def test_bad_project_gives_one_line_naming_it(
     if make is not None:
         make(p, good_project)
     lib = tmp_path / "in.json"
-    shutil.copy(_example_path(), lib)
+    shutil.copy(example_path(), lib)
     monkeypatch.chdir(tmp_path)
     before = _snapshot(tmp_path)
     code, out, err = _run(_argv(PROJECT_COMMANDS[command], P=str(p), L=str(lib), O=str(tmp_path / "out.json"),
@@ -310,7 +310,7 @@ def test_bad_library_gives_one_line_naming_it(
 
 
 def test_check_lists_every_problem_then_fails(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    doc = json.loads(_example_path().read_text())
+    doc = json.loads(example_path().read_text())
     doc["behaviours"]["fetch"]["states"][1]["behaviour"] = "fly"
     bad = tmp_path / "bad.json"
     bad.write_text(json.dumps(doc))
@@ -465,7 +465,7 @@ def test_a_project_locked_by_another_program(good_project: Path, tmp_path: Path,
         code, out, err = _run(["examples", str(p), "--all"], capsys)
         assert code == 0 and "Traceback" not in err
         lib = tmp_path / "in.json"
-        shutil.copy(_example_path(), lib)
+        shutil.copy(example_path(), lib)
         code, out, err = _run(["import", str(p), str(lib)], capsys)
         _assert_failure(code, out, err, file=str(p), says="locked by another program", quiet=False)
     finally:
@@ -494,7 +494,7 @@ def test_a_read_only_project(good_project: Path, tmp_path: Path, capsys: pytest.
             pytest.skip("running as root where chattr +i is not possible: no file is read-only to this user")
     try:
         lib = tmp_path / "in.json"
-        shutil.copy(_example_path(), lib)
+        shutil.copy(example_path(), lib)
         before = _snapshot(tmp_path)
         for argv in (["learn", str(p)], ["import", str(p), str(lib)]):
             code, out, err = _run(argv, capsys)

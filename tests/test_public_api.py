@@ -65,7 +65,7 @@ def test_experiments_exports_and_nothing_below_imports_them() -> None:
         assert hasattr(hitab.experiments, name), name
     root = Path(hitab.__file__).parent
     for f in root.rglob("*.py"):
-        if f.parent.name == "experiments" or (f.name == "cli.py" and f.parent == root):
+        if f.parent.name == "experiments" or f.parent == root / "cli":
             continue
         for node in ast.walk(ast.parse(f.read_text())):
             if isinstance(node, ast.ImportFrom) and node.module:

@@ -24,7 +24,7 @@ from typing import Any
 
 import pytest
 
-from hitab.cli import _example_path
+from hitab.cli import example_path
 from hitab.store.inuse import holder, inuse_path
 from hitab.store.project import Project
 
@@ -120,7 +120,7 @@ def test_the_cli_beside_a_running_trainer(trainer: Served, tmp_path: Path) -> No
     who = holder(p)
     assert who is not None and who.command.startswith("hitab serve") and who.pid == trainer.proc.pid
     lib = tmp_path / "in.json"
-    lib.write_text(_example_path().read_text())
+    lib.write_text(example_path().read_text())
     before = p.read_bytes()
 
     # Readers go on, and see what the trainer recorded.
@@ -189,7 +189,7 @@ def test_a_short_command_waits_for_another(tmp_path: Path) -> None:
     """``hitab import`` while a ``hitab learn`` holds the project: it says it waits, then does its work."""
     p = tmp_path / "p.hitab"
     lib = tmp_path / "in.json"
-    lib.write_text(_example_path().read_text())
+    lib.write_text(example_path().read_text())
     assert _hitab("import", str(p), str(lib), cwd=tmp_path).returncode == 0
     held = subprocess.Popen([sys.executable, "-c", HOLD, str(p)], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
                             text=True)
@@ -218,7 +218,7 @@ def test_a_short_command_waits_for_another(tmp_path: Path) -> None:
 def test_two_imports_at_once_are_one_after_the_other(tmp_path: Path) -> None:
     p = tmp_path / "p.hitab"
     lib = tmp_path / "in.json"
-    lib.write_text(_example_path().read_text())
+    lib.write_text(example_path().read_text())
     assert _hitab("import", str(p), str(lib), cwd=tmp_path).returncode == 0
     procs = [subprocess.Popen([HITAB, "import", str(p), str(lib)], cwd=tmp_path, stdout=subprocess.PIPE,
                               stderr=subprocess.PIPE, text=True) for _ in range(2)]

@@ -79,7 +79,7 @@ def test_mountain_car_taught_by_the_demonstrator(tmp_path: Path) -> None:
     # The project reopens on the env's basics by name, in a fresh registry lookup.
     with Project.open(tmp_path / "car.hitab") as p:
         assert p.meta("basics") == "gymnasium:MountainCar-v0"
-        from hitab.teach.cli import project_library
+        from hitab.teach.projectlib import project_library
 
         assert "climb" in project_library(p).hfas
 

@@ -38,8 +38,8 @@ CHILD = textwrap.dedent(
 def test_hitab_model_alone_loads_an_arena_projects_exported_library_and_its_learned_trees(tmp_path: Path) -> None:
     from hitab.cli import main
     from hitab.store import Project
-    from hitab.teach.cli import project_library
     from hitab.teach.demo import run_demo
+    from hitab.teach.projectlib import project_library
 
     project = tmp_path / "servo.hitab"
     run_demo("servo", episodes=1, project=project)

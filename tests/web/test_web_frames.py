@@ -84,7 +84,6 @@ def test_the_web_modules_public_names_are_pinned() -> None:
         "hitab.web.frames": ["FLAG_BUMPED", "FLAG_CARRYING", "MAGIC", "OBJECT_COLUMNS", "ROBOT_COLUMNS",
                              "decode_frame", "encode_frame", "labels", "naive_frame", "page_facts", "scene"],
         "hitab.web.launch": ["DEFAULT_SCENARIO", "default_project_path", "open_trainer", "scenario_names"],
-        "hitab.web.cli": ["add_commands", "check_bind", "cmd_serve"],
     }
     for name, names in expected.items():
         mod = importlib.import_module(name)

@@ -18,8 +18,8 @@ import websockets
 from websockets.asyncio.client import connect
 
 from hitab.cli import main
+from hitab.cli.serve import check_bind
 from hitab.errors import HitabError
-from hitab.web.cli import check_bind
 from hitab.web.frames import decode_frame
 from hitab.web.server import Trainer
 

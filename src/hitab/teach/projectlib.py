@@ -11,17 +11,17 @@ import time
 from collections.abc import Mapping
 from typing import Any
 
-from hitab.errors import DefinitionError, SessionError
+from hitab.errors import DefinitionError, SessionError, StoreError
 from hitab.learn.trainer import ExampleCache, LearnedTransition, LearnReport, learn_state
 from hitab.model.behaviours import RAISING_FLAGS
 from hitab.model.features import FeatureUse
 from hitab.model.hfa import HFA, State, TransitionFunction
 from hitab.model.jsonfmt import hfa_from_json, hfa_to_json
-from hitab.model.library import Library
+from hitab.model.library import Library, basics
 from hitab.model.params import Param, Target
 from hitab.store.project import Project
 
-__all__ = ["load_project_library", "parameterise", "relearn"]
+__all__ = ["load_project_library", "parameterise", "project_library", "relearn"]
 
 
 def load_project_library(project: Project, base: Library) -> Library:
@@ -37,6 +37,15 @@ def load_project_library(project: Project, base: Library) -> Library:
         for n in ready:
             lib.add(pending.pop(n))
     return lib
+
+
+def project_library(project: Project) -> Library:
+    """The library a project holds, on the basics it names (its meta ``basics``)."""
+    name = project.meta("basics")
+    if name is None:
+        raise StoreError("the project names no basic behaviours (meta 'basics'); it holds no library yet",
+                         file=str(project.path))
+    return load_project_library(project, basics(name))
 
 
 def relearn(

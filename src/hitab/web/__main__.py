@@ -1,5 +1,5 @@
 """``python -m hitab.web [PROJECT] [--scenario S] …``: the same as ``hitab serve``."""
 
-from hitab.web.cli import main
+from hitab.cli.serve import main
 
 raise SystemExit(main())

@@ -10,11 +10,11 @@ import socket
 import sys
 from pathlib import Path
 
-from hitab._exit import run_command
-from hitab.argtypes import names_of, port, positive_float, positive_int
+from hitab.cli._exit import run_command
+from hitab.cli.argtypes import names_of, port, positive_float, positive_int
 from hitab.errors import HitabError
 
-__all__ = ["add_commands", "check_bind", "cmd_serve"]
+__all__ = ["add_commands", "check_bind", "cmd_serve", "main"]
 
 DEFAULT_HOST = "127.0.0.1"
 DEFAULT_PORT = 8765

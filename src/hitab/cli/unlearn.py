@@ -7,10 +7,8 @@ import json
 import math
 from typing import Any
 
+from hitab.cli._project import open_project
 from hitab.errors import SessionError
-from hitab.model.examples import ExampleKind
-from hitab.teach.cli import _open, project_library
-from hitab.teach.unlearning import ProjectContext, restore, unlearn_correction, why
 
 __all__ = ["add_commands"]
 
@@ -52,12 +50,14 @@ def _table(rows: list[dict[str, Any]]) -> None:
 
 
 def cmd_why(args: argparse.Namespace) -> int:
-    with _open(args.project, readonly=True) as p:
+    from hitab.learn.trainer import column_kinds
+    from hitab.teach.projectlib import project_library
+    from hitab.teach.unlearning import ProjectContext, why
+
+    with open_project(args.project, readonly=True) as p:
         lib = project_library(p)
         h = lib.hfa(args.hfa)
         h.state(args.state)
-        from hitab.learn.trainer import column_kinds
-
         cols = column_kinds(lib, h)[0]
         w = why(ProjectContext(p, lib), hfa=args.hfa, state=args.state, features=_features(args.feature, cols))
     if args.json:
@@ -69,7 +69,11 @@ def cmd_why(args: argparse.Namespace) -> int:
 
 
 def cmd_unlearn(args: argparse.Namespace) -> int:
-    with _open(args.project, readonly=bool(args.dry_run)) as p:
+    from hitab.model.examples import ExampleKind
+    from hitab.teach.projectlib import project_library
+    from hitab.teach.unlearning import ProjectContext, restore, unlearn_correction
+
+    with open_project(args.project, readonly=bool(args.dry_run)) as p:
         lib = project_library(p)
         ctx = ProjectContext(p, lib)
         if args.restore:

@@ -8,13 +8,16 @@ import sys
 import textwrap
 
 from hitab.errors import ExperimentError
-from hitab.experiments.registry import Options, get, names
-from hitab.experiments.runner import BACKENDS, render_report, run_experiment
 
-__all__ = ["add_commands"]
+# The backends' names are spelled here so that building the parser imports no experiment.
+BACKENDS = ("serial", "process", "ray")
+
+__all__ = ["BACKENDS", "add_commands"]
 
 
 def cmd_list(args: argparse.Namespace) -> int:
+    from hitab.experiments.registry import get, names
+
     for name in names():
         exp = get(name)
         print(name)
@@ -33,6 +36,9 @@ def _whole(text: str, what: str) -> int:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
+    from hitab.experiments.registry import Options, get
+    from hitab.experiments.runner import run_experiment
+
     exp = get(args.name)
     seeds = None if args.seeds is None else _whole(args.seeds, "--seeds")
     workers = None if args.workers is None else _whole(args.workers, "--workers")
@@ -49,6 +55,8 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 
 def cmd_report(args: argparse.Namespace) -> int:
+    from hitab.experiments.runner import render_report
+
     outcome = render_report(args.dir)
     print(f"{outcome.experiment.name}: {len(outcome.records)} of {outcome.grid} runs reported")
     print(f"report: {outcome.out / 'report.md'}")

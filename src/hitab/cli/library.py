@@ -1,38 +1,40 @@
-"""The ``hitab`` command: a thin face over the library, the store and the teaching session."""
+"""``hitab show`` and ``hitab check``: a library's HFAs drawn as text, DOT, Mermaid or JSON, and its problems listed."""
 
 from __future__ import annotations
 
 import argparse
 import json
 import sys
-from collections.abc import Callable, Sequence
 from importlib import resources
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-from hitab._exit import run_command
+from hitab.cli._project import is_project
 from hitab.errors import HitabError
-from hitab.model.jsonfmt import check_library, library_to_json, load_library, read_json
-from hitab.model.library import Library
-from hitab.model.render import to_dot, to_mermaid, to_text
 
-__all__ = ["main"]
+if TYPE_CHECKING:
+    from hitab.model.library import Library
+
+__all__ = ["EXAMPLE", "PROJECT_SUFFIX", "add_commands", "example_path"]
 
 EXAMPLE = "line.json"
 PROJECT_SUFFIX = ".hitab"
 
 
-def _example_path() -> Path:
+def example_path() -> Path:
+    """The built-in example library (``hitab show`` with no file shows it)."""
     return Path(str(resources.files("hitab") / "examples" / EXAMPLE))
 
 
 def _open_library(path: str | None) -> tuple[Library, str]:
     """A library from a JSON file or a project file (or the built-in example when ``path`` is None)."""
-    from hitab.teach.cli import is_project, project_library
+    from hitab.model.jsonfmt import load_library
 
-    p = Path(path) if path else _example_path()
+    p = Path(path) if path else example_path()
     # A file named like a project is opened as one, so a damaged project is called that, not "not JSON".
     if is_project(p) or p.suffix == PROJECT_SUFFIX:
         from hitab.store.project import Project
+        from hitab.teach.projectlib import project_library
 
         with Project.open(p, create=False, readonly=True) as project:
             return project_library(project), str(p)
@@ -49,6 +51,9 @@ def _top(lib: Library) -> str:
 
 
 def cmd_show(args: argparse.Namespace) -> int:
+    from hitab.model.jsonfmt import library_to_json
+    from hitab.model.render import to_dot, to_mermaid, to_text
+
     lib, where = _open_library(args.library)
     name = args.behaviour or _top(lib)
     if not lib.is_hfa(name):
@@ -65,6 +70,8 @@ def cmd_show(args: argparse.Namespace) -> int:
 
 
 def cmd_check(args: argparse.Namespace) -> int:
+    from hitab.model.jsonfmt import check_library, load_library, read_json
+
     problems = check_library(read_json(args.library), file=args.library)
     for p in problems:
         print(p)
@@ -76,14 +83,7 @@ def cmd_check(args: argparse.Namespace) -> int:
     return 0
 
 
-def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(
-        prog="hitab",
-        description="Train agent behaviours by demonstration: hierarchical finite-state automata, "
-        "learned one state at a time from a demonstrator's examples.",
-    )
-    sub = p.add_subparsers(dest="command", metavar="COMMAND")
-
+def add_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     s = sub.add_parser("show", help="show an HFA of a library as text, DOT, Mermaid or JSON")
     s.add_argument("library", nargs="?", help="library JSON file (default: the built-in example)")
     s.add_argument("behaviour", nargs="?", help="HFA to show (default: the library's top HFA)")
@@ -93,53 +93,3 @@ def build_parser() -> argparse.ArgumentParser:
     c = sub.add_parser("check", help="validate a library file and list its problems")
     c.add_argument("library", help="library JSON file")
     c.set_defaults(fn=cmd_check)
-
-    for extra in _EXTRA:
-        extra(sub)
-    return p
-
-
-def _teach_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
-    from hitab.teach.cli import add_commands
-
-    add_commands(sub)
-
-
-def _unlearn_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
-    from hitab.teach.unlearn_cli import add_commands
-
-    add_commands(sub)
-
-
-def _web_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
-    from hitab.web.cli import add_commands
-
-    add_commands(sub)
-
-
-def _experiment_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
-    from hitab.experiments.cli import add_commands
-
-    add_commands(sub)
-
-
-# The faces over the other concerns (teaching, worlds, the web trainer) add their sub-commands here.
-_EXTRA: list[Callable[[argparse._SubParsersAction[argparse.ArgumentParser]], None]] = [
-    _teach_commands, _unlearn_commands, _web_commands, _experiment_commands]
-
-
-def main(argv: Sequence[str] | None = None) -> int:
-    """Run the ``hitab`` command: 0 when it worked, 1 when it failed, 2 for a usage error.
-
-    A failure is one line on stderr, ``hitab: error: FILE: what is wrong; what to do``.
-    """
-    parser = build_parser()
-    args = parser.parse_args(argv)  # usage errors: argparse prints usage and exits with 2
-    args.command_line = ["hitab", *(sys.argv[1:] if argv is None else argv)]  # recorded by experiments
-    if not getattr(args, "fn", None):
-        parser.error("give a command, such as `hitab serve`; `hitab --help` lists them all")
-    return run_command(args.fn, args)
-
-
-if __name__ == "__main__":  # pragma: no cover
-    raise SystemExit(main())

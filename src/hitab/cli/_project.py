@@ -1,0 +1,67 @@
+"""What the commands over a project file share: opening it, holding it, and reading scenario and --bind arguments."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from hitab.cli.argtypes import names_of
+from hitab.errors import HitabError, StoreError
+from hitab.model.fileio import is_sqlite
+
+if TYPE_CHECKING:
+    from hitab.store.inuse import Claim
+    from hitab.store.project import Project
+
+__all__ = ["CLAIM_WAIT", "claim_project", "is_project", "open_project", "parse_bindings",
+           "scenario_arg", "scenario_names"]
+
+# How long a command that changes a project waits for another such command (not a trainer) to finish.
+CLAIM_WAIT = 60.0
+
+
+def is_project(path: str | Path) -> bool:
+    """Whether ``path`` is a SQLite file (a hitab project) rather than a library JSON file."""
+    return is_sqlite(path)
+
+
+def open_project(path: str, *, readonly: bool) -> Project:
+    """The project at ``path``, which must exist (a command never creates one by mistake)."""
+    from hitab.store.project import Project
+
+    if not Path(path).exists():
+        raise StoreError("does not exist; give the path of a hitab project file (.hitab)", file=path)
+    return Project.open(path, create=False, readonly=readonly)
+
+
+def claim_project(path: str, command: str) -> Claim:
+    """Hold ``path`` for this command: refused at once while a trainer has it, waits for a short command."""
+    from hitab.store.inuse import Holder, claim
+
+    def waiting(who: Holder) -> None:
+        print(f"hitab: {path} is in use by {who.describe()}; waiting up to {CLAIM_WAIT:.0f} s for it to finish",
+              file=sys.stderr)
+
+    return claim(path, command, wait=CLAIM_WAIT, waiting=waiting)
+
+
+def parse_bindings(pairs: list[str]) -> dict[str, str]:
+    """``--bind PARAM=TARGET`` arguments as a mapping, or a one-line error naming the first bad one."""
+    bad = [kv for kv in pairs if "=" not in kv]
+    if bad:
+        raise HitabError(f"--bind takes PARAM=TARGET, such as T=home. Got {bad[0]!r}.")
+    return dict(kv.split("=", 1) for kv in pairs)
+
+
+def scenario_names() -> list[str]:
+    from hitab.world.scenarios import scenario_names as names
+
+    return names()
+
+
+def scenario_arg(text: str) -> str:
+    """A scenario's name, or an environment's (gymnasium:ID, pettingzoo:MODULE: checked when it is made)."""
+    if ":" in text and text.partition(":")[0] in ("gymnasium", "pettingzoo"):
+        return text
+    return names_of("scenario", scenario_names)(text)

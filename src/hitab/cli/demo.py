@@ -1,0 +1,212 @@
+"""``hitab demo`` and ``hitab run``: teach a scenario with its scripted demonstrator; run a saved behaviour."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Callable
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from hitab.cli._project import claim_project, open_project, parse_bindings, scenario_arg
+from hitab.cli.argtypes import positive_int
+from hitab.errors import HitabError
+
+if TYPE_CHECKING:
+    from hitab.model.library import Library
+    from hitab.store.inuse import Claim
+
+__all__ = ["add_commands"]
+
+
+def _claim_demo_project(project: str | None) -> Claim | None:
+    """A demo teaching into an existing project holds it (a new one is made by the demo itself)."""
+    return claim_project(project, "hitab demo") if project and Path(project).exists() else None
+
+
+def _print_report(args: argparse.Namespace, report: dict[str, Any], text: Callable[[dict[str, Any]], str]) -> int:
+    print(json.dumps(report, indent=2) if args.json else text(report))
+    return 0
+
+
+def cmd_swarm_demo(args: argparse.Namespace) -> int:
+    from hitab.teach.swarm_demo import format_swarm_report, run_swarm_demo
+
+    if args.monolithic or args.curriculum != "basic":
+        raise HitabError("swarm-forage has one curriculum and no flat form; it is compared with the hand-coded swarm")
+
+    def progress(msg: str) -> None:
+        if not (args.json or args.quiet):
+            print(f"  {msg}", file=sys.stderr, flush=True)
+
+    held = _claim_demo_project(args.project)
+    try:
+        report = run_swarm_demo(
+            args.hierarchy or "L4", seed=args.seed, episodes=args.episodes or 1, ticks=args.ticks,
+            project=args.project, plot=args.plot, gif=args.gif, progress=progress,
+        )
+    finally:
+        if held is not None:
+            held.release()
+    return _print_report(args, report, format_swarm_report)
+
+
+def cmd_demo(args: argparse.Namespace) -> int:
+    from tqdm import tqdm
+
+    from hitab.teach.demo import format_report, run_demo
+
+    if args.scenario == "swarm-forage":
+        return cmd_swarm_demo(args)
+    for flag in ("hierarchy", "plot", "gif", "ticks"):
+        if getattr(args, flag) is not None:
+            raise HitabError(f"--{flag} applies to swarm-forage only; {args.scenario!r} does not take it")
+    held = _claim_demo_project(args.project)
+    bar = None if args.json or args.quiet else tqdm(desc=f"teaching {args.scenario}", unit=" round", leave=False)
+
+    def progress(msg: str) -> None:
+        if bar is not None:
+            bar.set_postfix_str(msg, refresh=False)
+            bar.update(1)
+
+    try:
+        report = run_demo(
+            args.scenario, seed=args.seed, monolithic=args.monolithic, episodes=args.episodes or 100,
+            project=args.project, progress=progress, curriculum=args.curriculum,
+        )
+    finally:
+        if bar is not None:
+            bar.close()
+        if held is not None:
+            held.release()
+    return _print_report(args, report, format_report)
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    from tqdm import tqdm
+
+    from hitab.model.runtime import Runtime
+    from hitab.teach.projectlib import project_library
+    from hitab.world.scenarios import scenario as get_scenario
+    from hitab.world.scenarios.base import run_episodes
+
+    sc = get_scenario(args.scenario)
+    with open_project(args.project, readonly=True) as p:
+        lib = project_library(p)
+    lib.hfa(args.behaviour)
+    bindings = parse_bindings(args.bind)
+    # The episodes run side by side as copies of one world per hundred, vectorised.
+    bar = tqdm(total=args.episodes, desc=f"running {args.behaviour}", unit=" episode",
+               disable=args.episodes < 5 or args.quiet)
+    done = [0]
+
+    def progress(k: int) -> None:
+        bar.update(k - done[0])
+        done[0] = k
+
+    # A team scenario's whole task is its top coordinator HFA over the whole team: the scenario runs it.
+    team_task = getattr(sc, "evaluate_library", None) is not None and args.behaviour == sc.task.name
+    if team_task and (bindings or args.ticks is not None or args.render is not None):
+        raise HitabError(
+            f"{args.behaviour!r} is the coordinator of the {args.scenario} team: it runs with the scenario's own "
+            "team and time limit, without --bind, --ticks or --render"
+        )
+    try:
+        if team_task:
+            ev = sc.evaluate_library(lib, episodes=args.episodes, first_seed=args.seed)  # type: ignore[attr-defined]
+            progress(args.episodes)
+        else:
+            ev = run_episodes(sc, lib, args.behaviour, bindings=bindings, episodes=args.episodes,
+                              first_seed=args.seed, ticks=args.ticks, progress=progress)
+    finally:
+        bar.close()
+    if args.episodes < 5:
+        for i, (seed, c, ok, t) in enumerate(zip(ev.seeds, ev.copies, ev.successes, ev.ticks, strict=True)):
+            print(f"episode {i} (seed {seed}, copy {c}): {'success' if ok else 'failure'} after {t} ticks")
+    print(f"{args.behaviour} on {args.scenario}: {sum(ev.successes)}/{args.episodes} episodes succeeded")
+    if args.render is not None and hasattr(sc, "render_world"):
+        _render_env_episode(sc, lib, args, bindings)
+    elif args.render is not None:
+        from hitab.world.render import render_gif, render_png, snapshot
+
+        # One more episode, alone in its world, recorded frame by frame.
+        world = sc.make_world(args.seed)
+        rt = Runtime(lib, world, behaviour=args.behaviour, bindings=bindings, seed=args.seed)
+        frames = [snapshot(world, rt)]  # type: ignore[arg-type]
+        for t in range(args.ticks or sc.max_ticks):
+            rt.step()
+            if (t + 1) % args.every == 0:
+                frames.append(snapshot(world, rt))  # type: ignore[arg-type]
+            if sc.step_done(world):
+                frames.append(snapshot(world, rt))  # type: ignore[arg-type]
+                break
+        ok = all(sc.success(world, rt, a) for a in range(world.n_agents))
+        gif = render_gif(frames, args.render)
+        png = render_png(frames[-1], Path(args.render).with_suffix(".png"))
+        print(f"wrote {gif} ({len(frames)} frames of the episode of seed {args.seed}, alone in its world: "
+              f"{'success' if ok else 'failure'} after {world.tick} ticks) and {png}")
+    return 0
+
+
+def _render_env_episode(sc: Any, lib: Library, args: argparse.Namespace, bindings: dict[str, str]) -> None:
+    """One more episode of an environment's scenario, drawn by the environment itself (its rgb_array frames)."""
+    from PIL import Image
+
+    from hitab.model.fileio import write_atomically
+    from hitab.model.runtime import Runtime
+
+    world = sc.render_world(args.seed)
+    rt = Runtime(lib, world, behaviour=args.behaviour, bindings=bindings, seed=args.seed)
+    frames = [Image.fromarray(world.frame())]
+    for t in range(args.ticks or sc.max_ticks):
+        rt.step()
+        over = sc.step_done(world)
+        if (t + 1) % args.every == 0 or over:
+            frames.append(Image.fromarray(world.frame()))
+        if over:
+            break
+    ok = all(sc.success(world, rt, a) for a in range(world.n_agents))
+    out = Path(args.render)
+    write_atomically(out, lambda f: frames[0].save(f, format="GIF", save_all=True, append_images=frames[1:],
+                                                  duration=100, loop=0), binary=True)
+    png = out.with_suffix(".png")
+    frames[-1].save(png)
+    print(f"wrote {out} ({len(frames)} frames of the episode of seed {args.seed}, drawn by the environment: "
+          f"{'success' if ok else 'failure'} after {world.tick} ticks) and {png}")
+
+
+def add_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    d = sub.add_parser("demo", help="teach a scenario with its scripted demonstrator, then evaluate it")
+    d.add_argument("scenario", nargs="?", default="servo", type=scenario_arg,
+                   help="servo (default), patrol, …")
+    d.add_argument("--seed", type=int, default=0)
+    d.add_argument("--monolithic", action="store_true", help="teach the task as one flat HFA instead")
+    d.add_argument("--curriculum", default="basic", choices=["basic", "atomic"],
+                   help="basic (default: from hand-written behaviours such as goto) or atomic (from forward, "
+                        "turn_left, turn_right, stop, load/unload: goto and the rest are taught)")
+    d.add_argument("--episodes", type=positive_int, help="fresh evaluation episodes (default 100; swarm-forage: 1 field)")
+    d.add_argument("--hierarchy", choices=["L1", "L2", "L3", "L4"],
+                   help="swarm-forage: the published configuration (default L4: 3,125 foragers, 4 levels)")
+    d.add_argument("--ticks", type=positive_int, help="swarm-forage: ticks per field (default: the hierarchy's)")
+    d.add_argument("--plot", metavar="OUT.png", help="swarm-forage: plot boxes and weight over time against "
+                                                     "the hand-coded swarm")
+    d.add_argument("--gif", metavar="OUT.gif", help="swarm-forage: animate the learned swarm on the first field")
+    d.add_argument("--project", help="keep the project file here (default: a temporary file)")
+    d.add_argument("--json", action="store_true", help="print the report as JSON")
+    d.add_argument("--quiet", action="store_true", help="no progress bar")
+    d.set_defaults(fn=cmd_demo)
+
+    r = sub.add_parser("run", help="run a saved behaviour in a scenario's worlds")
+    r.add_argument("project")
+    r.add_argument("behaviour")
+    r.add_argument("--scenario", required=True, type=scenario_arg)
+    r.add_argument("--episodes", type=positive_int, default=1)
+    r.add_argument("--seed", type=int, default=0)
+    r.add_argument("--ticks", type=positive_int, help="ticks per episode (default: the scenario's time limit)")
+    r.add_argument("--bind", action="append", default=[], metavar="PARAM=TARGET", help="bind a parameter")
+    r.add_argument("--render", metavar="OUT.gif", help="also run the episode of --seed alone and write it as an "
+                   "animated GIF and its last frame as a PNG")
+    r.add_argument("--every", type=positive_int, default=2, help="record every Nth tick (default 2)")
+    r.add_argument("--quiet", action="store_true")
+    r.set_defaults(fn=cmd_run)
