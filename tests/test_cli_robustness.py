@@ -543,3 +543,30 @@ def test_the_real_command(good_project: Path, tmp_path: Path) -> None:
             assert len(err.strip().splitlines()) == 1, (k, err)
         assert "teaching" not in err and "\r" not in err, (k, "a progress bar was drawn", err)
     assert _snapshot(tmp_path) == before, "a command created or changed a file"
+
+
+def test_learn_refuses_an_unknown_classifier_before_touching_the_project(
+        good_project: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    p = tmp_path / "p.hitab"
+    shutil.copy(good_project, p)
+    before = _snapshot(tmp_path)
+    code, out, err = _run(["learn", str(p), "--classifier", "nosuch"], capsys)
+    _assert_usage(code, err)
+    assert "Unknown classifier 'nosuch'; known classifiers: c45" in err
+    assert _snapshot(tmp_path) == before, "the project changed"
+
+
+def test_learn_remembers_the_classifier_chosen(good_project: Path, tmp_path: Path,
+                                              capsys: pytest.CaptureFixture[str]) -> None:
+    from hitab.store import Project
+
+    p = tmp_path / "p.hitab"
+    shutil.copy(good_project, p)
+    assert main(["learn", str(p), "--hfa", "fetch", "--classifier", "knn"]) == 0
+    assert "(knn;" in capsys.readouterr().out
+    assert main(["learn", str(p)]) == 0
+    lines = {ln.split(" of ")[1].split()[0]: ln for ln in capsys.readouterr().out.splitlines()}
+    assert sorted(lines) == ["fetch", "patrol_line", "shuttle"]
+    assert "(knn;" in lines["fetch"] and "(c45;" in lines["shuttle"] and "(c45;" in lines["patrol_line"]
+    with Project.open(p, readonly=True) as project:
+        assert project.classifiers() == {"fetch": "knn"}

@@ -323,8 +323,8 @@ def test_full_disk(tmp_path: Path) -> None:
     with Project.open(p) as project:
         earlier = project.examples(statuses=None)
         # SQLite's own size limit: the next page it needs is "disk full" (SQLITE_FULL).
-        pages = project._db.execute("PRAGMA page_count").fetchone()[0]  # type: ignore[union-attr]
-        project._db.execute(f"PRAGMA max_page_count = {pages}")  # type: ignore[union-attr]
+        pages = project._file.db.execute("PRAGMA page_count").fetchone()[0]  # type: ignore[union-attr]
+        project._file.db.execute(f"PRAGMA max_page_count = {pages}")  # type: ignore[union-attr]
         big = [ex for i in range(200) for ex in pair(1000 + i, width=50)]
         with pytest.raises(StoreError, match="nothing of it was saved: the disk is full") as info:
             project.add_examples(big)
@@ -333,7 +333,7 @@ def test_full_disk(tmp_path: Path) -> None:
         assert project.count(statuses=None) == 10, "part of the failed batch is in the file"
         assert project.integrity_check() == []
         # Room again: recording goes on where it stopped.
-        project._db.execute("PRAGMA max_page_count = 1073741823")  # type: ignore[union-attr]
+        project._file.db.execute("PRAGMA max_page_count = 1073741823")  # type: ignore[union-attr]
         assert project.add_examples(pair(7))[0].id == 11
     with Project.open(p) as project:
         assert project.count() == 12
@@ -345,8 +345,8 @@ def test_full_disk_leaves_the_file_unchanged(tmp_path: Path) -> None:
     make_project(p)
     before = sha(p)
     with Project.open(p) as project:
-        pages = project._db.execute("PRAGMA page_count").fetchone()[0]  # type: ignore[union-attr]
-        project._db.execute(f"PRAGMA max_page_count = {pages}")  # type: ignore[union-attr]
+        pages = project._file.db.execute("PRAGMA page_count").fetchone()[0]  # type: ignore[union-attr]
+        project._file.db.execute(f"PRAGMA max_page_count = {pages}")  # type: ignore[union-attr]
         with pytest.raises(StoreError, match="disk is full"):
             project.add_examples([ex for i in range(200) for ex in pair(i, width=50)])
     assert sha(p) == before

@@ -171,3 +171,80 @@ def test_read_only_opening_does_not_migrate(tmp_path: Path) -> None:
 
 def test_every_version_has_a_migration() -> None:
     assert sorted(_schema.MIGRATIONS) == list(range(1, SCHEMA_VERSION + 1))
+
+
+V3_DUMP = Path(__file__).with_name("data") / "project-v3.sql"
+
+
+def make_v3(path: Path) -> None:
+    """The schema-3 project of ``data/project-v3.sql``: three HFAs, two with a classifier chosen."""
+    db = sqlite3.connect(path, isolation_level=None)
+    db.execute("PRAGMA journal_mode = WAL")
+    db.execute(f"PRAGMA application_id = {APPLICATION_ID}")
+    db.executescript(V3_DUMP.read_text())
+    db.execute("PRAGMA user_version = 3")
+    db.close()
+
+
+def test_version_3_classifier_choices_move_to_their_own_table(tmp_path: Path) -> None:
+    p = tmp_path / "v3.hitab"
+    make_v3(p)
+    db = sqlite3.connect(p)
+    assert db.execute("SELECT key, value FROM meta WHERE key LIKE 'classifier:%' ORDER BY key").fetchall() == [
+        ("classifier:bounce", "knn"), ("classifier:drift", "oc1")]
+    db.close()
+    with Project.open(p) as project:
+        assert project.schema_version == SCHEMA_VERSION
+        assert project.classifier("bounce") == "knn" and project.classifier("drift") == "oc1"
+        assert project.classifier("plain") is None
+        assert project.classifiers() == {"bounce": "knn", "drift": "oc1"}
+        assert project.meta("classifier:bounce") is None and project.meta("basics") == "line"
+        assert project.count(statuses=None) == 8
+    db = sqlite3.connect(p)
+    assert db.execute("SELECT key FROM meta ORDER BY key").fetchall() == [("basics",)]
+    db.close()
+
+
+def test_a_migrated_session_learns_each_hfa_with_its_choice(tmp_path: Path) -> None:
+    import hitab.model as m
+    from hitab.teach import Session
+
+    p = tmp_path / "v3.hitab"
+    make_v3(p)
+    with Session(Project.open(p), m.LineWorld(1, start=[5.0])) as s:
+        assert [s.classifier_for(h) for h in ("bounce", "drift", "plain")] == ["knn", "oc1", "c45"]
+        # What was learned under schema 3 is what the carried choices learn: nothing to relearn.
+        report = s.learn("bounce")
+        assert report.learned == [] and sorted(report.unchanged) == ["left", "right", "start"]
+        assert s.learn("drift").learned == []
+
+
+def test_only_keys_hitab_wrote_are_carried(tmp_path: Path) -> None:
+    p = tmp_path / "v3.hitab"
+    make_v3(p)
+    db = sqlite3.connect(p, isolation_level=None)
+    # Case matters, and a key with no HFA after the colon names no HFA.
+    db.executemany("INSERT INTO meta VALUES (?, ?)", [("Classifier:bounce", "svm"), ("classifier:", "svm"),
+                                                      ("classifierXbounce", "svm")])
+    db.close()
+    with Project.open(p) as project:
+        assert project.classifiers() == {"bounce": "knn", "drift": "oc1"}
+        assert [project.meta(k) for k in ("Classifier:bounce", "classifier:", "classifierXbounce")] == ["svm"] * 3
+
+
+def test_migrated_version_3_and_new_files_have_the_same_schema(tmp_path: Path) -> None:
+    old, new = tmp_path / "old.hitab", tmp_path / "new.hitab"
+    make_v3(old)
+    Project.open(old).close()
+    Project.create(new).close()
+
+    def structure(path: Path) -> list[tuple[str, str, object]]:
+        db = sqlite3.connect(path)
+        try:
+            rows = db.execute("SELECT type, name FROM sqlite_master ORDER BY name").fetchall()
+            return [(k, n, db.execute(f"PRAGMA {'table_info' if k == 'table' else 'index_info'}({n})").fetchall()
+                     if k in ("table", "index") else None) for k, n in rows]
+        finally:
+            db.close()
+
+    assert structure(old) == structure(new)

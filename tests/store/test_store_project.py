@@ -50,7 +50,7 @@ def test_a_new_file_is_a_wal_hitab_project(tmp_path: Path) -> None:
     path = tmp_path / "new.hitab"
     with Project.open(path) as p:
         assert p.path == path and p.schema_version == SCHEMA_VERSION and not p.readonly
-        db = p._db
+        db = p._file.db
         assert db is not None
         # Durability is the point: every commit is synced (FULL = 2), in WAL mode.
         assert db.execute("PRAGMA synchronous").fetchone()[0] == 2
@@ -217,7 +217,7 @@ def test_set_status_logs_every_change_and_is_all_or_nothing(project: Project) ->
 
 def test_examples_are_never_destroyed(project: Project) -> None:
     project.add_examples(pair("h", "start", "go", 1.0))
-    db = project._db
+    db = project._file.db
     assert db is not None
     with pytest.raises(sqlite3.IntegrityError, match="never deletes examples"):
         db.execute("DELETE FROM examples")
@@ -304,3 +304,39 @@ def test_two_projects_on_one_file(tmp_path: Path) -> None:
         two.add_examples(pair("h", "a", "b", 2.0))
         assert [e.pair for e in one.examples()] == [1, 1, 2, 2]
         assert one.integrity_check() == []
+
+
+def test_each_hfa_has_one_classifier_choice(project: Project) -> None:
+    assert project.classifier("h") is None and project.classifiers() == {}
+    project.set_classifier("h", "knn")
+    project.set_classifier("g", "c45")
+    project.set_classifier("h", "oc1")
+    assert project.classifier("h") == "oc1" and project.classifiers() == {"g": "c45", "h": "oc1"}
+    with pytest.raises(ValueError, match="classifier name must be a non-empty string"):
+        project.set_classifier("h", "")
+    # The choice has one place: the meta key older files used for it is refused.
+    with pytest.raises(ValueError, match=r"not a meta value: call set_classifier\(hfa, name\)"):
+        project.set_meta("classifier:h", "svm")
+    assert project.classifier("h") == "oc1"
+
+
+def test_project_methods_are_its_parts_methods(project: Project) -> None:
+    """Composed from parts, Project keeps one public face: every method documented, with its signature."""
+    import inspect
+
+    public = sorted(n for n in dir(Project) if not n.startswith("_"))
+    assert public == sorted([
+        "active_digest", "active_ids", "add_examples", "add_ticks", "begin_episode", "classifier", "classifiers",
+        "clear_learned", "close", "count", "create", "definition_history", "definitions", "delete_definition",
+        "digest", "end_episode", "episode_ids", "example", "examples", "examples_by_id", "export_examples",
+        "get_definition", "import_examples", "integrity_check", "last_pair", "learned", "learned_digests", "meta",
+        "open", "path", "put_definition", "put_learned", "put_learning", "readonly", "recorded_episode",
+        "schema_version", "set_classifier", "set_meta", "set_status", "status_history", "transaction",
+    ])
+    for name in public:
+        attr = getattr(project, name)
+        if callable(attr):
+            assert attr.__doc__, f"Project.{name} has no docstring"
+            inspect.signature(attr)
+    assert list(inspect.signature(project.examples).parameters) == ["hfa", "state", "statuses", "kinds"]
+    assert list(inspect.signature(Project.set_status).parameters) == ["self", "ids", "status", "reason"]

@@ -9,10 +9,13 @@ import json
 import math
 import sys
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from hitab.cli._project import claim_project, is_project, open_project, parse_bindings
 from hitab.errors import HitabError, StoreError
+
+if TYPE_CHECKING:
+    from hitab.learn.classifiers import ClassifierChoice
 
 __all__ = ["add_commands"]
 
@@ -60,19 +63,31 @@ def _row(e: Any) -> dict[str, Any]:
     }
 
 
+def _classifier_arg(text: str) -> ClassifierChoice:
+    """``--classifier NAME``: a registered classifier, checked before the project is opened."""
+    from hitab.errors import DefinitionError
+    from hitab.learn.classifiers import ClassifierChoice
+
+    try:
+        return ClassifierChoice(text)
+    except DefinitionError as e:
+        raise argparse.ArgumentTypeError(str(e)) from None
+
+
 def cmd_learn(args: argparse.Namespace) -> int:
     if not Path(args.project).exists():
         raise StoreError("does not exist; give the path of a hitab project file (.hitab)", file=args.project)
-    from hitab.teach.projectlib import project_library, relearn
+    from hitab.teach.projectlib import classifier_of, project_library, relearn
 
+    chosen: ClassifierChoice | None = args.classifier
     with claim_project(args.project, "hitab learn"), open_project(args.project, readonly=False) as p:
         lib = project_library(p)
         names = [args.hfa] if args.hfa else lib.order()
         for n in names:
             lib.hfa(n)
-            clf = args.classifier or p.meta(f"classifier:{n}") or "c45"
-            if args.classifier:
-                p.set_meta(f"classifier:{n}", args.classifier)
+            if chosen is not None:
+                p.set_classifier(n, chosen.name)
+            clf = chosen or classifier_of(p, n)
             r = relearn(p, lib, n, classifier=clf, force=args.force)
             print(f"{r.summary()} ({clf}; {len(r.unchanged)} unchanged, {len(r.staying)} staying, "
                   f"{r.examples} examples read)")
@@ -174,7 +189,7 @@ def add_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> No
     learn = sub.add_parser("learn", help="relearn the transition functions whose examples changed")
     learn.add_argument("project")
     learn.add_argument("--hfa", help="only this HFA (default: every HFA, bottom-up)")
-    learn.add_argument("--classifier", help="c45 (default), svm, knn, cart, forest, …")
+    learn.add_argument("--classifier", type=_classifier_arg, help="c45 (default), svm, knn, cart, forest, …")
     learn.add_argument("--force", action="store_true", help="relearn every state, changed or not")
     learn.set_defaults(fn=cmd_learn)
 

@@ -27,9 +27,11 @@ same model on the same scikit-learn version.
 
 from __future__ import annotations
 
+import functools
 import math
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 from typing import Any, ClassVar, Self, TypeVar
 
 import numpy as np
@@ -41,7 +43,9 @@ from hitab.learn.oc1 import OC1
 from hitab.model.registry import Registry
 
 __all__ = [
+    "DEFAULT_CLASSIFIER",
     "C45Classifier",
+    "ClassifierChoice",
     "OC1Classifier",
     "SklearnClassifier",
     "TransitionClassifier",
@@ -477,6 +481,47 @@ def classifier_names() -> tuple[str, ...]:
     return tuple(_REGISTRY.in_order())
 
 
+def _unknown(name: object) -> DefinitionError:
+    return DefinitionError(f"Unknown classifier {name!r}; known classifiers: {', '.join(classifier_names())}.")
+
+
+@functools.cache
+def _history_of(factory: Callable[..., TransitionClassifier]) -> int:
+    return int(getattr(factory(), "history", 0))
+
+
+@dataclass(frozen=True)
+class ClassifierChoice:
+    """Which registered classifier learns an HFA's transition functions (with its default parameters).
+
+    The name is checked when the choice is made, so an unknown one is refused
+    before anything is saved: ``ClassifierChoice("nosuch")`` raises
+    DefinitionError naming the known classifiers.
+    """
+
+    name: str
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.name, str) or _REGISTRY.get(self.name) is None:
+            raise _unknown(self.name)
+
+    def make(self) -> TransitionClassifier:
+        """A new, unfitted classifier of this kind."""
+        return make_classifier(self.name)
+
+    @property
+    def history(self) -> int:
+        """Past ticks of features the classifier reads beside the current ones (0 for C4.5 and other memoryless ones)."""
+        return _history_of(_REGISTRY[self.name])
+
+    def __str__(self) -> str:
+        return self.name
+
+
+DEFAULT_CLASSIFIER = ClassifierChoice("c45")
+"""What learns an HFA for which no classifier was chosen: C4.5."""
+
+
 def register_classifier(name: str, factory: Callable[..., TransitionClassifier], *, replace: bool = False) -> None:
     """Make ``make_classifier(name, **params)`` call ``factory(**params)``.
 
@@ -491,11 +536,11 @@ def register_classifier(name: str, factory: Callable[..., TransitionClassifier],
     _REGISTRY.register(name, factory, replace=replace)
 
 
-def make_classifier(name: str = "c45", **params: Any) -> TransitionClassifier:
+def make_classifier(name: str = DEFAULT_CLASSIFIER.name, **params: Any) -> TransitionClassifier:
     """A new, unfitted transition classifier by registry name."""
     factory = _REGISTRY.get(name)
     if factory is None:
-        raise DefinitionError(f"Unknown classifier {name!r}; known classifiers: {', '.join(classifier_names())}.")
+        raise _unknown(name)
     try:
         return factory(**params)
     except TypeError as exc:

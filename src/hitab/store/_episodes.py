@@ -11,9 +11,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from hitab.errors import StoreError
-from hitab.store._exchange import ProjectExchange
+from hitab.store._core import ProjectFile
 
-__all__ = ["EpisodeRecord", "ProjectEpisodes"]
+__all__ = ["EpisodeRecord", "EpisodeTables"]
 
 
 def _encode(row: Sequence[float]) -> str:
@@ -68,8 +68,11 @@ class EpisodeRecord:
         return np.array([index[s] for s in self.states], dtype=np.int64)
 
 
-class ProjectEpisodes(ProjectExchange):
-    """Recorded episodes (see ``Project``)."""
+class EpisodeTables:
+    """The tables ``episodes`` and ``episode_ticks`` of one project file."""
+
+    def __init__(self, file: ProjectFile) -> None:
+        self._file = file
 
     def begin_episode(
         self, hfa: str, *, columns: Sequence[str], states: Sequence[str], agent: int = 0, level: int = 0,
@@ -80,7 +83,7 @@ class ProjectEpisodes(ProjectExchange):
             raise ValueError(f"an episode needs distinct feature columns. Got {list(columns)!r}.")
         if not states or len(set(states)) != len(states):
             raise ValueError(f"an episode needs the HFA's distinct states. Got {list(states)!r}.")
-        with self._write(f"begin an episode of {hfa}") as db:
+        with self._file.write(f"begin an episode of {hfa}") as db:
             cur = db.execute(
                 "INSERT INTO episodes (hfa, agent, level, episode, seed, columns, states, source, started) "
                 "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)",
@@ -93,12 +96,12 @@ class ProjectEpisodes(ProjectExchange):
         """Append ticks ``(tick, mode, state, features)`` to a recorded episode, in one transaction."""
         if not rows:
             return
-        with self._write(f"record {len(rows)} tick(s) of episode {episode}") as db:
+        with self._file.write(f"record {len(rows)} tick(s) of episode {episode}") as db:
             head = db.execute("SELECT columns, states, ended FROM episodes WHERE id = ?", (episode,)).fetchone()
             if head is None:
-                raise StoreError(f"there is no recorded episode {episode}", file=str(self.path))
+                raise StoreError(f"there is no recorded episode {episode}", file=str(self._file.path))
             if head[2] is not None:
-                raise StoreError(f"episode {episode} has ended; begin another", file=str(self.path))
+                raise StoreError(f"episode {episode} has ended; begin another", file=str(self._file.path))
             n, states = len(json.loads(head[0])), set(json.loads(head[1]))
             for t, mode, state, feats in rows:
                 if len(feats) != n:
@@ -114,7 +117,7 @@ class ProjectEpisodes(ProjectExchange):
 
     def end_episode(self, episode: int, final: Sequence[float] | None = None) -> None:
         """Close a recorded episode; ``final`` is what the HFA observed at its end."""
-        with self._write(f"end episode {episode}") as db:
+        with self._file.write(f"end episode {episode}") as db:
             db.execute("UPDATE episodes SET ended = ?, final = ? WHERE id = ? AND ended IS NULL",
                        (time.time(), None if final is None else _encode(final), episode))
 
@@ -125,22 +128,22 @@ class ProjectEpisodes(ProjectExchange):
         if hfa is not None:
             q += " AND hfa = ?"
             args = (hfa,)
-        with self._read("list recorded episodes") as db:
+        with self._file.read("list recorded episodes") as db:
             return [int(r[0]) for r in db.execute(q + " ORDER BY id", args)]
 
     def recorded_episode(self, id: int) -> EpisodeRecord:
         """One recorded episode with all its ticks."""
-        with self._read(f"read episode {id}") as db:
+        with self._file.read(f"read episode {id}") as db:
             head = db.execute(
                 "SELECT hfa, agent, level, episode, seed, columns, states, source, started, ended, final "
                 "FROM episodes WHERE id = ?", (id,)).fetchone()
             if head is None:
-                raise StoreError(f"there is no recorded episode {id}", file=str(self.path))
+                raise StoreError(f"there is no recorded episode {id}", file=str(self._file.path))
             rows = db.execute("SELECT tick, mode, state, features FROM episode_ticks WHERE episode = ? ORDER BY tick",
                               (id,)).fetchall()
         hfa, agent, level, ep, seed, cols_t, states_t, source, started, ended, final_t = head
         cols = tuple(json.loads(cols_t))
-        where = f"{self.path}: episode {id}"
+        where = f"{self._file.path}: episode {id}"
         feats = np.array([_decode(r[3], len(cols), f"{where}, tick {r[0]}") for r in rows], dtype=float).reshape(
             len(rows), len(cols))
         final = np.array(_decode(final_t, len(cols), f"{where}, final") if final_t else [math.nan] * len(cols))

@@ -12,8 +12,10 @@ from typing import Any, Literal, NamedTuple
 from hitab.errors import StoreError
 from hitab.model.examples import Example, ExampleKind, ExampleStatus
 from hitab.store import _codec
-from hitab.store._core import ProjectCore
+from hitab.store._core import ProjectFile
 from hitab.store._files import damaged
+
+__all__ = ["ExampleTables", "StatusChange", "active_digest"]
 
 _EXAMPLE_COLUMNS = (
     "id, hfa, from_state, to_state, features, kind, agent, tick, episode, pair, created, status"
@@ -32,8 +34,19 @@ class StatusChange(NamedTuple):
     reason: str
 
 
-class ProjectExamples(ProjectCore):
-    """The examples of a project (see ``Project``)."""
+def active_digest(ids: Iterable[int]) -> str:
+    """The digest of a state's active examples (see ``Project.digest``) from their ids, in id order."""
+    h = hashlib.sha256()
+    for id_ in ids:
+        h.update(f"{id_}:{ExampleStatus.ACTIVE.value}\n".encode())
+    return h.hexdigest()
+
+
+class ExampleTables:
+    """The tables ``examples`` and ``status_history`` of one project file."""
+
+    def __init__(self, file: ProjectFile) -> None:
+        self._file = file
 
     def add_examples(self, examples: Sequence[Example]) -> list[Example]:
         """Record ``examples`` in one transaction, durably committed before returning.
@@ -52,21 +65,22 @@ class ProjectExamples(ProjectCore):
         if not checked:
             return []
         now = time.time()
-        with self._write(f"record {len(checked)} example(s)") as db:
+        with self._file.write(f"record {len(checked)} example(s)") as db:
             if any(ex.pair is None for ex in checked):
-                new_pair = self._next(db, "pair")
+                new_pair = self.next_number(db, "pair")
                 checked = [
                     ex if ex.pair is not None else replace(ex, pair=new_pair) for ex in checked
                 ]
-            return self._insert(db, checked, now)
+            return self.insert(db, checked, now)
 
     @staticmethod
-    def _next(db: sqlite3.Connection, column: Literal["pair", "seq"]) -> int:
+    def next_number(db: sqlite3.Connection, column: Literal["pair", "seq"]) -> int:
         """The next unused pair id or status sequence number (both indexed, so this is cheap)."""
         return int(db.execute(f"SELECT COALESCE(MAX({column}), 0) + 1 FROM examples").fetchone()[0])
 
-    def _insert(self, db: sqlite3.Connection, examples: list[Example], now: float) -> list[Example]:
-        seq = self._next(db, "seq")
+    def insert(self, db: sqlite3.Connection, examples: list[Example], now: float) -> list[Example]:
+        """Inside a write transaction: store checked examples (their pairs set), stamped with ``now`` if unknown."""
+        seq = self.next_number(db, "seq")
         out = []
         for ex in examples:
             created = ex.created or now
@@ -122,7 +136,7 @@ class ProjectExamples(ProjectCore):
                 id=id_,
             )
         except (ValueError, AttributeError, _codec.RowError) as e:
-            raise damaged(self.path, f"example {id_} cannot be read: {e}") from e
+            raise damaged(self._file.path, f"example {id_} cannot be read: {e}") from e
 
     def examples(
         self,
@@ -137,7 +151,7 @@ class ProjectExamples(ProjectCore):
         ``statuses`` and ``kinds`` restrict them; None means any.
         """
         where, args = self._where(hfa, state, statuses, kinds)
-        with self._read("read examples") as db:
+        with self._file.read("read examples") as db:
             rows = db.execute(
                 f"SELECT {_EXAMPLE_COLUMNS} FROM examples{where} ORDER BY id", args
             ).fetchall()
@@ -174,12 +188,12 @@ class ProjectExamples(ProjectCore):
 
     def example(self, id: int) -> Example:
         """The example with this id, whatever its status; StoreError if there is none."""
-        with self._read(f"read example {id}") as db:
+        with self._file.read(f"read example {id}") as db:
             row = db.execute(
                 f"SELECT {_EXAMPLE_COLUMNS} FROM examples WHERE id = ?", (id,)
             ).fetchone()
         if row is None:
-            raise StoreError(f"has no example with id {id}", file=str(self.path))
+            raise StoreError(f"has no example with id {id}", file=str(self._file.path))
         return self._row(row)
 
     def count(
@@ -189,7 +203,7 @@ class ProjectExamples(ProjectCore):
     ) -> int:
         """How many examples of ``hfa`` (all HFAs if None) have one of ``statuses`` (None: any)."""
         where, args = self._where(hfa, None, statuses, None)
-        with self._read("count examples") as db:
+        with self._file.read("count examples") as db:
             return int(db.execute(f"SELECT count(*) FROM examples{where}", args).fetchone()[0])
 
     def set_status(self, ids: Iterable[int], status: ExampleStatus, *, reason: str = "") -> None:
@@ -204,7 +218,7 @@ class ProjectExamples(ProjectCore):
         if not wanted:
             return
         now = time.time()
-        with self._write(f"mark {len(wanted)} example(s) {status.value}") as db:
+        with self._file.write(f"mark {len(wanted)} example(s) {status.value}") as db:
             current: dict[int, str] = {}
             for start in range(0, len(wanted), _CHUNK):
                 chunk = wanted[start : start + _CHUNK]
@@ -219,12 +233,12 @@ class ProjectExamples(ProjectCore):
                 raise StoreError(
                     f"has no example with id {', '.join(map(str, missing[:10]))}"
                     f"{' …' if len(missing) > 10 else ''}; no status was changed",
-                    file=str(self.path),
+                    file=str(self._file.path),
                 )
             changing = [i for i in wanted if current[i] != status.value]
             if not changing:
                 return
-            seq = self._next(db, "seq")
+            seq = self.next_number(db, "seq")
             db.executemany(
                 "UPDATE examples SET status = ?, seq = ? WHERE id = ?",
                 [(status.value, seq, i) for i in changing],
@@ -237,7 +251,7 @@ class ProjectExamples(ProjectCore):
 
     def status_history(self, id: int) -> list[StatusChange]:
         """Every logged status change of example ``id``, oldest first."""
-        with self._read(f"read the status history of example {id}") as db:
+        with self._file.read(f"read the status history of example {id}") as db:
             rows = db.execute(
                 "SELECT example, old_status, new_status, changed, reason FROM status_history "
                 "WHERE example = ? ORDER BY id",
@@ -253,7 +267,7 @@ class ProjectExamples(ProjectCore):
         ``last_pair(hfa, status=UNDONE)`` is A. Empty if no example has that status.
         """
         status = ExampleStatus(status)
-        with self._read("find the last pair") as db:
+        with self._file.read("find the last pair") as db:
             row = db.execute(
                 "SELECT pair FROM examples WHERE hfa = ? AND status = ? ORDER BY seq DESC, id DESC LIMIT 1",
                 (hfa, status.value),
@@ -269,7 +283,7 @@ class ProjectExamples(ProjectCore):
 
     def active_ids(self, hfa: str, from_state: str) -> list[int]:
         """The ids of the active examples of ``hfa`` whose from-state is ``from_state``, ascending."""
-        with self._read(f"list the examples of {hfa}.{from_state}") as db:
+        with self._file.read(f"list the examples of {hfa}.{from_state}") as db:
             rows = db.execute(
                 "SELECT id FROM examples WHERE hfa = ? AND from_state = ? AND status = ? ORDER BY id",
                 (hfa, from_state, ExampleStatus.ACTIVE.value),
@@ -280,7 +294,7 @@ class ProjectExamples(ProjectCore):
         """The examples with these ids (any status), in the order given; StoreError if one is missing."""
         wanted = [int(i) for i in ids]
         found: dict[int, Example] = {}
-        with self._read("read examples by id") as db:
+        with self._file.read("read examples by id") as db:
             for start in range(0, len(wanted), _CHUNK):
                 chunk = wanted[start : start + _CHUNK]
                 for row in db.execute(
@@ -291,7 +305,7 @@ class ProjectExamples(ProjectCore):
                     found[e.id] = e
         missing = [i for i in wanted if i not in found]
         if missing:
-            raise StoreError(f"has no example with id {', '.join(map(str, missing[:10]))}", file=str(self.path))
+            raise StoreError(f"has no example with id {', '.join(map(str, missing[:10]))}", file=str(self._file.path))
         return [found[i] for i in wanted]
 
     def digest(self, hfa: str, from_state: str) -> str:
@@ -301,13 +315,5 @@ class ProjectExamples(ProjectCore):
         their ids and statuses say it all); the learner relearns only states
         whose digest differs from the one their learned function was built from.
         """
-        return self.active_digest(self.active_ids(hfa, from_state))
-
-    @staticmethod
-    def active_digest(ids: Iterable[int]) -> str:
-        """The digest of a state's active examples (see :meth:`digest`) from their ids, in id order."""
-        h = hashlib.sha256()
-        for id_ in ids:
-            h.update(f"{id_}:{ExampleStatus.ACTIVE.value}\n".encode())
-        return h.hexdigest()
+        return active_digest(self.active_ids(hfa, from_state))
 

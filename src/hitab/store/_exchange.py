@@ -15,8 +15,11 @@ from typing import Literal, TextIO
 from hitab.errors import StoreError
 from hitab.model.examples import Example, ExampleStatus
 from hitab.store import _codec
-from hitab.store._examples import ProjectExamples
+from hitab.store._core import ProjectFile
+from hitab.store._examples import ExampleTables
 from hitab.store._files import read_text, write_atomically
+
+__all__ = ["ExampleFiles", "ExampleFormat"]
 
 ExampleFormat = Literal["csv", "jsonl"]
 """The file formats examples are exported to and imported from."""
@@ -24,8 +27,12 @@ ExampleFormat = Literal["csv", "jsonl"]
 _SUFFIXES: dict[str, ExampleFormat] = {".csv": "csv", ".jsonl": "jsonl", ".ndjson": "jsonl"}
 
 
-class ProjectExchange(ProjectExamples):
-    """Import and export of a project's examples (see ``Project``)."""
+class ExampleFiles:
+    """Import and export of a project's examples: they go through its ``examples`` table."""
+
+    def __init__(self, file: ProjectFile, examples: ExampleTables) -> None:
+        self._file = file
+        self._examples = examples
 
     def export_examples(
         self,
@@ -45,7 +52,7 @@ class ProjectExchange(ProjectExamples):
         if format not in ("csv", "jsonl"):
             raise ValueError(f"The format must be 'csv' or 'jsonl'. Got {format!r} instead.")
         out = Path(path)
-        rows = self.examples(hfa, statuses=statuses)
+        rows = self._examples.examples(hfa, statuses=statuses)
 
         def write(f: TextIO) -> None:
             if format == "csv":
@@ -85,9 +92,9 @@ class ProjectExchange(ProjectExamples):
         if not parsed:
             return 0
         now = time.time()
-        with self._write(f"import {len(parsed)} examples from {str(src)!r}") as db:
+        with self._file.write(f"import {len(parsed)} examples from {str(src)!r}") as db:
             # Pair ids belong to the file they came from: map each to a new one here.
-            next_pair = self._next(db, "pair")
+            next_pair = self._examples.next_number(db, "pair")
             pairs: dict[int, int] = {}
             fresh = []
             for ex in parsed:
@@ -100,7 +107,7 @@ class ProjectExchange(ProjectExamples):
                     new = pairs[ex.pair] = next_pair
                     next_pair += 1
                 fresh.append(replace(ex, pair=new, id=None))
-            self._insert(db, fresh, now)
+            self._examples.insert(db, fresh, now)
         return len(fresh)
 
     @staticmethod

@@ -154,9 +154,25 @@ _V3: Sequence[str] = (
        BEGIN SELECT RAISE(ABORT, 'hitab never rewrites recorded ticks'); END""",
 )
 
+_V4: Sequence[str] = (
+    # Version 4: which classifier learns each HFA gets a table of its own.
+    # Before, it was a meta value under the key "classifier:<HFA>"; those
+    # values are carried over and their keys leave meta, so the choice has
+    # one place.
+    """CREATE TABLE classifiers (
+        hfa TEXT PRIMARY KEY,
+        classifier TEXT NOT NULL
+    )""",
+    # substr, not LIKE: LIKE ignores case and reads "_" as a wildcard.
+    """INSERT INTO classifiers (hfa, classifier)
+       SELECT substr(key, 12), value FROM meta
+       WHERE substr(key, 1, 11) = 'classifier:' AND length(key) > 11 ORDER BY key""",
+    "DELETE FROM meta WHERE substr(key, 1, 11) = 'classifier:' AND length(key) > 11",
+)
+
 Migration = Sequence[str] | Callable[[sqlite3.Connection], None]
 
-MIGRATIONS: dict[int, Migration] = {1: _V1, 2: _V2, 3: _V3}
+MIGRATIONS: dict[int, Migration] = {1: _V1, 2: _V2, 3: _V3, 4: _V4}
 """``MIGRATIONS[n]`` turns a version ``n - 1`` file into a version ``n`` file."""
 
 SCHEMA_VERSION = max(MIGRATIONS)

@@ -9,6 +9,7 @@ from pathlib import Path
 from typing import Any
 
 from hitab.errors import HitabError
+from hitab.learn.classifiers import DEFAULT_CLASSIFIER, ClassifierChoice
 from hitab.store.project import Project
 from hitab.teach.demonstrator import Demonstrator, LessonResult
 from hitab.teach.session import Session
@@ -26,7 +27,7 @@ def run_demo(
     progress: Callable[[str], None] | None = None,
     on_episode: Callable[[int, bool], None] | None = None,
     curriculum: str = "basic",
-    classifier: str = "c45",
+    classifier: str = DEFAULT_CLASSIFIER.name,
     history: int = 0,
     **demonstrator: Any,
 ) -> dict[str, Any]:
@@ -38,6 +39,7 @@ def run_demo(
     from hitab.world.scenarios import scenario as get_scenario
     from hitab.world.scenarios.base import evaluate
 
+    choice = ClassifierChoice(classifier)  # an unknown name is refused before a project is made
     sc = get_scenario(scenario_name, curriculum)
     if monolithic and sc.no_monolithic:
         raise HitabError(f"scenario {scenario_name!r} has no monolithic form: {sc.no_monolithic}")
@@ -48,7 +50,7 @@ def run_demo(
         project = Path(tmp.name) / f"{scenario_name}.hitab"
     try:
         session = Session(Project.open(project), sc.make_world(seed), basics=sc.library(), seed=seed,
-                          classifier=classifier, history=history)
+                          classifier=choice, history=history)
         prepare = getattr(sc, "prepare_session", None)
         if prepare is not None:
             prepare(session)

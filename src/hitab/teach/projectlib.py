@@ -12,6 +12,7 @@ from collections.abc import Mapping
 from typing import Any
 
 from hitab.errors import DefinitionError, SessionError, StoreError
+from hitab.learn.classifiers import DEFAULT_CLASSIFIER, ClassifierChoice
 from hitab.learn.trainer import ExampleCache, LearnedTransition, LearnReport, learn_state
 from hitab.model.behaviours import RAISING_FLAGS
 from hitab.model.features import FeatureUse
@@ -21,7 +22,7 @@ from hitab.model.library import Library, basics
 from hitab.model.params import Param, Target
 from hitab.store.project import Project
 
-__all__ = ["load_project_library", "parameterise", "project_library", "relearn"]
+__all__ = ["classifier_of", "load_project_library", "parameterise", "project_library", "relearn"]
 
 
 def load_project_library(project: Project, base: Library) -> Library:
@@ -48,12 +49,18 @@ def project_library(project: Project) -> Library:
     return load_project_library(project, basics(name))
 
 
+def classifier_of(project: Project, hfa: str, default: ClassifierChoice = DEFAULT_CLASSIFIER) -> ClassifierChoice:
+    """The classifier chosen in ``project`` to learn ``hfa``; ``default`` where none was chosen."""
+    name = project.classifier(hfa)
+    return default if name is None else ClassifierChoice(name)
+
+
 def relearn(
     project: Project,
     library: Library,
     name: str,
     *,
-    classifier: str = "c45",
+    classifier: ClassifierChoice = DEFAULT_CLASSIFIER,
     seed: int = 0,
     force: bool = False,
     cache: ExampleCache | None = None,
@@ -64,9 +71,6 @@ def relearn(
     classifier's name); a state whose digest is the one it was last learned
     from is left alone, so one correction relearns one state.
     """
-    from hitab.learn.classifiers import make_classifier
-
-    make_classifier(classifier)  # an unknown name fails before anything changes
     t0 = time.perf_counter()
     h = library.hfa(name)
     report = LearnReport(name)
@@ -77,7 +81,7 @@ def relearn(
         if h.state(s).behaviour in RAISING_FLAGS:
             continue
         ids = project.active_ids(name, s)
-        digest = f"{classifier}:{Project.active_digest(ids)}"
+        digest = f"{classifier.name}:{Project.active_digest(ids)}"
         if not force and stored.get(s) == digest:
             report.unchanged.append(s)
             continue
@@ -91,7 +95,7 @@ def relearn(
                 cache.examples[e.id] = e
             exs = [cache.examples[i] for i in ids]
         report.examples += len(exs)
-        fn = learn_state(library, h, s, exs, lambda: make_classifier(classifier), seed=seed, cache=cache)
+        fn = learn_state(library, h, s, exs, classifier.make, seed=seed, cache=cache)
         if fn is None:
             if isinstance(trans.get(s), LearnedTransition):
                 del trans[s]

@@ -21,6 +21,7 @@ from enum import Enum
 from typing import Any, Protocol
 
 from hitab.errors import SessionError
+from hitab.learn.classifiers import DEFAULT_CLASSIFIER, ClassifierChoice
 from hitab.learn.trainer import ExampleCache, LearnReport
 from hitab.model.behaviours import RAISING_FLAGS
 from hitab.model.examples import Example, ExampleKind, ExampleStatus
@@ -33,7 +34,7 @@ from hitab.model.runtime import Event as RuntimeEvent
 from hitab.model.runtime import Runtime
 from hitab.model.world import World
 from hitab.store.project import Project
-from hitab.teach.projectlib import load_project_library, parameterise, relearn
+from hitab.teach.projectlib import classifier_of, load_project_library, parameterise, relearn
 from hitab.teach.unlearning import Trace, UnlearnReport, Why
 
 __all__ = [
@@ -139,9 +140,11 @@ class Session:
         basics: str | Library | None = None,
         seed: int = 0,
         agent: int = 0,
-        classifier: str = "c45",
+        classifier: str | ClassifierChoice = DEFAULT_CLASSIFIER,
         history: int = 0,
     ) -> None:
+        self.default_classifier = _choice(classifier)
+        """What learns an HFA for which the project names no classifier."""
         self.project = project
         self.world = world
         self._lock = threading.RLock()
@@ -163,7 +166,6 @@ class Session:
             if stored is None:
                 project.set_meta("basics", name)
         self.library = load_project_library(project, base)
-        self.default_classifier = classifier
         if isinstance(history, bool) or not isinstance(history, int) or history < 0:
             raise SessionError(f"history must be a number of ticks >= 0; got {history!r}")
         self.history = history
@@ -274,10 +276,11 @@ class Session:
         *,
         parameters: Sequence[str] = (),
         bindings: Mapping[str, str] | None = None,
-        classifier: str | None = None,
+        classifier: str | ClassifierChoice | None = None,
         doc: str = "",
     ) -> HFA:
         """Define a new HFA from library behaviours and features, and start training it."""
+        choice = None if classifier is None else _choice(classifier)
         with self._lock:
             if name in self.library:
                 raise SessionError(f"{name!r} is already in the library; train({name!r}) continues training it")
@@ -286,8 +289,8 @@ class Session:
             h = HFA(name, tuple(sts), feats, tuple(parameters), {}, doc)
             self.library.add(h)
             self.project.put_definition(name, hfa_to_json(h))
-            if classifier is not None:
-                self.project.set_meta(f"classifier:{name}", classifier)
+            if choice is not None:
+                self.project.set_classifier(name, choice.name)
             self.train(name, bindings)
             return h
 
@@ -337,16 +340,18 @@ class Session:
             self.runtime.hold(agents, False)
 
     def classifier_for(self, hfa: str) -> str:
-        return self.project.meta(f"classifier:{hfa}") or self.default_classifier
+        """The name of the classifier that learns ``hfa``."""
+        return self._classifier(hfa).name
 
-    def set_classifier(self, name: str, hfa: str | None = None) -> None:
+    def _classifier(self, hfa: str) -> ClassifierChoice:
+        return classifier_of(self.project, hfa, self.default_classifier)
+
+    def set_classifier(self, name: str | ClassifierChoice, hfa: str | None = None) -> None:
         """Learn ``hfa`` (default: the trained one) with classifier ``name`` from now on."""
-        from hitab.learn.classifiers import make_classifier
-
-        make_classifier(name)  # unknown names fail here, not at the next switch to testing
+        choice = _choice(name)  # unknown names fail here, not at the next switch to testing
         with self._lock:
             target = hfa or self._need_hfa().hfa
-            self.project.set_meta(f"classifier:{target}", name)
+            self.project.set_classifier(target, choice.name)
             if self._training is not None:
                 self._watch_history()
 
@@ -435,12 +440,10 @@ class Session:
 
     def _history_ticks(self) -> int:
         """Past ticks the trained HFA's classifier reads (0 for a memoryless one such as C4.5)."""
-        from hitab.learn.classifiers import make_classifier
-
         t = self._training
         if t is None:
             return self.history
-        return max(self.history, int(getattr(make_classifier(self.classifier_for(t.hfa)), "history", 0)))
+        return max(self.history, self._classifier(t.hfa).history)
 
     def _watch_history(self) -> None:
         self.runtime.watch([self.agent], self._history_ticks())
@@ -558,13 +561,13 @@ class Session:
 
     # ------------------------------------------------------------------ learning
 
-    def learn(self, hfa: str | None = None, *, classifier: str | None = None, force: bool = False) -> LearnReport:
+    def learn(self, hfa: str | None = None, *, classifier: str | ClassifierChoice | None = None, force: bool = False) -> LearnReport:
         """Rebuild the transition functions of the states of ``hfa`` whose examples changed."""
         with self._lock:
             name = hfa or self._need_hfa().hfa
             if classifier is not None:
                 self.set_classifier(classifier, name)
-            report = relearn(self.project, self.library, name, classifier=self.classifier_for(name),
+            report = relearn(self.project, self.library, name, classifier=self._classifier(name),
                              seed=self.seed, force=force, cache=self._examples)
             if report.learned or report.staying:
                 self.runtime.refresh([name])
@@ -777,3 +780,7 @@ class Session:
 
 def _basics(name: str) -> Library:
     return basics(name)
+
+
+def _choice(classifier: str | ClassifierChoice) -> ClassifierChoice:
+    return classifier if isinstance(classifier, ClassifierChoice) else ClassifierChoice(classifier)

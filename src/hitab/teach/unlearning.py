@@ -46,7 +46,7 @@ from hitab.learn.trainer import LearnReport, column_kinds
 from hitab.learn.unlearn import Blame, Decision, Verdict, blame, distances, judge
 from hitab.model.examples import Example, ExampleKind, ExampleStatus
 from hitab.model.runtime import Event, FlagRaised, Runtime, StateChanged
-from hitab.teach.projectlib import relearn
+from hitab.teach.projectlib import classifier_of, relearn
 
 if TYPE_CHECKING:
     pass
@@ -133,10 +133,10 @@ class ProjectContext:
         self.runtime: Runtime | None = None
 
     def classifier_for(self, hfa: str) -> str:
-        return self.project.meta(f"classifier:{hfa}") or "c45"
+        return classifier_of(self.project, hfa).name
 
     def learn(self, hfa: str) -> LearnReport:
-        return relearn(self.project, self.library, hfa, classifier=self.classifier_for(hfa), seed=self.seed)
+        return relearn(self.project, self.library, hfa, classifier=classifier_of(self.project, hfa), seed=self.seed)
 
 
 Context = Any

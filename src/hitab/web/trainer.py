@@ -250,7 +250,7 @@ class Trainer:
             "paused": s.paused,
             "tps": self.tps,
             "hfa": s.hfa,
-            "classifier": s.classifier_for(s.hfa) if s.hfa else s.default_classifier,
+            "classifier": s.classifier_for(s.hfa) if s.hfa else s.default_classifier.name,
             "agent": s.agent,
             "level": s.level,
             "stack": [list(x) for x in rt.stack(s.agent)] if 0 <= s.agent < rt.n else [],
