@@ -550,7 +550,7 @@ def test_learn_refuses_an_unknown_classifier_before_touching_the_project(
     p = tmp_path / "p.hitab"
     shutil.copy(good_project, p)
     before = _snapshot(tmp_path)
-    code, out, err = _run(["learn", str(p), "--classifier", "nosuch"], capsys)
+    code, _, err = _run(["learn", str(p), "--classifier", "nosuch"], capsys)
     _assert_usage(code, err)
     assert "Unknown classifier 'nosuch'; known classifiers: c45" in err
     assert _snapshot(tmp_path) == before, "the project changed"
