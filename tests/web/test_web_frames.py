@@ -58,10 +58,17 @@ def test_labels_are_shared_by_agents_in_the_same_states(patrol: Runtime) -> None
 def test_a_scene_is_json_and_says_what_is_fixed(patrol: Runtime) -> None:
     s = scene(patrol.world)
     assert json.loads(json.dumps(s)) == s
-    assert s["world"] == "arena" and s["copies"] == 6 and s["per_copy"] == 1 and s["n"] == 6
-    assert [o["name"] for o in s["objects"]] == ["home", "intruder", "boss"]
-    assert len(s["obstacles"]) == 6 and all(len(o) == 3 for copy in s["obstacles"] for o in copy)
-    assert len(s["robots"]["fov"]) == 6
+    assert s["copies"] == 6 and s["per_copy"] == 1 and s["n"] == 6 and s["width"] == 10.0
+    floor, obstacles, views, objects, robots = s["layers"]
+    assert floor["shape"] == "rect" and (floor["fill"], floor["stroke"]) == ("floor", "wall")
+    # Each copy's own obstacles, in its own panel; the objects move (rows of the frame's objects).
+    w: object = patrol.world
+    assert obstacles["count"] == sum(len(o) for o in w.obstacles) and sorted(set(obstacles["copy"])) == list(range(6))  # type: ignore[attr-defined]
+    assert objects["moving"] == 0 and objects["count"] == 18 and objects["copy"] == [c for c in range(6) for _ in "hib"]
+    assert objects["mark"][:3] == ["square", "disc", "disc"] and objects["stroke"][0] == "home"
+    assert objects["fill"][1:3] == ["intruder", "boss"] and objects["value"] == "present"
+    assert objects["labels"] is None  # six copies: the objects are not named
+    assert views["shape"] == "views" and len(views["fov"]) == 6 and robots["shape"] == "agents"
 
 
 def test_decode_refuses_what_is_not_a_frame() -> None:

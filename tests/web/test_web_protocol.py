@@ -97,11 +97,12 @@ def page(client: tuple[TestClient, Trainer]) -> Iterator[Page]:
         p = Page(ws)
         welcome = p.ok("hello", drive=True)
         assert welcome["type"] == "welcome" and welcome["you_drive"] is True
-        assert welcome["protocol"] == PROTOCOL_VERSION and welcome["scene"]["world"] == "arena"
+        assert welcome["protocol"] == PROTOCOL_VERSION and welcome["scene"]["n"] == 1
+        assert [layer["shape"] for layer in welcome["scene"]["layers"]] == ["rect", "marks", "views", "marks", "agents"]
         # What the page draws by, as Python defines it: the page keeps no copy of its own.
         facts = welcome["page"]
         assert facts["flags"] == ["start", "done", "failed"]
-        assert facts["kinds"]["ball"] == "#ff8c00" and facts["other_kind"] == "#5a5a5a"
+        assert facts["palette"]["ball"] == "#ff8c00" and facts["palette"]["other"] == "#5a5a5a"
         assert facts["frame"] == {"magic": "HTF1", "robot_columns": list(ROBOT_COLUMNS),
                                   "object_columns": list(OBJECT_COLUMNS), "flag_carrying": 1, "flag_bumped": 2}
         yield p

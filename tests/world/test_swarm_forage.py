@@ -221,7 +221,9 @@ def test_the_trainer_draws_every_forager_and_box_of_the_l4_swarm(tmp_path: Path)
         world = s.world
         assert isinstance(world, SwarmField)
         sc = scene(world)
-        assert sc["world"] == "swarm" and sc["width"] == 500.0 and len(sc["boxes"]["need"]) == 161
+        boxes = [layer for layer in sc["layers"] if layer["shape"] == "marks" and layer["moving"] is not None]
+        assert sc["width"] == 500.0 and sc["n"] == 3125 and [b["count"] for b in boxes] == [161]
+        assert boxes[0]["value"] == "share" and len(boxes[0]["r"]) == 161
         _ring(world, np.arange(3), 0)
         grip = np.zeros((3125, 3))
         grip[:3, 2] = 1.0

@@ -197,12 +197,12 @@ class _Core:
         return rewards, terminated, truncated
 
     def frame(self) -> np.ndarray:
-        from hitab.world.arena import Arena
         from hitab.world.render import draw, snapshot
 
-        if not isinstance(self.world, Arena):
+        scene = self.world.scene()
+        if not scene.layers:
             raise DefinitionError(f"the scenario's world {type(self.world).__name__} has no picture to render")
-        return np.asarray(draw(snapshot(self.world, self.runtime)).convert("RGB"))
+        return np.asarray(draw(snapshot(self.world, self.runtime, scene=scene)).convert("RGB"))
 
 
 class _OverCore:

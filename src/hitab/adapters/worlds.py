@@ -43,6 +43,7 @@ from hitab.errors import DefinitionError, WorldError
 from hitab.model.behaviours import Behaviour, Context
 from hitab.model.features import Feature, FeatureKind
 from hitab.model.library import Library
+from hitab.model.scene import Picture, Scene
 from hitab.model.world import World
 
 __all__ = [
@@ -334,12 +335,22 @@ class EnvWorld(World):
             raise WorldError(f"actions must have shape ({self.n_agents}, {self.action_size}); got {actions.shape}")
         return actions
 
-    def frame(self) -> np.ndarray:
+    renders: bool
+
+    def scene(self) -> Scene:
+        """The env draws itself (a ``Picture``) when made with ``render=True``; else there is nothing to draw."""
+        return Scene(layers=(Picture(),)) if self.renders else Scene()
+
+    def picture(self) -> np.ndarray:
         """The first copy's picture as the env renders it (``rgb_array``)."""
         img = self.envs[0].render()
         if img is None:
             raise WorldError(f"{self.name} renders no picture: make the world with render=True")
         return np.asarray(img, dtype=np.uint8)
+
+    def frame(self) -> np.ndarray:
+        """The first copy's picture as the env renders it: ``picture()``."""
+        return self.picture()
 
     def _copy_seeds(self, seed: int | None) -> list[int | None]:
         """One seed a copy, drawn from ``seed`` (None: each env seeds itself)."""

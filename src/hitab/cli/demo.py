@@ -133,13 +133,13 @@ def cmd_run(args: argparse.Namespace) -> int:
         # One more episode, alone in its world, recorded frame by frame.
         world = sc.make_world(args.seed)
         rt = Runtime(lib, world, behaviour=args.behaviour, bindings=bindings, seed=args.seed)
-        frames = [snapshot(world, rt)]  # type: ignore[arg-type]
+        frames = [snapshot(world, rt)]
         for t in range(args.ticks or sc.max_ticks):
             rt.step()
             if (t + 1) % args.every == 0:
-                frames.append(snapshot(world, rt))  # type: ignore[arg-type]
+                frames.append(snapshot(world, rt))
             if sc.step_done(world):
-                frames.append(snapshot(world, rt))  # type: ignore[arg-type]
+                frames.append(snapshot(world, rt))
                 break
         ok = all(sc.success(world, rt, a) for a in range(world.n_agents))
         gif = render_gif(frames, args.render)

@@ -4,6 +4,7 @@ tiny reference world."""
 from __future__ import annotations
 
 import itertools
+import math
 import re
 from abc import ABC, abstractmethod
 from collections.abc import Mapping, Sequence
@@ -16,6 +17,7 @@ from hitab.model.behaviours import Behaviour, Context, Flag
 from hitab.model.features import Feature, FeatureKind
 from hitab.model.library import Library, register_basics
 from hitab.model.params import Target
+from hitab.model.scene import PALETTE, Agents, Marks, Poses, Scene, Segments, scene_api_checks
 
 __all__ = ["LineWorld", "World", "line_basics", "world_api_test"]
 
@@ -76,6 +78,25 @@ class World(ABC):
         if target not in self.targets():
             raise WorldError(f"unknown target {target!r}; this world has {list(self.targets())}")
 
+    # ------------------------------------------------------------------ drawing (hitab.model.scene)
+
+    def scene(self) -> Scene:
+        """What to draw of this world for the episode under way, as shapes (``hitab.model.scene``).
+
+        It may change only when the world resets; what moves within an
+        episode is in ``poses``. The default draws nothing.
+        """
+        return Scene()
+
+    def poses(self) -> Poses:
+        """Where the agents and the scene's moving marks are now. The default: every agent at the origin."""
+        z = np.zeros(self.n_agents)
+        return Poses(z, z)
+
+    def picture(self) -> np.ndarray:
+        """The world as it draws itself, an RGB array ``(height, width, 3)``, for a scene with a ``Picture``."""
+        raise WorldError(f"{type(self).__name__} draws no picture of itself (its scene has no Picture)")
+
 
 def world_api_test(world: World, *, seed: int = 0, behaviours: Sequence[Behaviour] = ()) -> None:
     """Check that ``world`` honours the ``World`` interface; raise AssertionError naming what fails.
@@ -86,7 +107,8 @@ def world_api_test(world: World, *, seed: int = 0, behaviours: Sequence[Behaviou
     every target, applies idle and random actions, checks shapes, dtypes and
     tick counting, that unknown features and targets give ``WorldError``, and
     that each of ``behaviours`` (basic behaviours written for this world)
-    returns actions of the right shape for a batch.
+    returns actions of the right shape for a batch, and that its scene fits
+    its poses and stays the same within an episode.
     """
     assert isinstance(world.n_agents, int | np.integer) and world.n_agents > 0, "n_agents must be a positive int"
     assert isinstance(world.action_size, int | np.integer) and world.action_size > 0, "action_size must be positive"
@@ -118,6 +140,14 @@ def world_api_test(world: World, *, seed: int = 0, behaviours: Sequence[Behaviou
 
     world.reset(seed)
     assert world.tick == 0, f"reset must set tick to 0, got {world.tick}"
+    name = type(world).__name__
+    drawn = world.scene()
+    scene_api_checks(drawn, world.poses(), world.n_agents, name)
+    if drawn.picture:
+        img = np.asarray(world.picture())
+        assert img.ndim == 3 and img.shape[2] == 3 and img.dtype == np.uint8, (
+            f"{name}.picture() must be an RGB array (height, width, 3) of uint8; got {img.dtype} {img.shape}"
+        )
     first = reading()
     rng = np.random.default_rng(seed)
     moves = [rng.uniform(-1, 1, size=(world.n_agents, world.action_size)) for _ in range(5)]
@@ -125,6 +155,8 @@ def world_api_test(world: World, *, seed: int = 0, behaviours: Sequence[Behaviou
         world.apply(m)
     after_first = reading()
     assert world.tick == len(moves), f"tick must count applied steps: {world.tick} after {len(moves)}"
+    scene_api_checks(world.scene(), world.poses(), world.n_agents, name)
+    assert world.scene().to_json() == drawn.to_json(), f"{name}'s scene changed within an episode: move it to poses"
     world.reset(seed)
     second = reading()
     for k in first:
@@ -221,6 +253,8 @@ class LineWorld(World):
         self._start = None if start is None else np.asarray(start, dtype=float)
         self.tick = 0
         self.pos = np.zeros(n_agents)
+        self.facing = np.zeros(n_agents)
+        """Each agent's heading as drawn: pi after a step to the left, else 0."""
         self.rng = np.random.default_rng(0)
         self.reset(0)
 
@@ -231,6 +265,7 @@ class LineWorld(World):
             self.pos = np.broadcast_to(self._start, (self.n_agents,)).astype(float).copy()
         else:
             self.pos = np.round(self.rng.uniform(0, self.length, self.n_agents))
+        self.facing = np.zeros(self.n_agents)
         self._draw_noise()
 
     def _draw_noise(self) -> None:
@@ -291,8 +326,24 @@ class LineWorld(World):
             )
         v = np.clip(np.nan_to_num(actions[:, 0]), -self.speed, self.speed)
         self.pos = np.clip(self.pos + v, 0.0, self.length)
+        self.facing = np.where(v < 0, math.pi, 0.0)
         self.tick += 1
         self._draw_noise()
+
+    def scene(self) -> Scene:
+        """The line across a strip a quarter as high as long, its objects as bars, the agents above it."""
+        y = self.length / 8
+        names = list(self.objects)
+        return Scene(self.length, self.length / 4, (
+            Segments(((0.0, y, self.length, y),), stroke="wall", line=2),
+            Marks(len(names), x=[x for _, x in self.objects.values()], y=[y] * len(names), mark="square", px=4,
+                  aspect=3.5, fill=tuple(k if k in PALETTE else "#3caa50" for k, _ in self.objects.values()),
+                  labels=tuple(names)),
+            Agents(px=7, outline=False, labels=8, lift=22 + 14 * (np.arange(self.n_agents) % 4)),
+        ))
+
+    def poses(self) -> Poses:
+        return Poses(self.pos, np.full(self.n_agents, self.length / 8), self.facing)
 
 
 class _Move(Behaviour):

@@ -1,17 +1,16 @@
-"""What the page's canvas needs: a scene (the world's fixed geometry, JSON) and compact live frames (binary).
+"""What the page's canvas needs: a scene (what the world draws for the episode, JSON) and compact live frames (binary).
 
-``scene(world)`` is sent when a page says hello and whenever the episode or
-the world changes: the arena's size, obstacles, objects' names, kinds and
-radii, the robots' bodies and cameras; for a ``LineWorld`` the line and its
-objects; for an environment that draws itself (``hitab.adapters``) where its
-frames are; for any other world just the number of agents.
+``scene(world)`` is the world's own ``scene()`` (``hitab.model.scene``: its
+shapes, as data) as JSON, sent when a page says hello and whenever the
+episode or the world changes. The page has one painter per shape, so
+nothing here or there asks which world it is.
 
-``encode_frame`` packs one tick into a binary WebSocket message::
+``encode_frame`` packs one tick (the world's ``poses()``) into a binary
+WebSocket message::
 
     b"HTF1" | u32 header length | header JSON (space-padded to 4 bytes)
     | float32 robots[n, 5]    x, y, heading, label index, flags
-    | float32 objects[m, 3]   x, y, present        (m = copies × objects; arena only)
-                                                   (a swarm field: its boxes, present = share held)
+    | float32 objects[m, 3]   x, y, value   (the poses' things: the scene's moving marks)
 
 The header carries the tick, the table of state labels the robots index
 into, and what the trained agent is doing (its stack and features). JSON for
@@ -23,7 +22,6 @@ the float32 body is one ``tobytes`` (``benchmarks/web.py`` measures it).
 from __future__ import annotations
 
 import json
-import math
 import struct
 from collections.abc import Mapping
 from typing import Any
@@ -31,7 +29,8 @@ from typing import Any
 import numpy as np
 
 from hitab.model.runtime import Runtime
-from hitab.model.world import LineWorld, World
+from hitab.model.scene import BUMPED, CARRYING, PALETTE
+from hitab.model.world import World
 
 __all__ = [
     "FLAG_BUMPED",
@@ -49,26 +48,21 @@ __all__ = [
 
 MAGIC = b"HTF1"
 ROBOT_COLUMNS = ("x", "y", "heading", "label", "flags")
-OBJECT_COLUMNS = ("x", "y", "present")
-FLAG_CARRYING = 1
-FLAG_BUMPED = 2
+OBJECT_COLUMNS = ("x", "y", "value")
+FLAG_CARRYING = CARRYING
+FLAG_BUMPED = BUMPED
 
 
 def page_facts() -> dict[str, Any]:
-    """What the page must know as Python defines it: the flag behaviours, the objects' colours, the frame layout.
+    """What the page must know as Python defines it: the flag behaviours, the scene's colours, the frame layout.
 
     Sent in the welcome message, so the page never keeps its own copy.
     """
     from hitab.model.behaviours import FLAG_BEHAVIOURS
-    from hitab.world.render import KIND_COLOURS, OTHER_KIND
-
-    def hex_colour(rgb: tuple[int, ...]) -> str:
-        return "#" + "".join(f"{c:02x}" for c in rgb[:3])
 
     return {
         "flags": list(FLAG_BEHAVIOURS),
-        "kinds": {k: hex_colour(c) for k, c in KIND_COLOURS.items()},
-        "other_kind": hex_colour(OTHER_KIND),
+        "palette": dict(PALETTE),
         "frame": {
             "magic": MAGIC.decode("ascii"),
             "robot_columns": list(ROBOT_COLUMNS),
@@ -79,86 +73,9 @@ def page_facts() -> dict[str, Any]:
     }
 
 
-def _kind(world: World) -> str:
-    from hitab.world.arena import Arena
-
-    if isinstance(world, Arena):
-        return "arena"
-    if isinstance(world, LineWorld):
-        return "line"
-    from hitab.world.swarm import SwarmField
-
-    if isinstance(world, SwarmField):
-        return "swarm"
-    if callable(getattr(world, "frame", None)) and getattr(world, "renders", False):
-        return "env"
-    if _xy(world) is not None:
-        return "points"
-    return "unknown"
-
-
-def _xy(world: World) -> tuple[np.ndarray, np.ndarray] | None:
-    """A world's public ``x`` and ``y`` arrays, one value per agent, if it has them."""
-    x, y = getattr(world, "x", None), getattr(world, "y", None)
-    n = world.n_agents
-    if isinstance(x, np.ndarray) and isinstance(y, np.ndarray) and x.shape == (n,) and y.shape == (n,):
-        return x, y
-    return None
-
-
-def _round(a: np.ndarray, digits: int = 3) -> list[Any]:
-    return list(np.round(np.asarray(a, dtype=float), digits).tolist())
-
-
 def scene(world: World) -> dict[str, Any]:
-    """The world's geometry that changes only with the episode, as JSON for the page."""
-    kind = _kind(world)
-    out: dict[str, Any] = {"world": kind, "n": int(world.n_agents)}
-    if kind == "arena":
-        from hitab.world.arena import Arena
-
-        assert isinstance(world, Arena)
-        out.update(
-            width=world.width,
-            height=world.height,
-            copies=world.copies,
-            per_copy=world.per_copy,
-            obstacles=[[_round(o) for o in copy] for copy in world.obstacles],
-            objects=[
-                {"name": o.name, "kind": o.kind, "radius": o.radius, "reach": o.reach, "base": o.base}
-                for o in world.object_specs
-            ],
-            robots={
-                "radius": _round(world.radius),
-                "fov": _round(world.fov),
-                "range": _round(world.camera_range),
-                "kind": list(world.robot_kinds),
-            },
-        )
-    elif kind == "line":
-        assert isinstance(world, LineWorld)
-        out.update(
-            length=world.length,
-            objects=[{"name": n, "kind": k, "x": float(x)} for n, (k, x) in world.objects.items()],
-        )
-    elif kind == "swarm":
-        from hitab.world.swarm import SwarmField
-
-        assert isinstance(world, SwarmField)
-        out.update(width=world.size, height=world.size, home=[float(world.home[0]), float(world.home[1]),
-                                                             world.home_radius],
-                   boxes={"radius": _round(world.radius), "need": world.need.tolist()})
-    elif kind == "env":
-        # An environment draws itself: the page shows its rgb_array frames (GET /api/env-frame).
-        out.update(name=str(getattr(world, "name", "")), image="/api/env-frame",
-                   copies=int(getattr(world, "copies", 1)))
-    elif kind == "points":
-        xy = _xy(world)
-        assert xy is not None
-        lo = [float(min(xy[0].min(), 0.0)), float(min(xy[1].min(), 0.0))]
-        hi = [float(max(xy[0].max(), 1.0)), float(max(xy[1].max(), 1.0))]
-        out.update(width=float(getattr(world, "width", hi[0] - lo[0])), height=float(getattr(world, "height", hi[1] - lo[1])))
-    return out
+    """What the world draws for the episode under way, as JSON for the page, with its number of agents."""
+    return {**world.scene().to_json(), "n": int(world.n_agents)}
 
 
 def _run_prefix() -> str | None:
@@ -201,55 +118,20 @@ def labels(runtime: Runtime, depth: int = 3) -> tuple[list[str], np.ndarray]:
     return table, np.asarray(inverse, dtype=np.int64).reshape(n)
 
 
-def _robots(world: World, runtime: Runtime, label_index: np.ndarray) -> np.ndarray:
-    n = world.n_agents
-    out = np.zeros((n, len(ROBOT_COLUMNS)), dtype=np.float32)
+def _tables(world: World, label_index: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The frame's two tables from the world's poses: one row per agent, one per moving thing."""
+    p = world.poses()
+    out = np.zeros((world.n_agents, len(ROBOT_COLUMNS)), dtype=np.float32)
+    out[:, 0] = p.x
+    out[:, 1] = p.y
+    if p.heading is not None:
+        out[:, 2] = p.heading
     out[:, 3] = label_index
-    kind = _kind(world)
-    if kind == "arena":
-        out[:, 0] = world.x  # type: ignore[attr-defined]
-        out[:, 1] = world.y  # type: ignore[attr-defined]
-        out[:, 2] = world.heading  # type: ignore[attr-defined]
-        carrying = np.asarray(world.carrying) > 0  # type: ignore[attr-defined]
-        bumped = np.asarray(world.bumped) != 0  # type: ignore[attr-defined]
-        out[:, 4] = np.where(carrying, FLAG_CARRYING, 0) + np.where(bumped, FLAG_BUMPED, 0)
-    elif kind == "line":
-        assert isinstance(world, LineWorld)
-        out[:, 0] = world.pos
-        last = getattr(runtime, "last_actions", None)
-        if isinstance(last, np.ndarray) and last.shape[0] == n:
-            out[:, 2] = np.where(last[:, 0] < 0, math.pi, 0.0)
-    elif kind == "swarm":
-        out[:, 0] = world.x  # type: ignore[attr-defined]
-        out[:, 1] = world.y  # type: ignore[attr-defined]
-        out[:, 2] = world.heading  # type: ignore[attr-defined]
-        out[:, 4] = np.where(np.asarray(world.attached) >= 0, FLAG_CARRYING, 0)  # type: ignore[attr-defined]
-    elif kind == "points":
-        xy = _xy(world)
-        assert xy is not None
-        out[:, 0], out[:, 1] = xy
-        h = getattr(world, "heading", None)
-        if isinstance(h, np.ndarray) and h.shape == (n,):
-            out[:, 2] = h
-    return out
-
-
-def _objects(world: World) -> np.ndarray:
-    if _kind(world) == "swarm":
-        # A swarm field's boxes: where each is, and the share of the foragers it needs that hold it.
-        f: Any = world
-        need = np.asarray(f.need, dtype=float)
-        held = np.minimum(np.asarray(f.n_attached, dtype=float) / need, 1.0)
-        return np.stack([f.bx, f.by, held], axis=1).astype(np.float32)
-    if _kind(world) != "arena":
-        return np.zeros((0, len(OBJECT_COLUMNS)), dtype=np.float32)
-    pos = np.asarray(world.obj_pos)  # type: ignore[attr-defined]
-    present = np.asarray(world.present)  # type: ignore[attr-defined]
-    m = pos.shape[0] * pos.shape[1]
-    out = np.empty((m, len(OBJECT_COLUMNS)), dtype=np.float32)
-    out[:, :2] = pos.reshape(m, 2)
-    out[:, 2] = present.reshape(m)
-    return out
+    if p.flags is not None:
+        out[:, 4] = p.flags
+    if p.things is None:
+        return out, np.zeros((0, len(OBJECT_COLUMNS)), dtype=np.float32)
+    return out, np.asarray(p.things, dtype=np.float32).reshape(-1, len(OBJECT_COLUMNS))
 
 
 def encode_frame(world: World, runtime: Runtime, header: Mapping[str, Any] | None = None) -> bytes:
@@ -259,8 +141,7 @@ def encode_frame(world: World, runtime: Runtime, header: Mapping[str, Any] | Non
     trained agent's stack and features, …).
     """
     table, index = labels(runtime)
-    robots = _robots(world, runtime, index)
-    objects = _objects(world)
+    robots, objects = _tables(world, index)
     head = {"tick": int(world.tick), "n": int(robots.shape[0]), "m": int(objects.shape[0]), "labels": table,
             **(header or {})}
     text = json.dumps(head, separators=(",", ":"), allow_nan=False).encode("utf-8")
@@ -284,8 +165,9 @@ def decode_frame(data: bytes) -> dict[str, Any]:
 
 def naive_frame(world: World, runtime: Runtime, header: Mapping[str, Any] | None = None) -> str:
     """The obvious encoding: a JSON list of per-agent dicts. The baseline ``benchmarks/web.py`` compares against."""
-    x, y = _xy(world) or (np.zeros(world.n_agents), np.zeros(world.n_agents))
-    h = getattr(world, "heading", np.zeros(world.n_agents))
+    p = world.poses()
+    x, y = p.x, p.y
+    h = p.heading if p.heading is not None else np.zeros(world.n_agents)
     robots = [
         {"x": float(x[a]), "y": float(y[a]), "heading": float(h[a]),
          "state": "/".join(s for _, s in runtime.stack(a)[-3:])}

@@ -588,11 +588,10 @@ class Trainer:
         from PIL import Image
 
         w = self.session.world
-        frame = getattr(w, "frame", None)
-        if not (callable(frame) and getattr(w, "renders", False)):
+        if not w.scene().picture:
             raise HitabError(f"the world {type(w).__name__} is not an environment that draws itself")
         buf = io.BytesIO()
-        Image.fromarray(frame()).save(buf, format="PNG", compress_level=1)
+        Image.fromarray(w.picture()).save(buf, format="PNG", compress_level=1)
         return buf.getvalue()
 
     def why_doc(self) -> dict[str, Any]:

@@ -67,6 +67,7 @@ from typing import ClassVar
 import numpy as np
 
 from hitab.errors import WorldError
+from hitab.world._arena.drawing import ArenaDrawing
 from hitab.world._arena.geometry import CONTACT, cos_sin, wrap_angle
 from hitab.world._arena.sensing import SONARS, ArenaSensing
 from hitab.world._arena.specs import MOTIONS, ObjectSpec, RobotSpec, Sighting
@@ -81,7 +82,7 @@ _ONE_KIND = RobotSpec()
 """The default robot kind (a frozen spec, so one instance serves every arena)."""
 
 
-class Arena(ArenaStepping, ArenaSensing):
+class Arena(ArenaStepping, ArenaSensing, ArenaDrawing):
     """A continuous 2D arena of differential-drive robots and objects (see the module docstring)."""
 
     FEATURES: ClassVar[dict[str, tuple[str, ...]]] = {

@@ -1,10 +1,15 @@
-"""Pictures of the arena: a ``Frame`` is a snapshot, ``draw`` turns it into an image; writing files is separate.
+"""Pictures of a world: a ``Frame`` is a snapshot, ``draw`` turns it into an image; writing files is separate.
 
-``snapshot(world, runtime)`` copies what is drawn (one copy of the arena)
-into a ``Frame``; ``draw(frame)`` is a pure function from a frame to a PIL
-image (robots with their heading, field of view and current state as a
-label, objects by kind, the boss's reach, obstacles); ``record`` steps a
-runtime and collects frames; ``render_png`` and ``render_gif`` write files.
+``snapshot(world, runtime)`` copies one panel of what the world draws (its
+scene and its poses, ``hitab.model.scene``) into a ``Frame``;
+``draw(frame)`` is a pure function from a frame to a PIL image; ``record``
+steps a runtime and collects frames; ``render_png`` and ``render_gif`` write
+files. Any world with a scene can be drawn, and a world that draws itself
+(a ``Picture``) gives its own picture.
+
+The pictures draw the same shapes as the trainer's page, more plainly: the
+agents all in one colour with their states written beside them (up to 20),
+no names beside the marks, the floor in the picture's background colour.
 """
 
 from __future__ import annotations
@@ -18,45 +23,62 @@ from typing import TYPE_CHECKING
 import numpy as np
 from PIL import Image, ImageDraw, ImageFont
 
-from hitab.world.arena import Arena
+from hitab.model.scene import (
+    CARRYING,
+    PALETTE,
+    Agents,
+    Marks,
+    Picture,
+    Poses,
+    Rect,
+    Scene,
+    Segments,
+    Views,
+)
+from hitab.model.world import World
 
 if TYPE_CHECKING:
     from hitab.model.runtime import Runtime
 
 __all__ = ["BACKGROUND", "KIND_COLOURS", "OTHER_KIND", "Frame", "draw", "record", "render_gif", "render_png", "snapshot"]
 
+
+def _rgb(hex_colour: str) -> tuple[int, int, int]:
+    return int(hex_colour[1:3], 16), int(hex_colour[3:5], 16), int(hex_colour[5:7], 16)
+
+
 BACKGROUND = (246, 244, 238)
-_WALL = (60, 60, 60)
-_OBSTACLE = (150, 150, 150)
-_ROBOT = (40, 90, 200)
-_FOV = (40, 90, 200, 40)
-# The colours of objects by kind, here and on the trainer's page (which the server tells).
-KIND_COLOURS = {
-    "ball": (255, 140, 0),
-    "intruder": (215, 40, 40),
-    "boss": (130, 50, 170),
-    "home": (60, 170, 80),
-    "box": (150, 100, 50),
-}
-OTHER_KIND = (90, 90, 90)
+KIND_COLOURS = {k: _rgb(PALETTE[k]) for k in ("ball", "intruder", "boss", "home", "box")}
+"""The colours of objects by kind (the palette's, which the trainer's page shares)."""
+OTHER_KIND = _rgb(PALETTE["other"])
+# The pictures' own floor, obstacles, fields of view and agents; every other name as the page paints it.
+_COLOURS = {**{k: _rgb(v) for k, v in PALETTE.items()}, "floor": BACKGROUND, "obstacle": (150, 150, 150),
+            "view": (40, 90, 200), "agent": (40, 90, 200)}
+_EDGE = (20, 20, 20)
+_MAX_LABELS = 20
+
+
+def _colour(c: str | None) -> tuple[int, int, int] | None:
+    if c is None:
+        return None
+    return _COLOURS[c] if c in _COLOURS else _rgb(c)
 
 
 @dataclass(frozen=True)
 class Frame:
-    """What one picture of one copy of the arena shows, copied out of the world."""
+    """What one picture shows: one panel of a world's scene, its poses at one tick, each agent's states."""
 
-    width: float
-    height: float
+    scene: Scene
+    poses: Poses
+    """Copies of the world's poses at ``tick``."""
     tick: int
-    robots: np.ndarray
-    """(n, 6): x, y, heading, radius, fov, camera range."""
-    labels: tuple[str, ...]
-    objects: np.ndarray
-    """(k, 4) of the present objects: x, y, radius, reach."""
-    kinds: tuple[str, ...]
-    obstacles: np.ndarray
-    """(m, 3): x, y, radius."""
-    carrying: tuple[bool, ...] = ()
+    labels: tuple[str, ...] = ()
+    """The states of each agent of the panel (``agents``), when a runtime was given."""
+    copy: int = 0
+    agents: tuple[int, ...] = ()
+    """The agents of the panel."""
+    picture: np.ndarray | None = None
+    """The world's own picture, for a scene with a ``Picture``."""
 
 
 def _label(runtime: Runtime, agent: int) -> str:
@@ -65,92 +87,165 @@ def _label(runtime: Runtime, agent: int) -> str:
     return "/".join(parts[-3:])
 
 
-def snapshot(world: Arena, runtime: Runtime | None = None, *, copy: int = 0) -> Frame:
-    """A frame of copy ``copy`` of ``world``, labelled with each robot's states when ``runtime`` is given."""
-    who = np.flatnonzero(world.copy_of == copy)
-    robots = np.stack(
-        [world.x[who], world.y[who], world.heading[who], world.radius[who], world.fov[who], world.camera_range[who]],
-        axis=-1,
-    )
-    here = np.flatnonzero(world.present[copy]) if len(world.object_specs) else np.zeros(0, dtype=np.int64)
-    objects = np.stack(
-        [world.obj_pos[copy, here, 0], world.obj_pos[copy, here, 1], world.obj_radius[here], world.obj_reach[here]],
-        axis=-1,
-    ) if len(here) else np.zeros((0, 4))
-    labels = tuple(_label(runtime, int(a)) for a in who) if runtime is not None else ()
+def _copied(p: Poses) -> Poses:
+    def c(a: np.ndarray | None) -> np.ndarray | None:
+        return None if a is None else np.array(a, dtype=float)
+
+    return Poses(np.array(p.x, dtype=float), np.array(p.y, dtype=float), c(p.heading), c(p.flags), c(p.things))
+
+
+def snapshot(world: World, runtime: Runtime | None = None, *, copy: int = 0, scene: Scene | None = None) -> Frame:
+    """A frame of panel ``copy`` of ``world``, labelled with each agent's states when ``runtime`` is given.
+
+    ``scene`` saves asking the world again within an episode.
+    """
+    scene = world.scene() if scene is None else scene
+    everyone = np.arange(world.n_agents)
+    who = everyone[everyone // scene.per_copy == copy] if scene.per_copy else (everyone if copy == 0 else everyone[:0])
     return Frame(
-        width=world.width,
-        height=world.height,
-        tick=world.tick,
-        robots=robots,
-        labels=labels,
-        objects=objects,
-        kinds=tuple(world.object_kinds[k] for k in here),
-        obstacles=world.obstacles[copy].copy(),
-        carrying=tuple(bool(c) for c in world.carrying[who] > 0),
+        scene=scene,
+        poses=_copied(world.poses()),
+        tick=int(world.tick),
+        labels=tuple(_label(runtime, int(a)) for a in who) if runtime is not None else (),
+        copy=copy,
+        agents=tuple(int(a) for a in who),
+        picture=np.array(world.picture(), dtype=np.uint8) if scene.picture else None,
     )
+
+
+def _each(v: object, i: int) -> object:
+    return v[i] if isinstance(v, tuple) else v
 
 
 def draw(frame: Frame, *, size: int = 480, labels: bool = True) -> Image.Image:
-    """The frame as an RGB image whose longer side is ``size`` pixels (plus a strip for the tick)."""
-    scale = (size - 20) / max(frame.width, frame.height)
-    W = round(frame.width * scale) + 20
-    H = round(frame.height * scale) + 20
+    """The frame as an RGB image whose longer side is ``size`` pixels (plus a strip for the tick).
+
+    A world that draws itself gives its own picture, as it is.
+    """
+    if frame.picture is not None:
+        return Image.fromarray(frame.picture).convert("RGB")
+    s = frame.scene
+    scale = (size - 20) / max(s.width, s.height)
+    W = round(s.width * scale) + 20
+    H = round(s.height * scale) + 20
     img = Image.new("RGBA", (W, H + 16), (*BACKGROUND, 255))
     overlay = Image.new("RGBA", img.size, (0, 0, 0, 0))
     d = ImageDraw.Draw(img)
     o = ImageDraw.Draw(overlay)
     font = ImageFont.load_default()
+    p = frame.poses
+    here = list(frame.agents)
+    heading = p.heading if p.heading is not None else np.zeros(len(p.x))
+    things = p.things if p.things is not None else np.zeros((0, 3))
 
     def px(x: float, y: float) -> tuple[float, float]:
-        # y grows upward in the arena, downward on screen
-        return 10 + x * scale, 10 + (frame.height - y) * scale
+        # y grows upward in the world, downward on screen
+        return 10 + x * scale, 10 + (s.height - y) * scale
 
-    def disc(drawer: ImageDraw.ImageDraw, x: float, y: float, r: float, **kw: object) -> None:
+    def disc(drawer: ImageDraw.ImageDraw, x: float, y: float, rr: float, **kw: object) -> None:
         cx, cy = px(x, y)
-        rr = max(r * scale, 1.5)
         drawer.ellipse([cx - rr, cy - rr, cx + rr, cy + rr], **kw)  # type: ignore[arg-type]
 
-    d.rectangle([10, 10, W - 10, H - 10], outline=_WALL, width=2)
-    for x, y, r in frame.obstacles:
-        disc(d, x, y, r, fill=_OBSTACLE)
-    for x, y, heading, _r, fov, rng in frame.robots:
-        cx, cy = px(x, y)
-        R = rng * scale
-        # PIL measures angles clockwise from +x on screen: negate the arena's counter-clockwise heading.
-        a0 = math.degrees(-heading - fov / 2)
-        a1 = math.degrees(-heading + fov / 2)
-        o.pieslice([cx - R, cy - R, cx + R, cy + R], a0, a1, fill=_FOV)
-    for (x, y, r, reach), kind in zip(frame.objects, frame.kinds, strict=True):
-        colour = KIND_COLOURS.get(kind, OTHER_KIND)
-        if reach > 0:
-            disc(o, x, y, reach, fill=(*colour, 35), outline=(*colour, 160))
-        if kind == "home":
+    def mine(copy: object) -> bool:
+        return copy is None or copy == frame.copy
+
+    def marks(m: Marks) -> None:
+        for i in range(m.count):
+            if not mine(_each(m.copy, i)):
+                continue
+            if m.moving is None:
+                x, y, v = m.x[i], m.y[i], 1.0
+            else:
+                if m.moving + i >= len(things):
+                    continue
+                x, y, v = (float(t) for t in things[m.moving + i])
+            if m.value == "present" and v <= 0:
+                continue
+            fill, stroke = _colour(_each(m.fill, i)), _colour(_each(m.stroke, i))  # type: ignore[arg-type]
+            halo = float(_each(m.halo, i))  # type: ignore[arg-type]
+            if halo > 0:
+                c = fill or stroke or OTHER_KIND
+                disc(o, x, y, max(halo * scale, 1.5), fill=(*c, 35), outline=(*c, 160))
+            rr = max(float(_each(m.r, i)) * scale, m.px)  # type: ignore[arg-type]
             cx, cy = px(x, y)
-            rr = r * scale
-            d.rectangle([cx - rr, cy - rr, cx + rr, cy + rr], outline=colour, width=3)
-        else:
-            disc(d, x, y, r, fill=colour)
-    # Fields of view and reaches end at the walls.
-    inside = Image.new("L", img.size, 0)
-    ImageDraw.Draw(inside).rectangle([10, 10, W - 10, H - 10], fill=255)
-    clear = Image.new("RGBA", img.size, (0, 0, 0, 0))
-    overlay = Image.composite(overlay, clear, inside)
-    img = Image.alpha_composite(img, overlay)
-    d = ImageDraw.Draw(img)
-    for i, (x, y, heading, r, _fov, _rng) in enumerate(frame.robots):
-        cx, cy = px(x, y)
-        carrying = bool(frame.carrying[i]) if i < len(frame.carrying) else False
-        disc(d, x, y, r, fill=_ROBOT, outline=KIND_COLOURS["intruder"] if carrying else (20, 20, 20), width=2)
-        hx, hy = px(x + 1.6 * r * math.cos(heading), y + 1.6 * r * math.sin(heading))
-        d.line([cx, cy, hx, hy], fill=(255, 255, 255), width=2)
-        if labels and i < len(frame.labels) and len(frame.robots) <= 20:
-            text = frame.labels[i]
-            tw = d.textlength(text, font=font)
-            tx = cx + r * scale + 3
-            if tx + tw > W - 2:  # near the right wall: write it on the robot's left
-                tx = max(2.0, cx - r * scale - 3 - tw)
-            d.text((tx, cy - 6), text, fill=(0, 0, 0), font=font)
+            if _each(m.mark, i) == "square":
+                d.rectangle([cx - rr, cy - rr * m.aspect, cx + rr, cy + rr * m.aspect], fill=fill, outline=stroke,
+                            width=round(m.line) if stroke else 0)
+            else:
+                disc(d, x, y, max(rr, 1.5), fill=fill, outline=stroke, width=round(m.line) if stroke else 0)
+            if m.value == "share" and v > 0:
+                d.pieslice([cx - rr, cy - rr, cx + rr, cy + rr], -90, -90 + 360 * min(v, 1.0), fill=_colour(m.share))
+
+    def views(v: Views) -> None:
+        c = _colour(v.colour) or _COLOURS["view"]
+        for a in here:
+            cx, cy = px(p.x[a], p.y[a])
+            R = float(_each(v.range, a)) * scale  # type: ignore[arg-type]
+            fov = float(_each(v.fov, a))  # type: ignore[arg-type]
+            # PIL measures angles clockwise from +x on screen: negate the world's counter-clockwise heading.
+            a0 = math.degrees(-heading[a] - fov / 2)
+            a1 = math.degrees(-heading[a] + fov / 2)
+            o.pieslice([cx - R, cy - R, cx + R, cy + R], a0, a1, fill=(*c, 40))
+
+    def agents(g: Agents) -> None:
+        body = _COLOURS["agent"]
+        show = labels and len(here) <= min(g.labels, _MAX_LABELS)
+        for j, a in enumerate(here):
+            x, y = float(p.x[a]), float(p.y[a])
+            rr = max(float(_each(g.r, a)) * scale, g.px, 1.5)  # type: ignore[arg-type]
+            if g.max_px is not None:
+                rr = min(rr, g.max_px)
+            cx, cy = px(x, y)
+            cy -= g.lift[a] if g.lift else 0.0
+            carrying = p.flags is not None and int(p.flags[a]) & CARRYING
+            edge = (_COLOURS["carrying"] if carrying else _EDGE) if g.outline else None
+            box = [cx - rr, cy - rr, cx + rr, cy + rr]
+            if g.mark == "square":
+                d.rectangle(box, fill=body, outline=edge, width=2 if edge else 0)
+            else:
+                d.ellipse(box, fill=body, outline=edge, width=2 if edge else 0)
+            if g.heading:
+                h = float(heading[a])
+                d.line([cx, cy, cx + 1.6 * rr * math.cos(h), cy - 1.6 * rr * math.sin(h)], fill=(255, 255, 255), width=2)
+            if show and j < len(frame.labels):
+                text = frame.labels[j]
+                tw = d.textlength(text, font=font)
+                tx = cx + rr + 3
+                if tx + tw > W - 2:  # near the right wall: write it on the robot's left
+                    tx = max(2.0, cx - rr - 3 - tw)
+                d.text((tx, cy - 6), text, fill=(0, 0, 0), font=font)
+
+    def composite() -> None:
+        # Fields of view and halos are faint, over the floor and what lies on it, and end at the walls.
+        nonlocal img, d
+        inside = Image.new("L", img.size, 0)
+        ImageDraw.Draw(inside).rectangle([10, 10, W - 10, H - 10], fill=255)
+        clear = Image.new("RGBA", img.size, (0, 0, 0, 0))
+        img = Image.alpha_composite(img, Image.composite(overlay, clear, inside))
+        d = ImageDraw.Draw(img)
+
+    composited = False
+    for layer in s.layers:
+        if isinstance(layer, Rect) and mine(layer.copy):
+            (x0, y0), (x1, y1) = px(layer.x0, layer.y1), px(layer.x1, layer.y0)
+            d.rectangle([x0, y0, x1, y1], fill=_colour(layer.fill), outline=_colour(layer.stroke),
+                        width=round(layer.line) if layer.stroke else 0)
+        elif isinstance(layer, Segments) and mine(layer.copy):
+            for x0, y0, x1, y1 in layer.lines:
+                d.line([*px(x0, y0), *px(x1, y1)], fill=_colour(layer.stroke), width=round(layer.line))
+        elif isinstance(layer, Marks):
+            marks(layer)
+        elif isinstance(layer, Views):
+            views(layer)
+        elif isinstance(layer, Agents):
+            if not composited:
+                composite()
+                composited = True
+            agents(layer)
+        elif isinstance(layer, Picture):  # pragma: no cover - a Picture's frame carries the picture
+            pass
+    if not composited:
+        composite()
     d.text((10, H - 2), f"tick {frame.tick}", fill=(0, 0, 0), font=font)
     return img.convert("RGB")
 
@@ -158,13 +253,12 @@ def draw(frame: Frame, *, size: int = 480, labels: bool = True) -> Image.Image:
 def record(runtime: Runtime, ticks: int, *, every: int = 1, copy: int = 0) -> list[Frame]:
     """Step ``runtime`` for ``ticks`` ticks and return a frame before the first and after every ``every``-th."""
     world = runtime.world
-    if not isinstance(world, Arena):
-        raise TypeError(f"record needs a runtime over an Arena. Got {type(world).__name__}.")
-    frames = [snapshot(world, runtime, copy=copy)]
+    scene = world.scene()
+    frames = [snapshot(world, runtime, copy=copy, scene=scene)]
     for t in range(1, ticks + 1):
         runtime.step()
         if t % every == 0:
-            frames.append(snapshot(world, runtime, copy=copy))
+            frames.append(snapshot(world, runtime, copy=copy, scene=scene))
     return frames
 
 

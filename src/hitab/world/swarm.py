@@ -38,6 +38,7 @@ from hitab.errors import WorldError
 from hitab.model.behaviours import Behaviour, Context, Flag
 from hitab.model.features import Feature, FeatureKind
 from hitab.model.library import Library, register_basics
+from hitab.model.scene import CARRYING, Agents, Marks, Poses, Rect, Scene
 from hitab.model.world import World
 from hitab.world._motions import Motion, motions
 
@@ -309,6 +310,23 @@ class SwarmField(World):
         self.tick += 1
         self._t = _Tick()
         self._update_calls()
+
+    # ------------------------------------------------------------------ drawing (hitab.model.scene)
+
+    def scene(self) -> Scene:
+        """The field, the home base as a ring, the boxes filled as far as they are held, foragers as specks."""
+        return Scene(self.size, self.size, (
+            Rect(0.0, 0.0, self.size, self.size, fill="floor", stroke="wall", line=1),
+            Marks(1, x=[self.home[0]], y=[self.home[1]], r=self.home_radius, px=3, stroke="home", line=3),
+            Marks(len(self.need), moving=0, r=self.radius, px=2, fill="crate", value="share", share="box"),
+            Agents(0.4, px=0.75, max_px=2, mark="square", heading=False, outline=False, labels=0),
+        ))
+
+    def poses(self) -> Poses:
+        # A box's value is the share of the foragers it needs that hold it.
+        held = np.minimum(self.n_attached / self.need, 1.0)
+        return Poses(self.x, self.y, self.heading, np.where(self.attached >= 0, CARRYING, 0),
+                     np.stack([self.bx, self.by, held], axis=1))
 
     # ------------------------------------------------------------------ calls (groups' boxes)
 

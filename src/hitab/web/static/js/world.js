@@ -1,31 +1,57 @@
-// The world canvas: copies of the world side by side, robots coloured by state, a click picks a robot.
+// The world canvas: the world's scene (hitab.model.scene) painted shape by shape, one painter per shape,
+// copies of the world side by side, agents coloured by state; a click picks an agent.
 import { $, el } from "./dom.js";
-import { BUMPED, CARRYING, KIND, OP, OS, OTHER_KIND, OX, OY, RF, RH, RL, RS, RX, RY } from "./facts.js";
+import { BUMPED, CARRYING, OS, OV, OX, OY, PALETTE, RF, RH, RL, RS, RX, RY } from "./facts.js";
 import { app } from "./page.js";
 import { quiet, send } from "./conn.js";
 
 const canvas = $("#world");
 const ctx = canvas.getContext("2d");
-const PALETTE = ["#3b5bdb", "#0c8599", "#e8590c", "#2f9e44", "#ae3ec9", "#f08c00", "#c2255c", "#1098ad",
+const STATE_COLOURS = ["#3b5bdb", "#0c8599", "#e8590c", "#2f9e44", "#ae3ec9", "#f08c00", "#c2255c", "#1098ad",
   "#5c940d", "#6741d9", "#d9480f", "#495057"];
 // Colours go to states in the order they first appear, so the few on screen never share one.
 const colourOf = new Map();
 function stateColour(label) {
   const leaf = label.split("/").pop();
-  if (!colourOf.has(leaf)) colourOf.set(leaf, PALETTE[colourOf.size % PALETTE.length]);
+  if (!colourOf.has(leaf)) colourOf.set(leaf, STATE_COLOURS[colourOf.size % STATE_COLOURS.length]);
   return colourOf.get(leaf);
 }
+/** With at most this many agents, the chosen agent's field of view has an edge. */
+const FEW = 24;
+const TAU = 2 * Math.PI;
 
+/** A scene's colour: "#rrggbb", or a name of the palette the server sent. */
+function colour(c) {
+  if (c == null) return null;
+  return c[0] === "#" ? c : PALETTE[c] || PALETTE.other;
+}
+function rgba(hex, a) {
+  const n = parseInt(hex.slice(1), 16);
+  return `rgba(${n >> 16},${(n >> 8) & 255},${n & 255},${a})`;
+}
+/** A shape's field holds one value for all its items or one per item. */
+const each = (v, i) => (Array.isArray(v) ? v[i] : v);
+/** The panels a shape is in: the one it names, or every one. */
+function panels(copy) {
+  if (copy != null) return [copy];
+  return Array.from({ length: app.scene.copies }, (_, c) => c);
+}
+const panelOf = (a) => (app.scene.per_copy ? Math.floor(a / app.scene.per_copy) : 0);
+
+let pictured = false;
 export function setScene(scene) {
   app.scene = scene;
-  showEnv(scene.world === "env");
+  pictured = scene.layers.some((l) => l.shape === "picture");
+  showPicture(pictured);
   layout();
   app.dirty = true;
 }
 
-// An environment draws itself: its own rgb_array frames replace the canvas (fetched as PNG, one at a time).
+// A world that draws itself (a Picture, such as an environment's rgb_array frames) replaces the canvas:
+// its picture is fetched as PNG, one at a time.
+const PICTURE_URL = "/api/env-frame";
 let envImg = null, envLoading = false, envShownTick = -1;
-function showEnv(on) {
+function showPicture(on) {
   if (on && !envImg) {
     envImg = el("img", { id: "env-frame", alt: "the environment, as it draws itself" });
     envImg.addEventListener("load", () => { envLoading = false; });
@@ -37,32 +63,24 @@ function showEnv(on) {
   envShownTick = -1;
 }
 
-function drawEnv(s) {
+function drawPicture() {
   const tick = app.header ? app.header.tick : 0;
   if (envLoading || tick === envShownTick) return;
   envLoading = true;
   envShownTick = tick;
   const token = new URLSearchParams(location.search).get("token");
-  envImg.src = `${s.image}?tick=${tick}` + (token ? `&token=${encodeURIComponent(token)}` : "");
+  envImg.src = `${PICTURE_URL}?tick=${tick}` + (token ? `&token=${encodeURIComponent(token)}` : "");
   envImg.dataset.tick = String(tick);
 }
 
 /** Where each copy of the world goes on the canvas (copies side by side in a grid). */
 function layout() {
   const s = app.scene;
-  if (!s || s.world === "env") return;
+  if (!s || pictured) return;
   const wrap = $("#canvas-wrap");
   const cssW = Math.max(200, wrap.clientWidth);
-  let W = 1, H = 1, cols = 1, rows = 1;
-  if (s.world === "arena") {
-    cols = Math.ceil(Math.sqrt(s.copies));
-    rows = Math.ceil(s.copies / cols);
-    W = s.width; H = s.height;
-  } else if (s.world === "line") {
-    W = s.length; H = s.length / 4;
-  } else if (s.world === "points" || s.world === "swarm") {
-    W = s.width || 1; H = s.height || 1;
-  }
+  const cols = Math.ceil(Math.sqrt(s.copies)), rows = Math.ceil(s.copies / cols);
+  const W = s.width, H = s.height;
   const pad = 10, gap = cols > 1 ? 6 : 0;
   const cell = (cssW - 2 * pad - gap * (cols - 1)) / cols;
   const scale = cell / W;
@@ -96,8 +114,8 @@ export function draw() {
     $("#hud-fps").textContent = `${app.fpsShown.toFixed(0)} fps`;
     $("#hud-fps").title = "frames painted per second";
   }
-  if (app.scene && app.scene.world === "env") {
-    if (app.dirty && app.header) { app.dirty = false; app.framesSeen++; app.painted++; drawEnv(app.scene); drawLegend(); }
+  if (app.scene && pictured) {
+    if (app.dirty && app.header) { app.dirty = false; app.framesSeen++; app.painted++; drawPicture(); drawLegend(); }
     if (envLoading || envShownTick !== (app.header ? app.header.tick : 0)) app.dirty = true;
     return;
   }
@@ -108,183 +126,197 @@ export function draw() {
   const v = app.view, s = app.scene;
   ctx.setTransform(v.dpr, 0, 0, v.dpr, 0, 0);
   ctx.clearRect(0, 0, v.cssW, v.cssH);
-  if (s.world === "arena") drawArena(s);
-  else if (s.world === "line") drawLine(s);
-  else if (s.world === "swarm") drawSwarm(s);
-  else drawPoints(s);
+  for (const layer of s.layers) {
+    const paint = PAINTERS[layer.shape];
+    if (paint) paint(layer, s);
+    else if (!warned.has(layer.shape)) { warned.add(layer.shape); console.warn(`no painter for the shape ${layer.shape}`); }
+  }
   drawLegend();
 }
+const warned = new Set();
 
-function drawArena(s) {
-  const v = app.view, h = app.header, R = app.robots, O = app.objects;
-  const copies = s.copies, k = s.objects.length;
-  const many = h.n > 24;
-  for (let c = 0; c < copies; c++) {
-    const [x0, y0] = toScreen(c, 0, s.height);
-    const w = s.width * v.scale, hh = s.height * v.scale;
-    ctx.fillStyle = "#fdfcf9";
-    ctx.fillRect(x0, y0, w, hh);
-    ctx.strokeStyle = "#3c3c3c";
-    ctx.lineWidth = many ? 1 : 2;
-    ctx.strokeRect(x0, y0, w, hh);
-    ctx.fillStyle = "#a6a6a6";
-    for (const [ox, oy, orad] of s.obstacles[c] || []) {
-      const [px, py] = toScreen(c, ox, oy);
-      ctx.beginPath(); ctx.arc(px, py, orad * v.scale, 0, 2 * Math.PI); ctx.fill();
+// ------------------------------------------------------------------ one painter per shape
+
+/** A rectangle: a floor with its walls. */
+function paintRect(L, s) {
+  const v = app.view;
+  for (const c of panels(L.copy)) {
+    const [x0, y0] = toScreen(c, L.x0, L.y1);
+    const w = (L.x1 - L.x0) * v.scale, hh = (L.y1 - L.y0) * v.scale;
+    if (L.fill) { ctx.fillStyle = colour(L.fill); ctx.fillRect(x0, y0, w, hh); }
+    if (L.stroke) { ctx.strokeStyle = colour(L.stroke); ctx.lineWidth = L.line; ctx.strokeRect(x0, y0, w, hh); }
+  }
+  void s;
+}
+
+/** Straight lines. */
+function paintSegments(L, s) {
+  for (const c of panels(L.copy)) {
+    ctx.strokeStyle = colour(L.stroke); ctx.lineWidth = L.line;
+    ctx.beginPath();
+    for (const [x0, y0, x1, y1] of L.lines) {
+      const [a, b] = toScreen(c, x0, y0), [d, e] = toScreen(c, x1, y1);
+      ctx.moveTo(a, b); ctx.lineTo(d, e);
+    }
+    ctx.stroke();
+  }
+  void s;
+}
+
+/** Things at points, fixed or moving (rows of the frame's objects): halo, body, share held, name. */
+function paintMarks(L, s) {
+  const v = app.view, O = app.objects, m = O ? O.length / OS : 0;
+  for (let i = 0; i < L.count; i++) {
+    let x, y, val = 1;
+    if (L.moving != null) {
+      const row = L.moving + i;
+      if (row >= m) continue;
+      x = O[row * OS + OX]; y = O[row * OS + OY]; val = O[row * OS + OV];
+    } else {
+      x = L.x[i]; y = L.y[i];
+    }
+    if (L.value === "present" && !(val > 0)) continue;
+    const fill = colour(each(L.fill, i)), stroke = colour(each(L.stroke, i)), halo = each(L.halo, i);
+    const r = Math.max(each(L.r, i) * v.scale, L.px), rh = r * L.aspect;
+    for (const c of panels(each(L.copy, i))) {
+      const [px, py] = toScreen(c, x, y);
+      if (halo > 0) {
+        const hc = fill || stroke || PALETTE.other;
+        ctx.fillStyle = hc + "22"; ctx.strokeStyle = hc + "99"; ctx.lineWidth = 1;
+        ctx.beginPath(); ctx.arc(px, py, halo * v.scale, 0, TAU); ctx.fill(); ctx.stroke();
+      }
+      if (each(L.mark, i) === "square") {
+        if (fill) { ctx.fillStyle = fill; ctx.fillRect(px - r, py - rh, 2 * r, 2 * rh); }
+        if (stroke) { ctx.strokeStyle = stroke; ctx.lineWidth = L.line; ctx.strokeRect(px - r, py - rh, 2 * r, 2 * rh); }
+      } else {
+        ctx.beginPath(); ctx.arc(px, py, r, 0, TAU);
+        if (fill) { ctx.fillStyle = fill; ctx.fill(); }
+        if (stroke) { ctx.strokeStyle = stroke; ctx.lineWidth = L.line; ctx.stroke(); }
+      }
+      if (L.value === "share" && val > 0) {
+        ctx.fillStyle = colour(L.share); ctx.beginPath(); ctx.moveTo(px, py);
+        ctx.arc(px, py, r, -Math.PI / 2, -Math.PI / 2 + TAU * Math.min(val, 1)); ctx.closePath(); ctx.fill();
+      }
+      if (L.labels) {
+        ctx.fillStyle = "#6b7280"; ctx.font = "11px system-ui, sans-serif";
+        ctx.fillText(L.labels[i], px + r + 3, py + rh + 10);
+      }
     }
   }
-  // fields of view first, under everything, clipped to each copy's walls
+}
+
+/** Each agent's field of view, under what it sees, clipped to its panel's walls. */
+function paintViews(L, s) {
+  const v = app.view, h = app.header, R = app.robots;
+  const base = colour(L.colour);
   for (let a = 0; a < h.n; a++) {
-    const c = Math.floor(a / s.per_copy);
+    const c = panelOf(a);
     const x = R[a * RS + RX], y = R[a * RS + RY], hd = R[a * RS + RH];
-    const fov = s.robots.fov[a], rng = s.robots.range[a];
+    const fov = each(L.fov, a), rng = each(L.range, a);
     const [px, py] = toScreen(c, x, y);
     const [x0, y0] = toScreen(c, 0, s.height);
     ctx.save();
     ctx.beginPath(); ctx.rect(x0, y0, s.width * v.scale, s.height * v.scale); ctx.clip();
     const mine = a === h.agent && h.level === 0;
-    ctx.fillStyle = mine ? "rgba(59,91,219,0.09)" : "rgba(59,91,219,0.05)";
+    ctx.fillStyle = rgba(base, mine ? 0.09 : 0.05);
     ctx.beginPath(); ctx.moveTo(px, py);
     ctx.arc(px, py, rng * v.scale, -hd - fov / 2, -hd + fov / 2);
     ctx.closePath(); ctx.fill();
-    if (mine && !many) { ctx.strokeStyle = "rgba(59,91,219,0.35)"; ctx.lineWidth = 1; ctx.stroke(); }
+    if (mine && h.n <= FEW) { ctx.strokeStyle = rgba(base, 0.35); ctx.lineWidth = 1; ctx.stroke(); }
     ctx.restore();
   }
-  for (let c = 0; c < copies; c++) {
-    for (let j = 0; j < k; j++) {
-      const i = c * k + j;
-      if (!O[i * OS + OP]) continue;
-      const spec = s.objects[j];
-      const [px, py] = toScreen(c, O[i * OS + OX], O[i * OS + OY]);
-      const col = KIND[spec.kind] || OTHER_KIND;
-      if (spec.reach > 0) {
-        ctx.fillStyle = col + "22"; ctx.strokeStyle = col + "99"; ctx.lineWidth = 1;
-        ctx.beginPath(); ctx.arc(px, py, spec.reach * v.scale, 0, 2 * Math.PI); ctx.fill(); ctx.stroke();
-      }
-      const r = Math.max(spec.radius * v.scale, 2.5);
-      if (spec.kind === "home") {
-        ctx.strokeStyle = col; ctx.lineWidth = 3; ctx.strokeRect(px - r, py - r, 2 * r, 2 * r);
-      } else {
-        ctx.fillStyle = col; ctx.beginPath(); ctx.arc(px, py, r, 0, 2 * Math.PI); ctx.fill();
-      }
-      if (!many && copies === 1) {
-        ctx.fillStyle = "#6b7280"; ctx.font = "11px system-ui, sans-serif";
-        ctx.fillText(spec.name, px + r + 3, py + r + 10);
-      }
+}
+
+/** Where agent a is drawn: its panel, its pose, lifted above its point if the shape says so. */
+function agentAt(L, a) {
+  const R = app.robots;
+  const [px, py] = toScreen(panelOf(a), R[a * RS + RX], R[a * RS + RY]);
+  return [px, py - (L.lift && L.lift.length ? L.lift[a] : 0)];
+}
+
+function agentRadius(L, a) {
+  const r = each(L.r, a) * app.view.scale;
+  return Math.max(L.px, L.max_px != null ? Math.min(L.max_px, r) : r);
+}
+
+/** The agents, coloured by state: plain marks in one path per state (thousands of them), or each with
+ * its edge, heading, flags and label. */
+function paintAgents(L, s) {
+  const h = app.header, R = app.robots;
+  const chosen = h.level === 0 && h.agent < h.n ? h.agent : -1;
+  if (!L.outline && !L.heading && h.n > L.labels) {
+    const byLabel = new Map();
+    for (let a = 0; a < h.n; a++) {
+      const li = R[a * RS + RL];
+      if (!byLabel.has(li)) byLabel.set(li, []);
+      byLabel.get(li).push(a);
     }
+    for (const [li, who] of byLabel) {
+      ctx.fillStyle = stateColour(h.labels[li] || "");
+      ctx.beginPath();
+      for (const a of who) {
+        const [px, py] = agentAt(L, a), r = agentRadius(L, a);
+        if (L.mark === "square") ctx.rect(px - r, py - r, 2 * r, 2 * r);
+        else { ctx.moveTo(px + r, py); ctx.arc(px, py, r, 0, TAU); }
+      }
+      ctx.fill();
+    }
+    if (chosen >= 0) {
+      const [px, py] = agentAt(L, chosen);
+      ctx.strokeStyle = "#111"; ctx.lineWidth = 2;
+      ctx.beginPath(); ctx.arc(px, py, 2 * agentRadius(L, chosen) + 5, 0, TAU); ctx.stroke();
+    }
+    return;
   }
   for (let a = 0; a < h.n; a++) {
-    const c = Math.floor(a / s.per_copy);
-    const x = R[a * RS + RX], y = R[a * RS + RY], hd = R[a * RS + RH], lab = h.labels[R[a * RS + RL]] || "", fl = R[a * RS + RF];
-    const [px, py] = toScreen(c, x, y);
-    const r = Math.max(s.robots.radius[a] * v.scale, 3);
-    const chosen = a === h.agent && h.level === 0;
+    const c = panelOf(a);
+    const hd = R[a * RS + RH], lab = h.labels[R[a * RS + RL]] || "", fl = R[a * RS + RF];
+    const [px, py] = agentAt(L, a);
+    const r = agentRadius(L, a);
+    const mine = a === chosen;
     ctx.fillStyle = stateColour(lab);
-    ctx.beginPath(); ctx.arc(px, py, r, 0, 2 * Math.PI); ctx.fill();
-    ctx.lineWidth = chosen ? 3 : 1.5;
-    ctx.strokeStyle = fl & CARRYING ? KIND.intruder : chosen ? "#111" : "#222";
-    ctx.stroke();
-    if (chosen) {
-      ctx.strokeStyle = "rgba(17,17,17,0.35)"; ctx.lineWidth = 1; ctx.setLineDash([3, 3]);
-      ctx.beginPath(); ctx.arc(px, py, r + 6, 0, 2 * Math.PI); ctx.stroke(); ctx.setLineDash([]);
+    ctx.beginPath();
+    if (L.mark === "square") ctx.rect(px - r, py - r, 2 * r, 2 * r);
+    else ctx.arc(px, py, r, 0, TAU);
+    ctx.fill();
+    if (L.outline) {
+      ctx.lineWidth = mine ? 3 : 1.5;
+      ctx.strokeStyle = fl & CARRYING ? colour("carrying") : mine ? "#111" : "#222";
+      ctx.stroke();
+      if (mine) {
+        ctx.strokeStyle = "rgba(17,17,17,0.35)"; ctx.lineWidth = 1; ctx.setLineDash([3, 3]);
+        ctx.beginPath(); ctx.arc(px, py, r + 6, 0, TAU); ctx.stroke(); ctx.setLineDash([]);
+      }
     }
-    ctx.strokeStyle = "#fff"; ctx.lineWidth = Math.max(1.5, r / 4);
-    ctx.beginPath(); ctx.moveTo(px, py); ctx.lineTo(px + Math.cos(hd) * r * 1.5, py - Math.sin(hd) * r * 1.5); ctx.stroke();
-    if (fl & BUMPED) { ctx.strokeStyle = "#e8590c"; ctx.lineWidth = 2; ctx.beginPath(); ctx.arc(px, py, r + 3, 0, 2 * Math.PI); ctx.stroke(); }
-    if (!many) {
-      ctx.font = chosen ? "600 13px system-ui, sans-serif" : "12px system-ui, sans-serif";
-      const text = lab;
-      const tw = ctx.measureText(text).width;
-      // Above and to the right, clear of what the robot is touching (to the left near the right wall).
+    if (L.heading) {
+      ctx.strokeStyle = "#fff"; ctx.lineWidth = Math.max(1.5, r / 4);
+      ctx.beginPath(); ctx.moveTo(px, py); ctx.lineTo(px + Math.cos(hd) * r * 1.5, py - Math.sin(hd) * r * 1.5); ctx.stroke();
+    }
+    if (fl & BUMPED) {
+      ctx.strokeStyle = colour("bumped"); ctx.lineWidth = 2;
+      ctx.beginPath(); ctx.arc(px, py, r + 3, 0, TAU); ctx.stroke();
+    }
+    if (h.n <= L.labels) {
+      ctx.font = mine ? "600 13px system-ui, sans-serif" : "12px system-ui, sans-serif";
+      const tw = ctx.measureText(lab).width;
+      // Above and to the right, clear of what the agent is touching (to the left near the right wall).
       const [wallX] = toScreen(c, s.width, 0);
       const lx = px + r * 0.7 + 4 + tw + 8 > wallX ? px - r * 0.7 - 10 - tw : px + r * 0.7 + 4, ly = py - r - 10;
       ctx.fillStyle = "rgba(255,255,255,0.85)";
       ctx.fillRect(lx, ly - 9, tw + 6, 17);
       ctx.fillStyle = "#1f2328";
-      ctx.fillText(text, lx + 3, ly + 4);
+      ctx.fillText(lab, lx + 3, ly + 4);
     }
   }
 }
 
-function drawLine(s) {
-  const v = app.view, h = app.header, R = app.robots;
-  const y = s.length / 8;
-  const [x0, py] = toScreen(0, 0, y), [x1] = toScreen(0, s.length, y);
-  ctx.strokeStyle = "#3c3c3c"; ctx.lineWidth = 2;
-  ctx.beginPath(); ctx.moveTo(x0, py); ctx.lineTo(x1, py); ctx.stroke();
-  for (const o of s.objects) {
-    const [px] = toScreen(0, o.x, y);
-    ctx.fillStyle = KIND[o.kind] || "#3caa50";
-    ctx.fillRect(px - 4, py - 14, 8, 28);
-    ctx.fillStyle = "#6b7280"; ctx.font = "11px system-ui, sans-serif"; ctx.fillText(o.name, px - 10, py + 28);
-  }
-  for (let a = 0; a < h.n; a++) {
-    const [px] = toScreen(0, R[a * RS + RX], y);
-    const lab = h.labels[R[a * RS + RL]] || "";
-    const yy = py - 22 - (a % 4) * 14;
-    ctx.fillStyle = stateColour(lab);
-    ctx.beginPath(); ctx.arc(px, yy, 7, 0, 2 * Math.PI); ctx.fill();
-    const dir = Math.cos(R[a * RS + RH]) >= 0 ? 1 : -1;
-    ctx.strokeStyle = "#fff"; ctx.lineWidth = 2;
-    ctx.beginPath(); ctx.moveTo(px, yy); ctx.lineTo(px + 8 * dir, yy); ctx.stroke();
-    if (h.n <= 8) { ctx.fillStyle = "#1f2328"; ctx.font = "12px system-ui, sans-serif"; ctx.fillText(lab, px + 10, yy - 8); }
-  }
-  void v;
-}
+/** A world that draws itself: its picture stands in for the canvas (see drawPicture). */
+function paintPicture() {}
 
-// A swarm field: thousands of foragers as small squares batched by colour (one path per state), the
-// boxes sized by their radius and filled as far as they are held, the home base as a ring.
-function drawSwarm(s) {
-  const v = app.view, h = app.header, R = app.robots, O = app.objects;
-  const [x0, y0] = toScreen(0, 0, s.height);
-  ctx.fillStyle = "#fdfcf9"; ctx.fillRect(x0, y0, s.width * v.scale, s.height * v.scale);
-  ctx.strokeStyle = "#3c3c3c"; ctx.lineWidth = 1; ctx.strokeRect(x0, y0, s.width * v.scale, s.height * v.scale);
-  const [hx, hy] = toScreen(0, s.home[0], s.home[1]);
-  ctx.strokeStyle = KIND.home; ctx.lineWidth = 3;
-  ctx.beginPath(); ctx.arc(hx, hy, Math.max(3, s.home[2] * v.scale), 0, 2 * Math.PI); ctx.stroke();
-  for (let b = 0; b < s.boxes.radius.length; b++) {
-    const [px, py] = toScreen(0, O[b * OS + OX], O[b * OS + OY]);
-    const r = Math.max(s.boxes.radius[b] * v.scale, 2);
-    ctx.fillStyle = "#e8d9c2"; ctx.beginPath(); ctx.arc(px, py, r, 0, 2 * Math.PI); ctx.fill();
-    const held = O[b * OS + OP];
-    if (held > 0) {
-      ctx.fillStyle = KIND.box; ctx.beginPath(); ctx.moveTo(px, py);
-      ctx.arc(px, py, r, -Math.PI / 2, -Math.PI / 2 + 2 * Math.PI * held); ctx.closePath(); ctx.fill();
-    }
-  }
-  const size = Math.max(1.5, Math.min(4, 0.8 * v.scale));
-  const byLabel = new Map();
-  for (let a = 0; a < h.n; a++) {
-    const li = R[a * RS + RL];
-    if (!byLabel.has(li)) byLabel.set(li, []);
-    byLabel.get(li).push(a);
-  }
-  for (const [li, who] of byLabel) {
-    ctx.fillStyle = stateColour(h.labels[li] || "");
-    ctx.beginPath();
-    for (const a of who) {
-      const [px, py] = toScreen(0, R[a * RS + RX], R[a * RS + RY]);
-      ctx.rect(px - size / 2, py - size / 2, size, size);
-    }
-    ctx.fill();
-  }
-  if (h.level === 0 && h.agent < h.n) {
-    const a = h.agent;
-    const [px, py] = toScreen(0, R[a * RS + RX], R[a * RS + RY]);
-    ctx.strokeStyle = "#111"; ctx.lineWidth = 2;
-    ctx.beginPath(); ctx.arc(px, py, size + 5, 0, 2 * Math.PI); ctx.stroke();
-  }
-}
-
-function drawPoints(s) {
-  const h = app.header, R = app.robots;
-  for (let a = 0; a < h.n; a++) {
-    const [px, py] = toScreen(0, R[a * RS + RX], R[a * RS + RY]);
-    ctx.fillStyle = stateColour(h.labels[R[a * RS + RL]] || "");
-    ctx.beginPath(); ctx.arc(px, py, 5, 0, 2 * Math.PI); ctx.fill();
-  }
-  void s;
-}
+const PAINTERS = {
+  rect: paintRect, segments: paintSegments, marks: paintMarks, views: paintViews, agents: paintAgents,
+  picture: paintPicture,
+};
 
 function drawLegend() {
   const h = app.header;
@@ -298,12 +330,13 @@ function drawLegend() {
 
 canvas.addEventListener("click", (ev) => {
   const s = app.scene, h = app.header, R = app.robots;
-  if (!s || !h || !R || (s.world !== "arena" && s.world !== "swarm")) return;
+  const L = s && !pictured ? s.layers.find((l) => l.shape === "agents") : null;
+  if (!L || !h || !R || !app.view) return;
   const rect = canvas.getBoundingClientRect();
   const mx = ev.clientX - rect.left, my = ev.clientY - rect.top;
   let best = -1, bestD = 1e9;
   for (let a = 0; a < h.n; a++) {
-    const [px, py] = toScreen(s.per_copy ? Math.floor(a / s.per_copy) : 0, R[a * RS + RX], R[a * RS + RY]);
+    const [px, py] = agentAt(L, a);
     const d = Math.hypot(px - mx, py - my);
     if (d < bestD) { bestD = d; best = a; }
   }
