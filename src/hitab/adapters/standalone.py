@@ -24,13 +24,16 @@ from __future__ import annotations
 import json
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from hitab.errors import DefinitionError
 from hitab.model.behaviours import FLAG_BEHAVIOURS
 from hitab.model.hfa import HFA, Rules, TransitionFunction
 from hitab.model.library import Library
 from hitab.model.params import Param
+
+if TYPE_CHECKING:
+    from hitab.learn.c45 import TreeData
 
 __all__ = ["export_python"]
 
@@ -142,37 +145,36 @@ class _Writer:
         if isinstance(fn, Rules):
             self.code.append(head + self.rules_body(fn, cols, nd, h, state))
             return fname
-        from hitab.learn.classifiers import C45Classifier
         from hitab.learn.trainer import LearnedTransition
 
-        if not (isinstance(fn, LearnedTransition) and isinstance(fn.classifier, C45Classifier)):
-            what = getattr(getattr(fn, "classifier", None), "name", None) or type(fn).__name__
+        if not isinstance(fn, LearnedTransition) or (tree := fn.classifier.tree_data()) is None:
+            what = fn.classifier.name if isinstance(fn, LearnedTransition) else type(fn).__name__
             raise DefinitionError(f"its transition function ({what}) cannot be written as plain code; "
                                   f"only C4.5 trees and hand rules can (relearn it with classifier 'c45')",
                                   hfa=h.name, state=state)
-        est = fn.classifier._est()
         missing = [c for c in fn.feature_columns if c not in cols]
         if missing:
             raise DefinitionError(f"its tree reads features {missing} the HFA lacks", hfa=h.name, state=state)
         keys = [nd.columns[cols.index(c)] for c in fn.feature_columns]
         to_state = [h.state_names.index(s) for s in fn.class_states]
-        classes = [to_state[int(c)] for c in est.classes_]
-        tree = self.tree(fname, est, list(fn.feature_columns))
+        classes = [to_state[int(c)] for c in tree.classes]
+        root = self.tree(fname, tree, list(fn.feature_columns))
         lines = [f"    x = [{', '.join(_reading(k) for k in keys)}]"]
-        for j, kind in enumerate(est.feature_kinds_):
+        for j, kind in enumerate(tree.feature_kinds):
             if kind == "toroidal":
-                lines.append(f"    x[{j}] = _reduce(x[{j}], {float(est.periods_[j] or 0.0)!r})")
+                lines.append(f"    x[{j}] = _reduce(x[{j}], {float(tree.periods[j] or 0.0)!r})")
         lines.append(f"    out = [0.0] * {len(classes)}")
-        lines.append(f"    {tree}(x, 1.0, out)")
+        lines.append(f"    {root}(x, 1.0, out)")
         lines.append(f"    return {classes!r}[_first_max(out)]")
         self.code.append(head + "\n".join(lines) + "\n")
         return fname
 
-    def tree(self, prefix: str, est: Any, names: list[str]) -> str:
-        from hitab.learn._c45tree import ARC, CATS, LEAF, NUM, compile_tree
+    def tree(self, prefix: str, c: TreeData, names: list[str]) -> str:
+        """The tree as one function per node, the root's name returned."""
+        from hitab.learn.c45 import NODE_KINDS
 
-        c = compile_tree(est.tree_, len(est.classes_))
-        cats = est.categories_
+        LEAF, NUM, CATS, ARC = (NODE_KINDS.index(k) for k in ("leaf", "numeric", "categorical", "arc"))
+        cats = c.categories
 
         def fn(q: int) -> str:
             return f"{prefix}_n{q}"
@@ -198,7 +200,7 @@ class _Writer:
                            f"            return {fn(first)}(x, w, out)")
                 out.append(f"        return {fn(first + 1)}(x, w, out)")
             elif k == CATS:
-                values = [float(v) for v in cats[j]]
+                values = [float(v) for v in cats[j]]  # type: ignore[union-attr]
                 for b, val in enumerate(values):
                     out.append(f"    if v == {val!r}:\n        return {fn(first + b)}(x, w, out)")
             else:  # pragma: no cover - the builder makes no other kind

@@ -10,7 +10,7 @@ itself. Loading checks every field and raises LibraryFormatError naming it.
 from __future__ import annotations
 
 from collections.abc import Iterable, Mapping, Sequence
-from typing import Any, ClassVar
+from typing import Any, ClassVar, Self
 
 import numpy as np
 from sklearn.base import BaseEstimator, ClassifierMixin
@@ -55,7 +55,23 @@ class OwnTree(ClassifierMixin, BaseEstimator):
         X = validate_data(self, X, dtype=np.float64, ensure_all_finite="allow-nan", reset=False, ensure_min_samples=0)
         return self._proba(np.asarray(X, dtype=np.float64))
 
-    def _proba_arrays(self, X: np.ndarray) -> np.ndarray:
+    # The array face hitab's transition classifiers use (hitab.learn.classifiers): no scikit-learn validation
+    # on the way in, which is most of the cost of a small fit or a one-row prediction.
+
+    def fit_arrays(self, X: np.ndarray, y: np.ndarray) -> Self:
+        """``fit`` for callers that hand over a float64 matrix (NaN for missing) and integer labels already
+        checked (hitab's trainer relearns a state after every correction); the tree's own checks are kept."""
+        raise NotImplementedError
+
+    def predict_arrays(self, X: np.ndarray) -> np.ndarray:
+        """``predict`` for a float64 matrix of the fitted width (hitab's runtime, every tick)."""
+        raise NotImplementedError
+
+    def saved_params(self) -> dict[str, Any]:
+        """The parameters as the model's JSON document holds them (its ``"params"``)."""
+        raise NotImplementedError
+
+    def proba_arrays(self, X: np.ndarray) -> np.ndarray:
         """``predict_proba`` for callers that hand over a float64 matrix (hitab's runtime, every tick)."""
         self._check_fitted()
         if X.ndim != 2 or X.shape[1] != self.n_features_in_:
@@ -99,7 +115,7 @@ def envelope(est: Any, fmt: str, version: int, own: Mapping[str, Any]) -> dict[s
     doc: dict[str, Any] = {
         "format": fmt,
         "version": version,
-        "params": est._json_params(),
+        "params": est.saved_params(),
         "classes": [plain(c) for c in est.classes_],
         "n_features": int(est.n_features_in_),
         "feature_kinds": list(est.feature_kinds_),

@@ -25,6 +25,7 @@ from __future__ import annotations
 import math
 import numbers
 from collections.abc import Sequence
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -59,12 +60,48 @@ from hitab.learn._treeio import (
     text_names,
 )
 
-__all__ = ["C45", "FEATURE_KINDS", "C45NotFittedError"]
+__all__ = ["C45", "FEATURE_KINDS", "NODE_KINDS", "C45NotFittedError", "TreeData"]
 
 FEATURE_KINDS = ("continuous", "categorical", "boolean", "toroidal")
+NODE_KINDS = ("leaf", "numeric", "categorical", "arc")
+"""What a node of a C4.5 tree is, by its code in ``TreeData.kind`` (and its name in a saved model)."""
+assert [NODE_KINDS.index(k) for k in NODE_KINDS] == [LEAF, NUM, CATS, ARC]
 _KIND_CODE = {"continuous": CONT, "categorical": CAT, "boolean": CAT, "toroidal": TOR}
 _FORMAT = "hitab.c45"
 _FORMAT_VERSION = 1
+
+
+@dataclass(frozen=True)
+class TreeData:
+    """A fitted C4.5 tree as plain arrays, for code that runs it without hitab (``hitab export --python``).
+
+    Nodes are numbered breadth first, the root 0; the children of node ``q``
+    are ``first_child[q]`` .. ``first_child[q] + n_children[q] - 1``.
+    ``kind[q]`` indexes ``NODE_KINDS``: a *leaf* answers ``proba[q]`` (one
+    column per class of ``classes``); a *numeric* node sends ``x <= threshold``
+    (within 1e-6) to its first child and the rest to its second; a
+    *categorical* node has one child per value of ``categories[feature]``, in
+    order; an *arc* node sends ``(x - lo) mod period < width`` to its first
+    child. A value that is missing (NaN), or a category not seen in training,
+    goes down every branch, weighted by ``frac`` (each child's share of its
+    parent's training cases). Toroidal columns are reduced to
+    ``[-period/2, period/2)`` before the tree reads them (``periods``).
+    """
+
+    kind: np.ndarray
+    feature: np.ndarray
+    threshold: np.ndarray
+    lo: np.ndarray
+    width: np.ndarray
+    period: np.ndarray
+    first_child: np.ndarray
+    n_children: np.ndarray
+    frac: np.ndarray
+    proba: np.ndarray
+    classes: np.ndarray
+    feature_kinds: tuple[str, ...]
+    periods: tuple[float | None, ...]
+    categories: tuple[np.ndarray | None, ...]
 
 
 class C45(OwnTree):
@@ -164,7 +201,7 @@ class C45(OwnTree):
         self._finish()
         return self
 
-    def _fit_arrays(self, X: np.ndarray, y: np.ndarray) -> C45:
+    def fit_arrays(self, X: np.ndarray, y: np.ndarray) -> C45:
         """``fit`` for callers that hand over a float64 matrix and integer labels already checked.
 
         hitab's trainer relearns a state after every correction; this skips
@@ -247,8 +284,9 @@ class C45(OwnTree):
         return codes
 
     # ------------------------------------------------------------- predicting
-    def _predict_arrays(self, X: np.ndarray) -> np.ndarray:
-        return self.classes_[first_max(self._proba_arrays(X))]
+    def predict_arrays(self, X: np.ndarray) -> np.ndarray:
+        """``predict`` for a float64 matrix of the fitted width (hitab's runtime, every tick)."""
+        return self.classes_[first_max(self.proba_arrays(X))]
 
     def _proba(self, X: np.ndarray) -> np.ndarray:
         if X.shape[0] == 0:
@@ -324,6 +362,17 @@ class C45(OwnTree):
             return " = " + ("true" if cats[b] else "false")
         return f" = {int(cats[b])}"
 
+    def tree_data(self) -> TreeData:
+        """The fitted tree as plain arrays (copies), for code that runs it elsewhere (see ``TreeData``)."""
+        self._check_fitted()
+        c = self._compiled
+        return TreeData(
+            c.kind.copy(), c.feature.copy(), c.threshold.copy(), c.lo.copy(), c.width.copy(), c.period.copy(),
+            c.first_child.copy(), c.n_children.copy(), c.frac.copy(), c.proba.copy(), np.array(self.classes_),
+            tuple(self.feature_kinds_), tuple(self.periods_),
+            tuple(None if cats is None else np.array(cats) for cats in self.categories_),
+        )
+
     # ------------------------------------------------------------------- JSON
     def to_json(self) -> dict[str, Any]:
         """The fitted model as plain JSON data (no pickle); :meth:`from_json` reads it back."""
@@ -341,7 +390,8 @@ class C45(OwnTree):
         categories = [None if c is None else [plain(v) for v in c] for c in self.categories_]
         return envelope(self, _FORMAT, _FORMAT_VERSION, {"categories": categories, "tree": nodes})
 
-    def _json_params(self) -> dict[str, Any]:
+    def saved_params(self) -> dict[str, Any]:
+        """The parameters as :meth:`to_json` writes them."""
         return {
             "confidence": float(self.confidence),
             "min_leaf": int(self.min_leaf),
@@ -383,8 +433,8 @@ def warm_up() -> None:
                          rng.integers(0, 2, n)]).astype(float)
     X[::7, 0] = np.nan
     y = ((X[:, 1] > 0) ^ (X[:, 3] > 0)).astype(np.int64) + (X[:, 2] == 2)
-    est = C45(feature_kinds=["continuous", "toroidal", "categorical", "boolean"])._fit_arrays(X, y)
-    est._predict_arrays(X)
+    est = C45(feature_kinds=["continuous", "toroidal", "categorical", "boolean"]).fit_arrays(X, y)
+    est.predict_arrays(X)
 
 
 def _category_index(col: np.ndarray, cats: np.ndarray) -> np.ndarray:

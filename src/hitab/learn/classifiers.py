@@ -32,13 +32,13 @@ import math
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Any, ClassVar, Self, TypeVar
+from typing import Any, ClassVar, Generic, Self, TypeVar
 
 import numpy as np
 
 from hitab.errors import DefinitionError, LibraryFormatError, NotFittedError
 from hitab.learn._encode import Encoder
-from hitab.learn.c45 import C45, FEATURE_KINDS
+from hitab.learn.c45 import C45, FEATURE_KINDS, TreeData
 from hitab.learn.oc1 import OC1
 from hitab.model.registry import Registry
 
@@ -101,6 +101,11 @@ class TransitionClassifier(ABC):
     def to_json(self) -> dict[str, Any]:
         """``{"classifier": name, "params": {...}, "model": {...}}``."""
         raise NotImplementedError(f"the {self.name!r} classifier cannot be saved as JSON")
+
+    def tree_data(self) -> TreeData | None:
+        """Its decisions as a C4.5 tree in plain arrays (``hitab.learn.c45.TreeData``), which code outside
+        hitab can run (``hitab export --python`` writes it out); None when they are not such a tree."""
+        return None
 
     def _fitted(self) -> None:
         """Raise NotFittedError unless ``fit`` has run (it sets ``classes_``)."""
@@ -165,11 +170,14 @@ def _names_for(classes: np.ndarray, class_names: Sequence[str]) -> list[str]:
     return [str(c) for c in classes]
 
 
-class _OwnTree(TransitionClassifier):
+_Tree = TypeVar("_Tree", C45, OC1)
+
+
+class _OwnTree(TransitionClassifier, Generic[_Tree]):
     """A transition classifier over one of hitab's own trees (C45, OC1): arrays in, rules and JSON out."""
 
     params: dict[str, Any]
-    estimator_: C45 | OC1 | None
+    estimator_: _Tree | None
 
     def fit(
         self,
@@ -182,25 +190,25 @@ class _OwnTree(TransitionClassifier):
     ) -> Self:
         X, y, kinds, periods = _check_fit_args(X, y, kinds, periods)
         per = [p if k == "toroidal" else None for k, p in zip(kinds, periods, strict=True)]
-        est = self._new(kinds, per, int(seed))._fit_arrays(X, y)
+        est = self._new(kinds, per, int(seed)).fit_arrays(X, y)
         self.estimator_ = est
         self.classes_ = est.classes_.astype(np.int64)
         return self
 
     @abstractmethod
-    def _new(self, kinds: list[str], periods: list[float | None], seed: int) -> C45 | OC1:
+    def _new(self, kinds: list[str], periods: list[float | None], seed: int) -> _Tree:
         """The unfitted tree for columns of ``kinds`` and ``periods`` (None but for toroidal ones)."""
 
-    def _est(self) -> C45 | OC1:
+    def _est(self) -> _Tree:
         if self.estimator_ is None:
             raise NotFittedError(f"This {self.name} transition classifier is not fitted yet; call fit first.")
         return self.estimator_
 
     def predict(self, X: np.ndarray) -> np.ndarray:
-        return self._est()._predict_arrays(np.asarray(X, dtype=np.float64)).astype(np.int64)
+        return self._est().predict_arrays(np.asarray(X, dtype=np.float64)).astype(np.int64)
 
     def predict_proba(self, X: np.ndarray) -> np.ndarray:
-        return self._est()._proba_arrays(np.asarray(X, dtype=np.float64))
+        return self._est().proba_arrays(np.asarray(X, dtype=np.float64))
 
     def describe(self, feature_names: Sequence[str], class_names: Sequence[str]) -> str:
         est = self._est()
@@ -218,7 +226,7 @@ class _OwnTree(TransitionClassifier):
         return self
 
 
-class C45Classifier(_OwnTree):
+class C45Classifier(_OwnTree[C45]):
     """hitab's default: a :class:`~hitab.learn.c45.C45` tree (J48's algorithm and defaults).
 
     C4.5 needs no randomness: ``seed`` changes nothing, and a tie between
@@ -242,13 +250,16 @@ class C45Classifier(_OwnTree):
     def _new(self, kinds: list[str], periods: list[float | None], seed: int) -> C45:
         return C45(feature_kinds=kinds, periods=periods, **self.params)
 
+    def tree_data(self) -> TreeData:
+        return self._est().tree_data()
+
     @classmethod
     def from_json(cls, doc: dict[str, Any]) -> C45Classifier:
         est = C45.from_json(doc.get("model"), path="$.model")
-        return cls(**est._json_params())._adopt(est)
+        return cls(**est.saved_params())._adopt(est)
 
 
-class OC1Classifier(_OwnTree):
+class OC1Classifier(_OwnTree[OC1]):
     """An :class:`~hitab.learn.oc1.OC1` oblique tree: tests on linear combinations of the features.
 
     The seed of ``fit`` seeds OC1's random restarts and jumps, so the same
@@ -276,7 +287,7 @@ class OC1Classifier(_OwnTree):
         except TypeError as exc:
             raise LibraryFormatError(f"parameters not accepted by oc1: {exc}", path="$.params") from None
         est = OC1.from_json(doc.get("model"), path="$.model")
-        mine = est._json_params()
+        mine = est.saved_params()
         for k, v in params.items():
             if mine.get(k) != v:
                 raise LibraryFormatError(f"expected the model's own value {mine.get(k)!r}, got {v!r}", path=f"$.params.{k}")

@@ -179,7 +179,7 @@ class OC1(OwnTree):
         check_classification_targets(y)
         return self._fit_checked(np.asarray(X, dtype=np.float64), y)
 
-    def _fit_arrays(self, X: np.ndarray, y: np.ndarray) -> OC1:
+    def fit_arrays(self, X: np.ndarray, y: np.ndarray) -> OC1:
         """``fit`` for hitab's trainer: a float64 matrix and integer labels it has already checked."""
         if X.ndim != 2 or y.shape != (X.shape[0],) or X.shape[0] == 0:
             raise ValueError(f"expected a non-empty 2-D X and one label per row; got X {X.shape}, y {y.shape}")
@@ -286,8 +286,9 @@ class OC1(OwnTree):
         Z = np.ascontiguousarray(self.encoder_.transform(X))
         return K.predict_tree(Z, self.coef_, self.children_left_, self.children_right_, self.counts_)
 
-    def _predict_arrays(self, X: np.ndarray) -> np.ndarray:
-        proba = self._proba_arrays(X)
+    def predict_arrays(self, X: np.ndarray) -> np.ndarray:
+        """``predict`` for a float64 matrix of the fitted width (hitab's runtime, every tick)."""
+        proba = self.proba_arrays(X)
         return self.classes_[np.argmax(proba, axis=1)]
 
     def predict(self, X: Any) -> np.ndarray:
@@ -371,7 +372,8 @@ class OC1(OwnTree):
             nodes.append(node)
         return envelope(self, _FORMAT, _FORMAT_VERSION, {"encoding": self.encoder_.to_json(), "tree": nodes})
 
-    def _json_params(self) -> dict[str, Any]:
+    def saved_params(self) -> dict[str, Any]:
+        """The parameters as :meth:`to_json` writes them."""
         return {
             "impurity": str(self.impurity),
             "restarts": int(self.restarts),
@@ -481,9 +483,9 @@ def warm_up() -> None:
                          rng.integers(0, 2, n)]).astype(float)
     X[::7, 0] = np.nan
     y = ((X[:, 0] + 3 * np.sin(X[:, 1]) > 5) ^ (X[:, 3] > 0)).astype(np.int64)
-    est = OC1(feature_kinds=["continuous", "toroidal", "categorical", "boolean"], restarts=2)._fit_arrays(X, y)
-    est._predict_arrays(X)
-    OC1(oblique=False, restarts=0, prune_fraction=0.0)._fit_arrays(X[:, :1], y)
+    est = OC1(feature_kinds=["continuous", "toroidal", "categorical", "boolean"], restarts=2).fit_arrays(X, y)
+    est.predict_arrays(X)
+    OC1(oblique=False, restarts=0, prune_fraction=0.0).fit_arrays(X[:, :1], y)
 
 
 # --------------------------------------------------------------- JSON reading
@@ -501,7 +503,7 @@ def _from_json(cls: type[OC1], doc: Any, path: str) -> OC1:
     for key in ("params", "classes", "n_features", "feature_kinds", "periods", "encoding", "tree"):
         if key not in doc:
             raise fail(f"{path}.{key}", "is missing")
-    params = check_params(doc["params"], OC1()._json_params(), path)
+    params = check_params(doc["params"], OC1().saved_params(), path)
     m = doc["n_features"]
     if isinstance(m, bool) or not isinstance(m, int) or m < 1:
         raise fail(f"{path}.n_features", f"expected an integer >= 1, got {m!r}")
