@@ -834,7 +834,7 @@ def _add_errs_ge1(n: float, e: float, z: float) -> float:
 
 
 @njit(cache=True)
-def _add_errs(n: float, e: float, cf: float, z: float) -> float:
+def extra_errors(n: float, e: float, cf: float, z: float) -> float:
     """C4.5's extra errors at confidence ``cf`` for ``n`` cases with ``e`` wrong (``z`` its normal quantile)."""
     if e < 1:
         base = n * (1 - math.pow(cf, 1 / n))
@@ -852,7 +852,7 @@ def _errors_for(c: np.ndarray, cf: float, z: float) -> float:
     if abs(total) < SMALL:
         return 0.0
     e = total - c[max_class(c)]
-    return e + _add_errs(total, e, cf, z)
+    return e + extra_errors(total, e, cf, z)
 
 
 @njit(cache=True)

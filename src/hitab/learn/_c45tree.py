@@ -33,9 +33,9 @@ from hitab.learn._c45kernels import (
     NUM,
     SMALL,
     TOR,
-    _add_errs,
     collapse_and_prune,
     evaluate_node,
+    extra_errors,
     grow_tree,
     predict_tree,
 )
@@ -52,7 +52,7 @@ def add_errs(n: float, e: float, cf: float) -> float:
     with continuity correction), with C4.5's special cases below one error and
     near ``n`` — the compiled function the pruner uses.
     """
-    return float(_add_errs(float(n), float(e), float(cf), float(ndtri(1 - cf))))
+    return float(extra_errors(float(n), float(e), float(cf), float(ndtri(1 - cf))))
 
 
 def max_class(counts: np.ndarray | list[float]) -> int:

@@ -28,7 +28,6 @@ same model on the same scikit-learn version.
 from __future__ import annotations
 
 import functools
-import math
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -40,6 +39,7 @@ from hitab.errors import DefinitionError, LibraryFormatError, NotFittedError
 from hitab.learn._encode import Encoder
 from hitab.learn.c45 import C45, FEATURE_KINDS, TreeData
 from hitab.learn.oc1 import OC1
+from hitab.learn.stored import as_training_data, refit_from, training_data
 from hitab.model.registry import Registry
 
 __all__ = [
@@ -49,8 +49,10 @@ __all__ = [
     "OC1Classifier",
     "SklearnClassifier",
     "TransitionClassifier",
+    "check_fit_args",
     "classifier_from_json",
     "classifier_names",
+    "label_names",
     "make_classifier",
     "register_classifier",
 ]
@@ -113,10 +115,9 @@ class TransitionClassifier(ABC):
             raise NotFittedError(f"This {self.name} transition classifier is not fitted yet; call fit first.")
 
 
-_C = TypeVar("_C", bound=TransitionClassifier)
-
-
-def _check_fit_args(X: Any, y: Any, kinds: Sequence[str], periods: Sequence[float | None]) -> tuple[np.ndarray, np.ndarray, list[str], list[float | None]]:
+def check_fit_args(X: Any, y: Any, kinds: Sequence[str], periods: Sequence[float | None]) -> tuple[np.ndarray, np.ndarray, list[str], list[float | None]]:
+    """What every transition classifier's ``fit`` checks first: ``X``, ``y`` (int64 state indices), ``kinds`` and
+    ``periods`` as arrays and lists, or ValueError saying what is wrong."""
     X = np.asarray(X, dtype=np.float64)
     y = np.asarray(y)
     if X.ndim != 2:
@@ -137,34 +138,8 @@ def _check_fit_args(X: Any, y: Any, kinds: Sequence[str], periods: Sequence[floa
     return X, y.astype(np.int64), kinds, periods
 
 
-def _stored_as_data(
-    clf: TransitionClassifier, params: dict[str, Any], X: np.ndarray, y: np.ndarray, kinds: Sequence[str],
-    periods: Sequence[float | None], seed: int, **more: Any,
-) -> dict[str, Any]:
-    """The saved form of a classifier stored as what it was trained on (NaN as null), read back by
-    ``SklearnClassifier._training_data``; ``more`` adds fields of the model's own."""
-    rows = [[None if math.isnan(v) else v for v in row] for row in X.tolist()]
-    model = {"X": rows, "y": y.tolist(), "kinds": list(kinds), "periods": list(periods), "seed": seed, **more}
-    return {"classifier": clf.name, "params": dict(params), "model": model}
-
-
-def _refit_from(cls: type[_C], doc: dict[str, Any], what: str) -> tuple[_C, dict[str, Any]]:
-    """For a classifier stored as what it was trained on: a new one with ``doc``'s parameters, and ``doc``'s model
-    object (holding ``what``), both checked."""
-    params = doc.get("params", {})
-    if not isinstance(params, dict):
-        raise LibraryFormatError("expected an object of parameters", path="$.params")
-    try:
-        out = cls(**params)
-    except (TypeError, ValueError) as exc:
-        raise LibraryFormatError(f"parameters not accepted by {cls.name}: {exc}", path="$.params") from None
-    model = doc.get("model")
-    if not isinstance(model, dict):
-        raise LibraryFormatError(f"expected an object holding the {what}", path="$.model")
-    return out, model
-
-
-def _names_for(classes: np.ndarray, class_names: Sequence[str]) -> list[str]:
+def label_names(classes: np.ndarray, class_names: Sequence[str]) -> list[str]:
+    """The names of a classifier's labels (state indices) as ``describe`` prints them, given its states' names."""
     if classes.size and int(classes.max()) < len(class_names) and int(classes.min()) >= 0:
         return [str(class_names[int(c)]) for c in classes]
     return [str(c) for c in classes]
@@ -188,7 +163,7 @@ class _OwnTree(TransitionClassifier, Generic[_Tree]):
         periods: Sequence[float | None],
         seed: int = 0,
     ) -> Self:
-        X, y, kinds, periods = _check_fit_args(X, y, kinds, periods)
+        X, y, kinds, periods = check_fit_args(X, y, kinds, periods)
         per = [p if k == "toroidal" else None for k, p in zip(kinds, periods, strict=True)]
         est = self._new(kinds, per, int(seed)).fit_arrays(X, y)
         self.estimator_ = est
@@ -212,7 +187,7 @@ class _OwnTree(TransitionClassifier, Generic[_Tree]):
 
     def describe(self, feature_names: Sequence[str], class_names: Sequence[str]) -> str:
         est = self._est()
-        return est.to_text(list(feature_names), _names_for(est.classes_, class_names))
+        return est.to_text(list(feature_names), label_names(est.classes_, class_names))
 
     def to_json(self) -> dict[str, Any]:
         return {"classifier": self.name, "params": dict(self.params), "model": self._est().to_json()}
@@ -318,7 +293,7 @@ class SklearnClassifier(TransitionClassifier):
         periods: Sequence[float | None],
         seed: int = 0,
     ) -> Self:
-        X, y, kinds, periods = _check_fit_args(X, y, kinds, periods)
+        X, y, kinds, periods = check_fit_args(X, y, kinds, periods)
         self._train = (X.copy(), y.copy(), list(kinds), list(periods), int(seed))
         self.classes_ = np.unique(y)
         self.encoder_ = Encoder(kinds, periods, scale=self.scale).fit(X)
@@ -348,7 +323,7 @@ class SklearnClassifier(TransitionClassifier):
     def describe(self, feature_names: Sequence[str], class_names: Sequence[str]) -> str:
         self._fitted()
         X = self._train[0]
-        names = _names_for(self.classes_, class_names)
+        names = label_names(self.classes_, class_names)
         what = repr(self.estimator_) if self.estimator_ is not None else "a constant"
         return (
             f"{self.name}: {what} on {X.shape[0]} examples of {len(feature_names)} features "
@@ -358,54 +333,13 @@ class SklearnClassifier(TransitionClassifier):
     def to_json(self) -> dict[str, Any]:
         self._fitted()
         X, y, kinds, periods, seed = self._train
-        return _stored_as_data(self, self.params, X, y, kinds, periods, seed)
+        return as_training_data(self, self.params, X, y, kinds, periods, seed)
 
     @classmethod
     def from_json(cls, doc: dict[str, Any]) -> SklearnClassifier:
-        out, model = _refit_from(cls, doc, "training data")
-        data, y, kinds, periods, seed = cls._training_data(model)
+        out, model = refit_from(cls, doc, "training data")
+        data, y, kinds, periods, seed = training_data(model)
         return out.fit(data, y, kinds=kinds, periods=periods, seed=seed)
-
-    @staticmethod
-    def _training_data(model: dict[str, Any]) -> tuple[np.ndarray, np.ndarray, list[str], list[float | None], int]:
-        """The checked training rows, labels, kinds, periods and seed of a model stored as its data."""
-        for key in ("X", "y", "kinds", "periods", "seed"):
-            if key not in model:
-                raise LibraryFormatError("is missing", path=f"$.model.{key}")
-        rows = model["X"]
-        if not isinstance(rows, list) or not rows:
-            raise LibraryFormatError("expected a non-empty list of rows", path="$.model.X")
-        kinds = model["kinds"]
-        if not isinstance(kinds, list) or any(k not in FEATURE_KINDS for k in kinds):
-            raise LibraryFormatError(f"expected a list of kinds from {list(FEATURE_KINDS)}", path="$.model.kinds")
-        m = len(kinds)
-        data = np.empty((len(rows), m))
-        for i, row in enumerate(rows):
-            if not isinstance(row, list) or len(row) != m:
-                raise LibraryFormatError(f"expected a list of {m} numbers or nulls", path=f"$.model.X[{i}]")
-            for jj, v in enumerate(row):
-                if v is None:
-                    data[i, jj] = math.nan
-                elif isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v):
-                    data[i, jj] = v
-                else:
-                    raise LibraryFormatError(f"expected a finite number or null, got {v!r}", path=f"$.model.X[{i}][{jj}]")
-        ys = model["y"]
-        if not isinstance(ys, list) or len(ys) != len(rows):
-            raise LibraryFormatError(f"expected a list of {len(rows)} state indices", path="$.model.y")
-        for i, v in enumerate(ys):
-            if not isinstance(v, int) or isinstance(v, bool) or v < 0:
-                raise LibraryFormatError(f"expected a state index, got {v!r}", path=f"$.model.y[{i}]")
-        periods = model["periods"]
-        if not isinstance(periods, list) or len(periods) != m:
-            raise LibraryFormatError(f"expected a list of {m} periods or nulls", path="$.model.periods")
-        for i, p in enumerate(periods):
-            if p is not None and (isinstance(p, bool) or not isinstance(p, int | float) or not p > 0 or not math.isfinite(p)):
-                raise LibraryFormatError(f"expected a positive period or null, got {p!r}", path=f"$.model.periods[{i}]")
-        seed = model["seed"]
-        if not isinstance(seed, int) or isinstance(seed, bool):
-            raise LibraryFormatError(f"expected an integer seed, got {seed!r}", path="$.model.seed")
-        return data, np.asarray(ys, dtype=np.int64), kinds, periods, seed
 
 
 class SVMClassifier(SklearnClassifier):

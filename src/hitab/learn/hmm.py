@@ -51,14 +51,12 @@ import numpy as np
 from hitab.errors import LibraryFormatError
 from hitab.learn._encode import Encoder
 from hitab.learn.classifiers import (
-    SklearnClassifier,
     TransitionClassifier,
-    _check_fit_args,
-    _names_for,
-    _refit_from,
-    _stored_as_data,
+    check_fit_args,
+    label_names,
     register_classifier,
 )
+from hitab.learn.stored import as_training_data, refit_from, training_data
 
 __all__ = ["HMMClassifier", "with_history"]
 
@@ -196,7 +194,7 @@ class HMMClassifier(TransitionClassifier):
         seed: int = 0,
         stay: int | None = None,
     ) -> Self:
-        X, y, kinds, periods = _check_fit_args(X, y, kinds, periods)
+        X, y, kinds, periods = check_fit_args(X, y, kinds, periods)
         L = self.history + 1
         if X.shape[1] % L:
             raise ValueError(
@@ -275,7 +273,7 @@ class HMMClassifier(TransitionClassifier):
 
     def describe(self, feature_names: Sequence[str], class_names: Sequence[str]) -> str:
         self._fitted()
-        names = _names_for(self.classes_, class_names)
+        names = label_names(self.classes_, class_names)
         counts = np.bincount(np.searchsorted(self.classes_, self._train[1]), minlength=self.classes_.size)
         parts = [f"{n} ({int(k)} examples)" for n, k in zip(names, counts, strict=True)]
         return (
@@ -289,15 +287,15 @@ class HMMClassifier(TransitionClassifier):
         self._fitted()
         X, y = self._train
         L = self.history + 1
-        return _stored_as_data(self, self.params, X, y, self.kinds_ * L, self.periods_ * L, self.seed_, stay=self.stay_)
+        return as_training_data(self, self.params, X, y, self.kinds_ * L, self.periods_ * L, self.seed_, stay=self.stay_)
 
     @classmethod
     def from_json(cls, doc: dict[str, Any]) -> HMMClassifier:
-        out, model = _refit_from(cls, doc, "training windows")
+        out, model = refit_from(cls, doc, "training windows")
         stay = model.get("stay")
         if stay is not None and (isinstance(stay, bool) or not isinstance(stay, int) or stay < 0):
             raise LibraryFormatError(f"expected a state index or null, got {stay!r}", path="$.model.stay")
-        data, ys, kinds, periods, seed = SklearnClassifier._training_data(model)
+        data, ys, kinds, periods, seed = training_data(model)
         try:
             return out.fit(data, ys, kinds=kinds, periods=periods, seed=seed, stay=stay)
         except ValueError as exc:

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from enum import IntEnum
 from typing import TYPE_CHECKING, Any, ClassVar
@@ -48,6 +48,11 @@ class Context:
         if flag is Flag.NONE:
             return
         self._raised.append((np.asarray(agents, dtype=np.int64), Flag(flag)))
+
+    @property
+    def raised(self) -> Sequence[tuple[np.ndarray, Flag]]:
+        """The flags raised through this context so far, as ``(agents, flag)`` pairs (the framework reads them)."""
+        return self._raised
 
 
 class Behaviour:

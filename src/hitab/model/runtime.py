@@ -501,7 +501,7 @@ class Runtime:
                     out = b.tick(ctx, sub)
                     if out is not None:
                         actions[sub] = np.asarray(out, dtype=float).reshape(len(sub), -1)
-                    for who, flag in ctx._raised:
+                    for who, flag in ctx.raised:
                         self._raise(level, who, flag, node)
         self.last_actions = actions
         if apply:
@@ -616,7 +616,7 @@ class Runtime:
             assert b is not None
             ctx = Context(self.world, node.args[s], self.rng, self.world.tick, node.memory[s])
             b.start(ctx, agents)
-            for who, flag in ctx._raised:
+            for who, flag in ctx.raised:
                 self._raise(level, who, flag, node)
         elif kind == _CHILD:
             child = self._nodes[node.child[s]]
