@@ -31,17 +31,17 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 import numpy as np
 
 from hitab.model.runtime import Runtime
-from hitab.store.project import Project
-from hitab.teach.session import load_project_library
-from hitab.teach.swarm_demo import teach_swarm
-from hitab.world.scenarios.swarm_baseline import HandCodedSwarm
-from hitab.world.scenarios.swarm_forage import (
+from hitab.scenarios.swarm_baseline import HandCodedSwarm
+from hitab.scenarios.swarm_forage import (
     HIERARCHIES,
     check_hierarchy,
     swarm_field,
     swarm_forage_basics,
     swarm_team,
 )
+from hitab.store.project import Project
+from hitab.teach.session import load_project_library
+from hitab.teach.swarm_demo import teach_swarm
 
 
 def learned_library(project: str | None) -> tuple[object, str]:

@@ -222,8 +222,8 @@ def prepare_swarm(folder: Path, tps: float, project: str | None) -> Trainer:
     --hierarchy L4 --project P``); otherwise the demonstrator's policies drive it (the same HFAs, the
     rules in place of learned trees), which is what the page draws either way.
     """
-    from hitab.world.scenarios.base import with_policy
-    from hitab.world.scenarios.swarm_forage import SwarmForageScenario
+    from hitab.scenarios.base import with_policy
+    from hitab.scenarios.swarm_forage import SwarmForageScenario
 
     trainer = open_trainer(project, scenario="swarm-forage", hierarchy="L4", tps=tps, folder=folder)
     s = trainer.session

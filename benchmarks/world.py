@@ -40,11 +40,11 @@ from pathlib import Path  # noqa: E402
 
 from hitab.model.library import Library  # noqa: E402
 from hitab.model.runtime import Runtime  # noqa: E402
+from hitab.scenarios import oracle_library, scenario  # noqa: E402
+from hitab.scenarios.patrol import patrol_arena  # noqa: E402
 from hitab.store.project import Project  # noqa: E402
 from hitab.teach.demo import run_demo  # noqa: E402
 from hitab.teach.projectlib import project_library  # noqa: E402
-from hitab.world.scenarios import oracle_library, scenario  # noqa: E402
-from hitab.world.scenarios.patrol import patrol_arena  # noqa: E402
 
 WARMUP = 10
 

@@ -70,3 +70,59 @@ def test_experiments_exports_and_nothing_below_imports_them() -> None:
         for node in ast.walk(ast.parse(f.read_text())):
             if isinstance(node, ast.ImportFrom) and node.module:
                 assert not node.module.startswith("hitab.experiments"), f"{f} imports {node.module}"
+
+
+def test_scenarios_exports() -> None:
+    import hitab.scenarios
+
+    assert sorted(hitab.scenarios.__all__) == sorted([
+        "Evaluation", "Lesson", "Policy", "PolicyTransition", "PolicyView", "RulePolicy", "Scenario", "Teachable",
+        "TeamLesson", "evaluate", "oracle_library", "register_scenario", "register_scenario_source", "scenario",
+        "scenario_api_test", "scenario_names",
+    ])
+    for name in hitab.scenarios.__all__:
+        assert hasattr(hitab.scenarios, name), name
+
+
+def test_the_old_paths_of_moved_modules_answer_for_one_release_with_a_warning() -> None:
+    import subprocess
+    import sys
+
+    # A fresh interpreter: the old paths are answered on first import.
+    code = """
+import warnings
+import hitab.scenarios as new
+import hitab.scenarios.as_envs as as_envs
+import hitab.scenarios.base as base
+import hitab.scenarios.envs as envs
+import hitab.scenarios.flat as flat
+moved = []
+for old, want in [("from hitab.world.scenarios import scenario, evaluate", new.scenario),
+                  ("from hitab.world.scenarios.base import evaluate", base.evaluate),
+                  ("from hitab.world.scenarios.flat import FLAT_RULE", flat.FLAT_RULE),
+                  ("from hitab.world.scenarios.patrol_swarm import TeamLesson", base.TeamLesson),
+                  ("from hitab.adapters.scenarios import SpreadScenario", envs.SpreadScenario),
+                  ("from hitab.adapters.envs import ScenarioEnv", as_envs.ScenarioEnv),
+                  ("from hitab.adapters import ScenarioEnv, mountain_car", as_envs.ScenarioEnv)]:
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        scope = {}
+        exec(old, scope)
+    name = old.split("import ")[1].split(",")[0]
+    assert scope[name] is want, old
+    assert any(issubclass(w.category, DeprecationWarning) and "moved to hitab.scenarios" in str(w.message)
+               and "next release" in str(w.message) for w in caught), (old, [str(w.message) for w in caught])
+    moved.append(old)
+import hitab.world.scenarios.base
+assert hitab.world.scenarios.base is base and hitab.world.scenarios is new
+try:
+    from hitab.adapters import NoSuchName
+except ImportError as e:
+    assert "NoSuchName" in str(e)
+else:
+    raise AssertionError("an unknown name of hitab.adapters must still be an ImportError")
+print(len(moved))
+"""
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, check=False)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.strip() == "7"

@@ -2,9 +2,10 @@
 
 The handful of names most users need; everything else lives in its module
 (``hitab.model``, ``hitab.learn``, ``hitab.store``, ``hitab.world``,
-``hitab.team``, ``hitab.teach``).
+``hitab.team``, ``hitab.scenarios``, ``hitab.teach``).
 """
 
+from hitab import _moved
 from hitab.errors import DefinitionError, HitabError, LibraryFormatError, NotFittedError, StoreError
 from hitab.model import (
     HFA,
@@ -25,6 +26,8 @@ from hitab.model import (
 )
 
 __version__ = "0.1.0"
+
+_moved.install()  # the old paths of names that moved answer for one release
 
 __all__ = [
     "HFA",

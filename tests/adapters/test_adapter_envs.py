@@ -10,9 +10,9 @@ from pettingzoo.test import parallel_api_test, parallel_seed_test
 from pettingzoo.test.api_test import api_test
 from pettingzoo.utils.conversions import parallel_to_aec
 
-from hitab.adapters import ScenarioEnv, ScenarioParallelEnv, default_actions
 from hitab.errors import DefinitionError
-from hitab.world.scenarios import scenario
+from hitab.scenarios import scenario
+from hitab.scenarios.as_envs import ScenarioEnv, ScenarioParallelEnv, default_actions
 
 
 @pytest.mark.parametrize("name", ["servo", "patrol"])
@@ -99,7 +99,12 @@ def test_aec_through_pettingzoos_own_conversion() -> None:
 
 def test_adapters_exports() -> None:
     import hitab.adapters
+    import hitab.scenarios.as_envs
+    import hitab.scenarios.envs
 
-    for name in hitab.adapters.__all__:
-        assert hasattr(hitab.adapters, name), name
-    assert {"ScenarioEnv", "ScenarioParallelEnv", "register_gymnasium"} <= set(hitab.adapters.__all__)
+    for module in (hitab.adapters, hitab.scenarios.as_envs, hitab.scenarios.envs):
+        for name in module.__all__:
+            assert hasattr(module, name), f"{module.__name__}.{name}"
+    assert {"GymWorld", "ParallelWorld", "Observed", "Action"} <= set(hitab.adapters.__all__)
+    assert {"ScenarioEnv", "ScenarioParallelEnv", "register_gymnasium"} <= set(hitab.scenarios.as_envs.__all__)
+    assert {"EnvScenario", "SpreadScenario", "env_scenario"} <= set(hitab.scenarios.envs.__all__)

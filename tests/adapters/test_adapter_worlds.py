@@ -8,23 +8,16 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from hitab.adapters import (
-    Action,
-    GymWorld,
-    Observed,
-    ParallelWorld,
-    SpreadScenario,
-    mountain_car,
-    spread_world,
-)
+from hitab.adapters import Action, GymWorld, Observed, ParallelWorld
 from hitab.errors import DefinitionError, WorldError
 from hitab.model import world_api_test
 from hitab.model.features import FeatureKind
+from hitab.scenarios import scenario
+from hitab.scenarios.base import evaluate, oracle_library
+from hitab.scenarios.envs import SpreadScenario, mountain_car, spread_world
 from hitab.store import Project
 from hitab.teach import Session
 from hitab.teach.demonstrator import Demonstrator
-from hitab.world.scenarios import scenario
-from hitab.world.scenarios.base import evaluate, oracle_library
 
 
 def _behaviours(world: GymWorld | ParallelWorld) -> list:

@@ -10,11 +10,11 @@ import pytest
 
 from hitab.adapters.datasets import export_minari, export_table, import_minari, import_table
 from hitab.errors import HitabError
+from hitab.scenarios import scenario
+from hitab.scenarios.base import evaluate
 from hitab.store import Project
 from hitab.teach import Session
 from hitab.teach.demonstrator import Demonstrator
-from hitab.world.scenarios import scenario
-from hitab.world.scenarios.base import evaluate
 
 
 @pytest.fixture(scope="module")

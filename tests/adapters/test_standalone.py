@@ -19,10 +19,10 @@ from hitab.errors import DefinitionError
 from hitab.model.library import Library
 from hitab.model.runtime import Runtime
 from hitab.model.world import World
+from hitab.scenarios import scenario
 from hitab.store import Project
 from hitab.teach import Session
 from hitab.teach.demonstrator import Demonstrator
-from hitab.world.scenarios import scenario
 
 
 def _load(text: str) -> Any:

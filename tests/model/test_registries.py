@@ -79,8 +79,8 @@ def test_a_name_is_registered_once_unless_replaced(monkeypatch: pytest.MonkeyPat
 
 
 def test_scenarios_are_registered_once_unless_replaced(monkeypatch: pytest.MonkeyPatch) -> None:
-    from hitab.world import scenarios
-    from hitab.world.scenarios.servo import ServoScenario
+    from hitab.scenarios import registry as scenarios
+    from hitab.scenarios.servo import ServoScenario
 
     monkeypatch.setattr(scenarios, "_SCENARIOS", scenarios._SCENARIOS.copy())
     with pytest.raises(WorldError, match="scenario named 'servo' is already registered"):

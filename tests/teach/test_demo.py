@@ -11,9 +11,9 @@ import pytest
 from PIL import Image
 
 from hitab.cli import main
+from hitab.scenarios import scenario
 from hitab.teach.demo import format_report, run_demo
 from hitab.teach.demonstrator import Demonstrator
-from hitab.world.scenarios import scenario
 
 
 def test_demo_servo_json_through_the_cli(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

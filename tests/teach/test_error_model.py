@@ -7,10 +7,10 @@ from pathlib import Path
 import pytest
 
 from hitab.model.examples import ExampleKind
+from hitab.scenarios import scenario
 from hitab.store.project import Project
 from hitab.teach.demonstrator import NOVICE, Demonstrator, ErrorModel, LessonResult
 from hitab.teach.session import Session
-from hitab.world.scenarios import scenario
 
 
 def _teach(tmp: Path, name: str, errors: ErrorModel, seed: int) -> tuple[LessonResult, list[tuple[str, str, int, str]]]:

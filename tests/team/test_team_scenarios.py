@@ -12,13 +12,13 @@ from teamlib import line_library
 import hitab.model as m
 import hitab.team as t
 from hitab.model.runtime import Runtime
+from hitab.scenarios import scenario, scenario_names
+from hitab.scenarios.base import RulePolicy, TeamLesson, oracle_library
+from hitab.scenarios.forage import ForageArena, ForageScenario
+from hitab.scenarios.patrol_swarm import PatrolSwarmScenario
 from hitab.store.project import Project
 from hitab.teach import Session
 from hitab.teach.demonstrator import Demonstrator
-from hitab.world.scenarios import scenario, scenario_names
-from hitab.world.scenarios.base import RulePolicy, oracle_library
-from hitab.world.scenarios.forage import ForageArena, ForageScenario
-from hitab.world.scenarios.patrol_swarm import PatrolSwarmScenario, TeamLesson
 
 
 def test_the_team_scenarios_are_registered() -> None:
@@ -178,8 +178,8 @@ def test_hitab_run_runs_a_team_scenarios_coordinator(tmp_path, capsys) -> None: 
 
     from hitab.cli import main
     from hitab.model.jsonfmt import hfa_to_json
+    from hitab.scenarios import oracle_library, scenario
     from hitab.store.project import Project
-    from hitab.world.scenarios import oracle_library, scenario
 
     sc = scenario("patrol-swarm")
     lib = oracle_library(sc)

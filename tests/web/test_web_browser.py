@@ -258,8 +258,8 @@ def _swarm_wants(state: str | None, f: dict[str, float]) -> str:
 def _swarm_project(folder: Path) -> Path:
     """A project whose library holds the robots' lessons (the scenario's own rules as their transitions)."""
     from hitab.model.jsonfmt import hfa_to_json
+    from hitab.scenarios import oracle_library, scenario
     from hitab.store.project import Project
-    from hitab.world.scenarios import oracle_library, scenario
 
     sc = scenario("patrol-swarm")
     lib = oracle_library(sc)
@@ -275,7 +275,7 @@ def _swarm_project(folder: Path) -> Path:
 def test_train_the_swarm_coordinator_through_the_page(
     serve: Callable[..., tuple[Trainer, str]], page: Any, artifacts: Path, tmp_path: Path,
 ) -> None:
-    from hitab.world.scenarios import scenario_names
+    from hitab.scenarios import scenario_names
 
     if "patrol-swarm" not in scenario_names():
         pytest.skip("the patrol-swarm scenario is not registered")
@@ -429,7 +429,7 @@ def test_new_hfa_save_with_a_parameter_delete_an_example_and_a_second_page(
 def test_new_hfa_form_gives_roles_their_own_behaviours(
     serve: Callable[..., tuple[Trainer, str]], page: Any, artifacts: Path,
 ) -> None:
-    from hitab.world.scenarios import oracle_library, scenario
+    from hitab.scenarios import oracle_library, scenario
 
     trainer, url = serve("forage", tps=30)
     rules = oracle_library(scenario("forage"))

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from hitab.model.runtime import Runtime
+from hitab.scenarios import oracle_library, scenario
 from hitab.web.frames import (
     FLAG_CARRYING,
     MAGIC,
@@ -17,7 +18,6 @@ from hitab.web.frames import (
     naive_frame,
     scene,
 )
-from hitab.world.scenarios import oracle_library, scenario
 
 
 @pytest.fixture
@@ -80,13 +80,13 @@ def test_the_web_modules_public_names_are_pinned() -> None:
     import importlib
 
     expected = {
-        "hitab.web.server": ["Guard", "ServerThread", "Template", "Trainer", "create_app", "is_loopback",
+        "hitab.web.server": ["Guard", "ServerThread", "Trainer", "create_app", "is_loopback",
                              "loopback_hosts"],
         "hitab.web.protocol": ["COMMANDS", "DRIVER_COMMANDS", "MAX_MESSAGE_BYTES", "PROTOCOL_VERSION", "Command",
                                "Peer", "Phase", "ProtocolError", "TRANSPORT_MAX_BYTES", "error_reply", "parse"],
         "hitab.web.guard": ["Guard", "is_loopback", "loopback_hosts"],
         "hitab.web.trainer": ["Trainer"],
-        "hitab.web.views": ["Template", "examples_doc", "finite", "hfa_doc", "library_doc", "rules_doc", "why_doc"],
+        "hitab.web.views": ["examples_doc", "finite", "hfa_doc", "library_doc", "rules_doc", "why_doc"],
         "hitab.web.testing": ["ServerThread"],
         "hitab.web.frames": ["FLAG_BUMPED", "FLAG_CARRYING", "MAGIC", "OBJECT_COLUMNS", "ROBOT_COLUMNS",
                              "decode_frame", "encode_frame", "labels", "naive_frame", "page_facts", "scene"],

@@ -323,7 +323,7 @@ def test_http_reads(client: tuple[TestClient, Trainer]) -> None:
 def test_a_heterogeneous_lesson_keeps_its_roles_from_the_library_to_a_new_hfa(
     make_trainer: Callable[..., Trainer],
 ) -> None:
-    from hitab.world.scenarios import oracle_library, scenario
+    from hitab.scenarios import oracle_library, scenario
 
     trainer = make_trainer("forage", tps=50)
     rules = oracle_library(scenario("forage"))

@@ -9,9 +9,9 @@ import pytest
 
 from hitab.errors import WorldError
 from hitab.model.world import world_api_test
+from hitab.scenarios.patrol import patrol_arena
 from hitab.world import Arena, ObjectSpec, RobotSpec, arena_basics
 from hitab.world.arena import AHEAD, CONTACT, wrap_angle
-from hitab.world.scenarios.patrol import patrol_arena
 
 ROBOT = RobotSpec(radius=0.25, max_speed=0.5, max_turn=1.5, fov=math.pi / 3, camera_range=5.0, sonar_range=10.0)
 

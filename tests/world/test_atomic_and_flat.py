@@ -8,9 +8,9 @@ from hitab.errors import DefinitionError, WorldError
 from hitab.model.features import FeatureUse
 from hitab.model.hfa import HFA, State
 from hitab.model.runtime import Runtime
-from hitab.world.scenarios import scenario
-from hitab.world.scenarios.base import PolicyView, evaluate, oracle_library
-from hitab.world.scenarios.flat import FLAT_RULE, OraclePolicy, flat_hfa
+from hitab.scenarios import scenario
+from hitab.scenarios.base import PolicyView, evaluate, oracle_library
+from hitab.scenarios.flat import FLAT_RULE, OraclePolicy, flat_hfa
 
 
 def _spec(h: HFA) -> tuple[list[tuple[str, str, dict[str, str]]], list[tuple[str, dict[str, str]]]]:

@@ -14,10 +14,10 @@ import numpy as np
 
 from hitab.model.behaviours import Context
 from hitab.model.runtime import Runtime
+from hitab.scenarios.patrol import patrol_arena
 from hitab.world import arena_basics
 from hitab.world.arena import Arena
 from hitab.world.basics import _FLEE_HEADINGS, _LOOK, Flee, _drive
-from hitab.world.scenarios.patrol import patrol_arena
 
 
 def _arenas() -> list[Arena]:

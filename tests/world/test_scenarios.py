@@ -12,13 +12,13 @@ from PIL import Image
 from hitab.errors import DefinitionError, WorldError
 from hitab.model.jsonfmt import hfa_to_json
 from hitab.model.runtime import Runtime
+from hitab.scenarios import evaluate, oracle_library, scenario, scenario_names
+from hitab.scenarios.base import lesson_world, takes_copies
 from hitab.store.project import Project
 from hitab.teach.demonstrator import Demonstrator
 from hitab.teach.session import Session
 from hitab.world import Arena, ObjectSpec, RobotSpec
 from hitab.world.render import draw, record, render_gif, render_png, snapshot
-from hitab.world.scenarios import evaluate, oracle_library, scenario, scenario_names
-from hitab.world.scenarios.base import lesson_world, takes_copies
 
 
 def test_registry_knows_servo_and_patrol_and_names_the_unknown() -> None:
@@ -207,7 +207,7 @@ def test_labels_near_the_right_wall_are_written_on_the_left() -> None:
 
 
 def test_run_episodes_judges_any_behaviour_on_the_whole_task() -> None:
-    from hitab.world.scenarios.base import run_episodes
+    from hitab.scenarios.base import run_episodes
 
     sc = scenario("servo")
     lib = oracle_library(sc)

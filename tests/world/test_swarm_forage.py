@@ -11,10 +11,10 @@ import pytest
 from hitab.errors import WorldError
 from hitab.model.runtime import Runtime
 from hitab.model.world import world_api_test
-from hitab.world.scenarios import scenario
-from hitab.world.scenarios.base import oracle_library
-from hitab.world.scenarios.swarm_baseline import HandCodedSwarm, run_baseline
-from hitab.world.scenarios.swarm_forage import (
+from hitab.scenarios import scenario
+from hitab.scenarios.base import oracle_library
+from hitab.scenarios.swarm_baseline import HandCodedSwarm, run_baseline
+from hitab.scenarios.swarm_forage import (
     HIERARCHIES,
     SwarmForageScenario,
     check_hierarchy,

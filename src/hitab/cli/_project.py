@@ -55,7 +55,7 @@ def parse_bindings(pairs: list[str]) -> dict[str, str]:
 
 
 def scenario_names() -> list[str]:
-    from hitab.world.scenarios import scenario_names as names
+    from hitab.scenarios import scenario_names as names
 
     return names()
 

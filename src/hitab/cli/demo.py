@@ -15,6 +15,7 @@ from hitab.errors import HitabError
 
 if TYPE_CHECKING:
     from hitab.model.library import Library
+    from hitab.scenarios.base import Scenario
     from hitab.store.inuse import Claim
 
 __all__ = ["add_commands"]
@@ -87,9 +88,9 @@ def cmd_run(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
     from hitab.model.runtime import Runtime
+    from hitab.scenarios import scenario as get_scenario
+    from hitab.scenarios.base import run_episodes
     from hitab.teach.projectlib import project_library
-    from hitab.world.scenarios import scenario as get_scenario
-    from hitab.world.scenarios.base import run_episodes
 
     sc = get_scenario(args.scenario)
     with open_project(args.project, readonly=True) as p:
@@ -106,7 +107,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         done[0] = k
 
     # A team scenario's whole task is its top coordinator HFA over the whole team: the scenario runs it.
-    team_task = getattr(sc, "evaluate_library", None) is not None and args.behaviour == sc.task.name
+    team_task = sc.task.level > 0 and args.behaviour == sc.task.name
     if team_task and (bindings or args.ticks is not None or args.render is not None):
         raise HitabError(
             f"{args.behaviour!r} is the coordinator of the {args.scenario} team: it runs with the scenario's own "
@@ -114,7 +115,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         )
     try:
         if team_task:
-            ev = sc.evaluate_library(lib, episodes=args.episodes, first_seed=args.seed)  # type: ignore[attr-defined]
+            ev = sc.evaluate_library(lib, episodes=args.episodes, first_seed=args.seed)
             progress(args.episodes)
         else:
             ev = run_episodes(sc, lib, args.behaviour, bindings=bindings, episodes=args.episodes,
@@ -125,7 +126,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         for i, (seed, c, ok, t) in enumerate(zip(ev.seeds, ev.copies, ev.successes, ev.ticks, strict=True)):
             print(f"episode {i} (seed {seed}, copy {c}): {'success' if ok else 'failure'} after {t} ticks")
     print(f"{args.behaviour} on {args.scenario}: {sum(ev.successes)}/{args.episodes} episodes succeeded")
-    if args.render is not None and hasattr(sc, "render_world"):
+    if args.render is not None and sc.draws_itself:
         _render_env_episode(sc, lib, args, bindings)
     elif args.render is not None:
         from hitab.world.render import render_gif, render_png, snapshot
@@ -149,14 +150,14 @@ def cmd_run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _render_env_episode(sc: Any, lib: Library, args: argparse.Namespace, bindings: dict[str, str]) -> None:
+def _render_env_episode(sc: Scenario, lib: Library, args: argparse.Namespace, bindings: dict[str, str]) -> None:
     """One more episode of an environment's scenario, drawn by the environment itself (its rgb_array frames)."""
     from PIL import Image
 
     from hitab.model.fileio import write_atomically
     from hitab.model.runtime import Runtime
 
-    world = sc.render_world(args.seed)
+    world: Any = sc.render_world(args.seed)  # it draws itself: world.frame() is its picture
     rt = Runtime(lib, world, behaviour=args.behaviour, bindings=bindings, seed=args.seed)
     frames = [Image.fromarray(world.frame())]
     for t in range(args.ticks or sc.max_ticks):

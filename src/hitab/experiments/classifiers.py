@@ -372,9 +372,9 @@ def _run_demo(config: dict[str, Any]) -> dict[str, Any]:
 
     from hitab.learn.trainer import column_kinds
     from hitab.model.examples import history_columns
+    from hitab.scenarios import scenario as get_scenario
     from hitab.store.project import Project
     from hitab.teach.demo import run_demo
-    from hitab.world.scenarios import scenario as get_scenario
 
     sc_name, seed = str(config["scenario"]), int(config["seed"])
     with tempfile.TemporaryDirectory(prefix="hitab-classifiers-") as tmp:

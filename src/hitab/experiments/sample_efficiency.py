@@ -34,7 +34,7 @@ import numpy as np
 
 from hitab.experiments.registry import Experiment, Options, register
 from hitab.experiments.report import fmt, line_plot, markdown_table, mean_ci
-from hitab.world.scenarios.flat import FLAT_RULE
+from hitab.scenarios.flat import FLAT_RULE
 
 __all__ = ["BUDGETS", "EXPERIMENT", "METHODS", "SCENARIOS", "configs", "report", "run"]
 
@@ -148,7 +148,7 @@ def _bc_library(sc: Any, rows: list[dict[str, float]], labels: list[str], seed: 
 
 
 def _judge(sc: Any, lib: Any, behaviour: str, bindings: dict[str, str], seed: int, episodes: int) -> float:
-    from hitab.world.scenarios.base import run_episodes
+    from hitab.scenarios.base import run_episodes
 
     ev = run_episodes(sc, lib, behaviour, bindings=bindings, episodes=episodes, first_seed=HELD_OUT + 1000 * seed)
     return ev.rate
@@ -156,10 +156,10 @@ def _judge(sc: Any, lib: Any, behaviour: str, bindings: dict[str, str], seed: in
 
 def run(config: dict[str, Any]) -> dict[str, Any]:
     """Teach one (scenario, teacher, seed) up to the largest budget; judge every budget of the grid."""
+    from hitab.scenarios import scenario
     from hitab.store.project import Project
     from hitab.teach.demonstrator import Demonstrator, ErrorModel, Tally
     from hitab.teach.session import Session
-    from hitab.world.scenarios import scenario
 
     t0 = time.process_time()
     name, teacher, seed = str(config["scenario"]), str(config["teacher"]), int(config["seed"])

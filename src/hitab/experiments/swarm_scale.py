@@ -25,7 +25,7 @@ SEEDS = {"L1": 3, "L2": 3, "L3": 2, "L4": 2}
 EVERY = 100
 
 RULE = """\
-The hand-coded swarm is fixed in code before any run (`hitab.world.scenarios.swarm_baseline`, its docstring
+The hand-coded swarm is fixed in code before any run (`hitab.scenarios.swarm_baseline`, its docstring
 states the rule): attached foragers pull their box home, free foragers head for the box their group is called
 to, else for the nearest box in sight (and grip it), else wander; the top coordinators lend and give back
 foragers by the same swap rule as the trained ones. It is not tuned per hierarchy or per seed. The learned
@@ -48,8 +48,8 @@ def run(config: dict[str, Any]) -> dict[str, Any]:
     """Teach hierarchy ``config["hierarchy"]`` with ``config["seed"]``, then race the learned and hand-coded swarms."""
     import tempfile
 
+    from hitab.scenarios.swarm_baseline import run_baseline
     from hitab.teach.swarm_demo import teach_swarm
-    from hitab.world.scenarios.swarm_baseline import run_baseline
 
     h = str(config["hierarchy"])
     if h not in HIERARCHY_NAMES:

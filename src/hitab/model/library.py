@@ -331,7 +331,7 @@ class Library:
 def _environment_basics(name: str) -> None:
     # "gymnasium:ID" and the like: building the environment's scenario registers its basics under that name.
     if ":" in name:
-        importlib.import_module("hitab.world.scenarios").scenario(name)
+        importlib.import_module("hitab.scenarios").scenario(name)
 
 
 _BASICS: Registry[Callable[[], Library]] = Registry(
@@ -341,15 +341,15 @@ _BASICS: Registry[Callable[[], Library]] = Registry(
     providers={
         "line": "hitab.model.world",
         "arena": "hitab.world.basics",
-        "arena-atomic": "hitab.world.scenarios.atomic",
-        "harvest": "hitab.world.scenarios.harvest",
-        "harvest-atomic": "hitab.world.scenarios.harvest",
-        "forage": "hitab.world.scenarios.forage",
-        "patrol-swarm": "hitab.world.scenarios.patrol_swarm",
+        "arena-atomic": "hitab.scenarios.atomic",
+        "harvest": "hitab.scenarios.harvest",
+        "harvest-atomic": "hitab.scenarios.harvest",
+        "forage": "hitab.scenarios.forage",
+        "patrol-swarm": "hitab.scenarios.patrol_swarm",
         "swarm-field": "hitab.world.swarm",
-        "swarm-forage": "hitab.world.scenarios.swarm_forage",
+        "swarm-forage": "hitab.scenarios.swarm_forage",
     },
-    packages=("hitab.world.scenarios",),
+    packages=("hitab.scenarios",),
     finders=(_environment_basics,),
 )
 

@@ -36,8 +36,8 @@ def run_demo(
     ``classifier`` learns every state; ``history`` past ticks are recorded with each example
     (a classifier that reads history records what it needs anyway).
     """
-    from hitab.world.scenarios import scenario as get_scenario
-    from hitab.world.scenarios.base import evaluate
+    from hitab.scenarios import scenario as get_scenario
+    from hitab.scenarios.base import evaluate
 
     choice = ClassifierChoice(classifier)  # an unknown name is refused before a project is made
     sc = get_scenario(scenario_name, curriculum)
@@ -51,24 +51,20 @@ def run_demo(
     try:
         session = Session(Project.open(project), sc.make_world(seed), basics=sc.library(), seed=seed,
                           classifier=choice, history=history)
-        prepare = getattr(sc, "prepare_session", None)
-        if prepare is not None:
-            prepare(session)
+        sc.prepare_session(session)
         teacher = Demonstrator(sc, seed=seed, monolithic=monolithic, progress=progress, **demonstrator)
         lessons: list[LessonResult] = teacher.teach(session)
         taught = time.perf_counter() - t0
         top = teacher.lessons()[-1]
         if progress is not None:
             progress(f"evaluating {top.name} on {episodes} episodes")
-        # A team scenario judges its whole task itself: the agents run under their coordinators.
-        judge = None if monolithic else getattr(sc, "evaluate_library", None)
-        if judge is not None:
-            result = judge(session.library, episodes=episodes, first_seed=1_000_000 + seed * 1000)
-        else:
-            result = evaluate(
-                sc, session.library, lesson=top.name, episodes=episodes, first_seed=1_000_000 + seed * 1000,
-                progress=None if progress is None else (lambda k: progress(f"{k}/{episodes} episodes judged")),
-            )
+        first = 1_000_000 + seed * 1000
+        judged = None if progress is None else (lambda k: progress(f"{k}/{episodes} episodes judged"))
+        if monolithic:
+            result = evaluate(sc, session.library, lesson=top.name, episodes=episodes, first_seed=first,
+                              progress=judged)
+        else:  # the scenario judges its whole task (a team's runs its agents under their coordinators)
+            result = sc.evaluate_library(session.library, episodes=episodes, first_seed=first, progress=judged)
         if on_episode is not None:
             for i, ok in enumerate(result.successes):
                 on_episode(i, ok)
@@ -86,16 +82,14 @@ def run_demo(
             "seconds": {"teaching": round(taught, 2), "evaluation": round(time.perf_counter() - t0 - taught, 2)},
         }
         # A team's lessons train different levels: what each level cost, together.
-        level_of = {les.name: getattr(les, "level", 0) for les in teacher.lessons()}
+        level_of = {les.name: les.level for les in teacher.lessons()}
         if any(level_of.values()):
             per_level: dict[str, int] = {}
             for r in lessons:
                 key = f"level {level_of.get(r.hfa, 0)}"
                 per_level[key] = per_level.get(key, 0) + r.examples
             report["examples_per_level"] = per_level
-        extra = getattr(sc, "demo_extra", None)
-        if extra is not None:
-            report.update(extra(session, seed=seed, episodes=episodes))
+        report.update(sc.demo_extra(session, seed=seed, episodes=episodes))
         session.close()
         return report
     finally:

@@ -26,6 +26,7 @@ from typing import Any
 import numpy as np
 
 from hitab.model.examples import ExampleKind
+from hitab.scenarios.base import Lesson, PolicyView, Scenario
 from hitab.teach.session import Mode, Session
 
 __all__ = ["NOVICE", "Demonstrator", "ErrorModel", "LessonResult", "Tally"]
@@ -144,7 +145,7 @@ class Demonstrator:
     mistakes (``Session.correct(..., unlearn=True)``).
     """
 
-    scenario: Any
+    scenario: Scenario
     seed: int = 0
     budget: int = 400
     rounds: int = 30
@@ -180,7 +181,7 @@ class Demonstrator:
         self.rng = np.random.default_rng(self.seed)
         self._episode_seed = self.seed * 100_003
 
-    def lessons(self) -> Sequence[Any]:
+    def lessons(self) -> Sequence[Lesson]:
         return (self.scenario.monolithic,) if self.monolithic else tuple(self.scenario.curriculum)
 
     def _next_seed(self) -> int:
@@ -200,9 +201,7 @@ class Demonstrator:
             out.append(self.teach_lesson(session, lesson))
         return out
 
-    def _view(self, session: Session, lesson: Any) -> Any:
-        from hitab.world.scenarios.base import PolicyView
-
+    def _view(self, session: Session, lesson: Lesson) -> PolicyView:
         rt = session.runtime
         a = session.agent
         return PolicyView(
@@ -210,10 +209,10 @@ class Demonstrator:
             tick=rt.tick,
         )
 
-    def _want(self, session: Session, lesson: Any) -> str:
+    def _want(self, session: Session, lesson: Lesson) -> str:
         return str(lesson.policy(self._view(session, lesson)))
 
-    def _press(self, session: Session, lesson: Any, want: str, result: LessonResult) -> str:
+    def _press(self, session: Session, lesson: Lesson, want: str, result: LessonResult) -> str:
         """The key actually pressed when the demonstrator means ``want`` (a wrong one now and then)."""
         result.presses += 1
         self.tally.presses += 1
@@ -244,14 +243,14 @@ class Demonstrator:
         result.corrections = sum(e.kind is ExampleKind.CORRECTION for e in exs)
         result.defaults = sum(e.kind is ExampleKind.DEFAULT for e in exs)
 
-    def teach_lesson(self, session: Session, lesson: Any) -> LessonResult:
+    def teach_lesson(self, session: Session, lesson: Lesson) -> LessonResult:
         t0 = time.perf_counter()
         h = lesson.hfa
         result = LessonResult(h.name)
         # A lesson for coordinators says which level of the team it trains (0: the world's agents).
-        level = int(getattr(lesson, "level", 0))
+        level = lesson.level
         if level or session.level:
-            session.select(level, int(getattr(lesson, "agent", 0)))
+            session.select(level, lesson.agent)
         session.stop_training()
         self._new_episode(session, lesson)  # the lesson's own world, before its targets are bound
         if h.name in session.library:
@@ -349,17 +348,17 @@ class Demonstrator:
         result.ticks += 1
         self.tally.ticks += 1
 
-    def _new_episode(self, session: Session, lesson: Any) -> None:
+    def _new_episode(self, session: Session, lesson: Lesson) -> None:
         seed = self._next_seed()
-        make = getattr(lesson, "make_world", None) or self.scenario.make_world
+        make = lesson.make_world or self.scenario.make_world
         session.use_world(make(seed), seed=seed)
 
-    def _finished(self, session: Session, lesson: Any) -> bool:
+    def _finished(self, session: Session, lesson: Lesson) -> bool:
         """Whether this episode of the lesson is over: the whole task is, or the lesson succeeded."""
-        whole = lesson is getattr(self.scenario, "monolithic", None) or (
+        whole = lesson is self.scenario.monolithic or (
             self.scenario.curriculum and lesson is self.scenario.curriculum[-1]
         )
         if whole:
             return bool(self.scenario.step_done(session.world))
-        ok = getattr(lesson, "success", None)
+        ok = lesson.success
         return bool(ok is not None and ok(session.world, session.agents_runtime, session.agent))

@@ -30,7 +30,7 @@ __all__ = ["format_swarm_report", "plot_swarm", "render_swarm_gif", "run_swarm_d
 def teach_swarm(hierarchy: str, *, seed: int = 0, project: str | Path | None = None,
                 progress: Callable[[str], None] | None = None) -> tuple[Session, dict[str, Any], Any]:
     """Teach hierarchy ``hierarchy``'s curriculum; the session (its library holds the learned swarm) and the counts."""
-    from hitab.world.scenarios.swarm_forage import SwarmForageScenario
+    from hitab.scenarios.swarm_forage import SwarmForageScenario
 
     sc = SwarmForageScenario(hierarchy)
     if project is None:
@@ -41,7 +41,7 @@ def teach_swarm(hierarchy: str, *, seed: int = 0, project: str | Path | None = N
     t0 = time.perf_counter()
     teacher = Demonstrator(sc, seed=seed, progress=progress)
     results = teacher.teach(session)
-    level = {les.name: int(getattr(les, "level", 0)) for les in sc.curriculum}
+    level = {les.name: les.level for les in sc.curriculum}
     per_level: dict[str, int] = {}
     for r in results:
         key = f"level {level[r.hfa]}"
@@ -70,7 +70,7 @@ def run_swarm_demo(
     progress: Callable[[str], None] | None = None,
 ) -> dict[str, Any]:
     """Teach, then run the learned and the hand-coded swarm on ``episodes`` fresh fields; a JSON-able report."""
-    from hitab.world.scenarios.swarm_baseline import run_baseline
+    from hitab.scenarios.swarm_baseline import run_baseline
 
     if episodes < 1:
         raise ValueError(f"the swarm demo needs at least one episode. Got episodes={episodes}.")
@@ -149,7 +149,7 @@ def render_swarm_gif(sc: Any, library: Any, seed: int, path: str | Path, *, tick
     """An animated GIF of the learned swarm on the field of ``seed``: foragers (attached ones red), boxes, home."""
     from PIL import Image, ImageDraw
 
-    from hitab.world.scenarios.swarm_forage import top_behaviour
+    from hitab.scenarios.swarm_forage import top_behaviour
 
     world = sc.make_world(seed)
     team = sc.team(Runtime(library, world, behaviour="idle", seed=seed))

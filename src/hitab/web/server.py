@@ -30,9 +30,8 @@ from hitab.errors import HitabError
 from hitab.web.guard import Guard, is_loopback, loopback_hosts
 from hitab.web.testing import ServerThread
 from hitab.web.trainer import Trainer
-from hitab.web.views import Template
 
-__all__ = ["Guard", "ServerThread", "Template", "Trainer", "create_app", "is_loopback", "loopback_hosts"]
+__all__ = ["Guard", "ServerThread", "Trainer", "create_app", "is_loopback", "loopback_hosts"]
 
 T = TypeVar("T")
 

@@ -32,6 +32,7 @@ from hitab.model.features import FeatureUse
 from hitab.model.hfa import State
 from hitab.model.params import Param
 from hitab.model.runtime import FlagRaised, StateChanged
+from hitab.scenarios.base import Lesson, Scenario
 from hitab.teach.session import (
     EpisodeReset,
     ExamplesChanged,
@@ -55,7 +56,6 @@ from hitab.web.protocol import (
     error_reply,
     parse,
 )
-from hitab.web.views import Template
 
 __all__ = ["Trainer"]
 
@@ -121,8 +121,8 @@ class Trainer:
         self,
         session: Session,
         *,
-        scenario: Any = None,
-        templates: Iterable[Template] = (),
+        scenario: Scenario,
+        lessons: Iterable[Lesson] | None = None,
         tps: float = 10.0,
         max_fps: float = 60.0,
         seed: int = 0,
@@ -133,10 +133,11 @@ class Trainer:
     ) -> None:
         self.session = session
         self.scenario = scenario
-        self.templates = {t.hfa.name: t for t in templates}
+        self.lessons = {les.name: les for les in (scenario.curriculum if lessons is None else lessons)}
+        """The lessons offered as ready "new HFA"s, by name (default: the scenario's curriculum)."""
         self.tps = float(tps)
         self.max_fps = float(max_fps)
-        self.title = title or (getattr(scenario, "name", "") or "hitab")
+        self.title = title or scenario.name or "hitab"
         self.project_path = project_path or str(session.project.path)
         self.make_world = make_world
         self._seed = seed
@@ -519,13 +520,13 @@ class Trainer:
         return self._seed
 
     def _bindings_for(self, name: str) -> dict[str, str]:
-        t = self.templates.get(name)
+        t = self.lessons.get(name)
         return dict(t.bindings) if t is not None else {}
 
     def _use_lesson(self, name: str | None) -> None:
         """Go to the level a lesson trains, and to the world it is taught in (its own, or the scenario's)."""
         s = self.session
-        t = self.templates.get(name) if name else None
+        t = self.lessons.get(name) if name else None
         if t is not None and (t.level or s.level):
             s.select(t.level, t.agent)
         own = t is not None and t.make_world is not None and self.lesson_worlds
@@ -559,8 +560,8 @@ class Trainer:
         s = self.session
         return {
             "title": self.title,
-            "scenario": getattr(self.scenario, "name", None),
-            "description": getattr(self.scenario, "description", ""),
+            "scenario": self.scenario.name,
+            "description": self.scenario.description,
             "project": self.project_path,
             "world": self._scene.get("world"),
             "agents": s.agents_runtime.n,
@@ -570,7 +571,7 @@ class Trainer:
         }
 
     def library_doc(self) -> dict[str, Any]:
-        return views.library_doc(self.session, self.templates)
+        return views.library_doc(self.session, self.lessons)
 
     def hfa_doc(self, name: str) -> dict[str, Any]:
         return views.hfa_doc(self.session, name)

@@ -7,34 +7,21 @@ Each is a pure function of the session (and the scenario's lessons), run on the 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field
+from collections.abc import Mapping
 from typing import Any
 
 from hitab.errors import HitabError
 from hitab.model.behaviours import FLAG_BEHAVIOURS
 from hitab.model.examples import ExampleKind
-from hitab.model.hfa import HFA
 from hitab.model.jsonfmt import hfa_to_json
 from hitab.model.params import Param, binding_text
 from hitab.model.render import to_text
+from hitab.scenarios.base import Lesson
 from hitab.teach.session import Session
 
-__all__ = ["Template", "examples_doc", "finite", "hfa_doc", "library_doc", "rules_doc", "why_doc"]
+__all__ = ["examples_doc", "finite", "hfa_doc", "library_doc", "rules_doc", "why_doc"]
 
 _FLAGS = tuple(FLAG_BEHAVIOURS)  # start, done, failed
-
-
-@dataclass(frozen=True)
-class Template:
-    """A ready "new HFA" a scenario offers: a lesson of its curriculum, with its own world if it has one."""
-
-    hfa: HFA
-    bindings: Mapping[str, str] = field(default_factory=dict)
-    doc: str = ""
-    make_world: Callable[[int], Any] | None = None
-    level: int = 0
-    agent: int = 0
 
 
 def _template_bindings(doc: Mapping[str, Any]) -> dict[str, Any]:
@@ -47,8 +34,8 @@ def _binding_json(b: Any) -> str | dict[str, str]:
 
 
 
-def library_doc(session: Session, lessons: Mapping[str, Template]) -> dict[str, Any]:
-    """The Library tab's document: trained HFAs, basics, features, the scenario's lessons, the targets."""
+def library_doc(session: Session, lessons: Mapping[str, Lesson]) -> dict[str, Any]:
+    """The Library tab's document: trained HFAs, basics, features, the scenario's lessons (ready "new HFA"s), the targets."""
     s = session
     lib = s.library
     hfas = []
@@ -85,7 +72,7 @@ def library_doc(session: Session, lessons: Mapping[str, Template]) -> dict[str, 
         missing = [b for b in needs if b not in lib]
         doc = hfa_to_json(t.hfa)
         templates.append({
-            "name": name, "doc": t.doc or t.hfa.doc, "parameters": list(t.hfa.parameters),
+            "name": name, "doc": t.hfa.doc, "parameters": list(t.hfa.parameters),
             "states": [{"name": st["name"], "behaviour": st["behaviour"],
                         "bindings": _template_bindings(st),
                         "roles": {r: {"behaviour": use["behaviour"], "bindings": _template_bindings(use)}

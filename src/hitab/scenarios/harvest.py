@@ -34,8 +34,8 @@ from hitab.model.hfa import HFA, Rules, State
 from hitab.model.library import Library, register_basics
 from hitab.model.runtime import Runtime
 from hitab.model.world import World
+from hitab.scenarios.base import Lesson, RulePolicy, Scenario, raised_done
 from hitab.world.arena import Arena, ObjectSpec, RobotSpec
-from hitab.world.scenarios.base import Lesson, RulePolicy, Scenario, raised_done
 
 __all__ = ["CAPACITY", "GOAL", "HarvestArena", "HarvestScenario", "Load", "Unload", "harvest_arena"]
 
@@ -135,7 +135,7 @@ def harvest_basics() -> Library:
 
 
 def harvest_atomic_basics() -> Library:
-    from hitab.world.scenarios.atomic import atomic_basics
+    from hitab.scenarios.atomic import atomic_basics
 
     lib = _with_harvest(atomic_basics())
     lib.basics = "harvest-atomic"
@@ -213,13 +213,13 @@ class HarvestScenario(Scenario):
             episode_ticks=self.max_ticks,
         )
         if curriculum == "atomic":
-            from hitab.world.scenarios.atomic import goto_lesson
+            from hitab.scenarios.atomic import goto_lesson
 
             goto = goto_lesson(arrive=ARRIVE, bindings={"T": "station"}, make_world=None, success=raised_done)
             self.curriculum = (goto, harvest, deposit, forage)
         else:
             self.curriculum = (harvest, deposit, forage)
-        from hitab.world.scenarios.flat import flat_lesson
+        from hitab.scenarios.flat import flat_lesson
 
         self.monolithic = flat_lesson(self)
 

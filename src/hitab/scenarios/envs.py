@@ -22,7 +22,6 @@ from __future__ import annotations
 import itertools
 import math
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -43,13 +42,23 @@ from hitab.model.library import Library, register_basics
 from hitab.model.params import Param
 from hitab.model.runtime import Runtime
 from hitab.model.world import World
-from hitab.world.scenarios.base import Evaluation, Lesson, PolicyView, RulePolicy, Scenario
+from hitab.scenarios.base import (
+    Evaluation,
+    Lesson,
+    PolicyView,
+    RulePolicy,
+    Scenario,
+    Teachable,
+    TeamLesson,
+)
+from hitab.scenarios.registry import register_scenario_source
+from hitab.team.aggregates import mean
+from hitab.team.hierarchy import Team
 
 __all__ = [
     "COVER",
     "EnvScenario",
     "SpreadScenario",
-    "TeamLesson",
     "env_scenario",
     "mountain_car",
     "spread_world",
@@ -59,14 +68,6 @@ COVER = 0.1
 """An MPE landmark is covered when an agent is this close (simple_spread's own 'occupied' distance)."""
 
 
-@dataclass(frozen=True)
-class TeamLesson(Lesson):
-    """A lesson for the coordinators at ``level`` of a team, trained on coordinator ``agent``."""
-
-    level: int = 1
-    agent: int = 0
-
-
 class EnvScenario(Scenario):
     """A scenario over an env world: ``make(copies)`` builds the world, lessons teach it.
 
@@ -74,6 +75,8 @@ class EnvScenario(Scenario):
     (default: its env said ``terminated``); an episode is over when its
     env's episode is (terminated or truncated).
     """
+
+    draws_itself = True
 
     def __init__(
         self,
@@ -268,8 +271,6 @@ class SpreadScenario(EnvScenario):
         super().__init__("pettingzoo:mpe2.simple_spread_v3", spread_world, curriculum=[cover, spread],
                          success=None, max_ticks=25,
                          description="MPE simple_spread_v3: three agents cover three landmarks under a coordinator.")
-        from hitab.team.aggregates import mean
-
         for r in ROLES:
             for k, lm in enumerate(LANDMARKS):
                 self._library.add_feature(mean(f"d_{r}_{k}", "distance", {"L": lm}, role=r,
@@ -286,18 +287,11 @@ class SpreadScenario(EnvScenario):
         assert isinstance(world, ParallelWorld)
         return bool(_covered(world)[int(world.copy_of[agent])].all())
 
-    def team(self, agents: Runtime) -> Any:
-        from hitab.team.hierarchy import Team
-
+    def team(self, agents: Runtime) -> Team:
         world = agents.world
         per = int(getattr(world, "per_copy", world.n_agents))
         copies = world.n_agents // per
         return Team(agents, [np.arange(world.n_agents) // per], roles={0: list(ROLES[:per]) * copies})
-
-    def prepare_session(self, session: Any) -> None:
-        """Give the session a team (one coordinator per copy, roles first/second/third) in every world."""
-        session.team_factory = lambda s: self.team(s.agents_runtime)
-        session.attach_team(session.team_factory(session))
 
     def run_episodes(self, library: Library, *, episodes: int = 100, first_seed: int = 0,
                      how: str = "coordinated") -> tuple[Evaluation, float]:
@@ -334,10 +328,13 @@ class SpreadScenario(EnvScenario):
                         tuple([world.tick] * episodes), tuple(range(episodes)))
         return ev, float(cov.mean())
 
-    def evaluate_library(self, library: Library, *, episodes: int = 100, first_seed: int = 0) -> Evaluation:
+    def evaluate_library(
+        self, library: Library, *, episodes: int = 100, first_seed: int = 0,
+        progress: Callable[[int], None] | None = None,
+    ) -> Evaluation:
         return self.run_episodes(library, episodes=episodes, first_seed=first_seed)[0]
 
-    def demo_extra(self, session: Any, *, seed: int = 0, episodes: int = 100) -> dict[str, Any]:
+    def demo_extra(self, session: Teachable, *, seed: int = 0, episodes: int = 100) -> dict[str, Any]:
         """Coverage of the coordinated team, of every agent alone, and of random moves, in the same episodes."""
         first = 1_000_000 + seed * 1000
         out: dict[str, Any] = {}
@@ -366,3 +363,6 @@ def env_scenario(spec: str) -> EnvScenario:
     register_basics(spec, lib.copy, replace=True)  # each build of the scenario brings its own library
     return sc
 
+
+register_scenario_source("gymnasium", env_scenario)
+register_scenario_source("pettingzoo", env_scenario)

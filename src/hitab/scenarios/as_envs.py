@@ -15,6 +15,10 @@ ends (the scenario's task is over, ``terminated``; or its time limit,
 ``truncated``), 0 otherwise; pass ``reward=`` for another.
 
 AEC: ``pettingzoo.utils.conversions.parallel_to_aec(ScenarioParallelEnv(...))``.
+
+Importing the module registers every one-robot scenario with Gymnasium
+(``gymnasium.make("hitab/servo-v1")``). Needs the adapters' extra:
+``pip install 'hitab[envs]'``.
 """
 
 from __future__ import annotations
@@ -22,21 +26,31 @@ from __future__ import annotations
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any, ClassVar
 
-import gymnasium
-import numpy as np
-from gymnasium import spaces
-from pettingzoo import ParallelEnv
+from hitab.adapters._common import (
+    BoundBehaviour,
+    BoundFeature,
+    bound_behaviours,
+    bound_features,
+    need,
+)
 
-from hitab.adapters._common import BoundBehaviour, BoundFeature, bound_behaviours, bound_features
-from hitab.errors import DefinitionError
-from hitab.model.features import FeatureUse
-from hitab.model.library import Library
-from hitab.model.params import Target
-from hitab.model.runtime import Runtime
-from hitab.model.world import World
-from hitab.world.scenarios import Scenario
-from hitab.world.scenarios import scenario as scenario_by_name
-from hitab.world.scenarios.base import oracle_library
+need("gymnasium")
+need("pettingzoo")
+
+import gymnasium  # noqa: E402
+import numpy as np  # noqa: E402
+from gymnasium import spaces  # noqa: E402
+from pettingzoo import ParallelEnv  # noqa: E402
+
+from hitab.errors import DefinitionError  # noqa: E402
+from hitab.model.features import FeatureUse  # noqa: E402
+from hitab.model.library import Library  # noqa: E402
+from hitab.model.params import Target  # noqa: E402
+from hitab.model.runtime import Runtime  # noqa: E402
+from hitab.model.world import World  # noqa: E402
+from hitab.scenarios import Scenario, scenario_names  # noqa: E402
+from hitab.scenarios import scenario as scenario_by_name  # noqa: E402
+from hitab.scenarios.base import oracle_library  # noqa: E402
 
 __all__ = [
     "ATOMIC",
@@ -74,7 +88,7 @@ def _targets_only(bindings: Mapping[str, Any], env: Mapping[str, str] | None = N
 def default_features(scen: Scenario) -> list[FeatureUse]:
     """The features the scenario's flat HFA reads (or, without one, every target-bound feature of its lessons)."""
     lessons = [] if scen.no_monolithic else [scen.monolithic]
-    lessons += [les for les in scen.curriculum if int(getattr(les, "level", 0)) == 0]
+    lessons += [les for les in scen.curriculum if les.level == 0]
     out: list[FeatureUse] = []
     for les in lessons:
         for fu in les.hfa.features:
@@ -111,7 +125,7 @@ def default_actions(scen: Scenario, library: Library, kind: str = "flat") -> lis
         out = list(atomic)
     if kind == "library":
         for les in scen.curriculum:
-            if int(getattr(les, "level", 0)) == 0 and les.name in library and set(les.hfa.parameters) <= set(les.bindings):
+            if les.level == 0 and les.name in library and set(les.hfa.parameters) <= set(les.bindings):
                 bb = BoundBehaviour(les.name, dict(les.bindings))
                 if bb not in out:
                     out.append(bb)
@@ -366,8 +380,6 @@ def gymnasium_id(scen: Scenario) -> str:
 
 def register_gymnasium() -> list[str]:
     """Register every one-robot scenario with Gymnasium (``gymnasium.make("hitab/servo-v1")``); the ids."""
-    from hitab.world.scenarios import scenario_names
-
     ids = []
     for name in scenario_names():
         scen = scenario_by_name(name)
@@ -379,3 +391,6 @@ def register_gymnasium() -> list[str]:
                                max_episode_steps=None, disable_env_checker=True)
         ids.append(env_id)
     return ids
+
+
+register_gymnasium()

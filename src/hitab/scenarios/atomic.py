@@ -24,8 +24,8 @@ from hitab.model.features import FeatureUse
 from hitab.model.hfa import HFA, Rules, State
 from hitab.model.library import Library, register_basics
 from hitab.model.params import Param
+from hitab.scenarios.base import Lesson, RulePolicy
 from hitab.world.basics import FEATURES, Forward, Stop, TurnLeft, TurnRight
-from hitab.world.scenarios.base import Lesson, RulePolicy
 
 __all__ = ["ALIGN", "ATOMIC", "atomic_basics", "explore_lesson", "flee_lesson", "goto_lesson"]
 

@@ -14,6 +14,14 @@ episodes and measures the success rate.
 
 A policy written as one ``Rules`` per state (``RulePolicy``) is decided for
 a whole batch of agents at once; any other callable is asked agent by agent.
+
+``Scenario`` declares every hook its callers use, each with a default: a
+team scenario overrides ``team`` (and the default ``prepare_session`` gives
+a teaching session that team), ``evaluate_library`` (how the demo and
+``hitab run`` judge the whole task), ``demo_extra`` (more figures for the
+demo's report); an environment overrides ``render_world``. ``options``
+names the keyword options ``scenario(name, **options)`` may pass it.
+``scenario_api_test`` (``hitab.scenarios.conformance``) checks all of it.
 """
 
 from __future__ import annotations
@@ -22,7 +30,7 @@ import inspect
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, ClassVar, Protocol
 
 import numpy as np
 
@@ -32,6 +40,7 @@ from hitab.model.hfa import HFA, Decide, Rules, TransitionFunction
 from hitab.model.library import Library
 from hitab.model.runtime import Runtime
 from hitab.model.world import World
+from hitab.team.hierarchy import Team
 
 __all__ = [
     "Evaluation",
@@ -41,6 +50,8 @@ __all__ = [
     "PolicyView",
     "RulePolicy",
     "Scenario",
+    "Teachable",
+    "TeamLesson",
     "evaluate",
     "lesson_world",
     "oracle_library",
@@ -182,7 +193,9 @@ class Lesson:
     targets for its own parameters when it is trained or tested alone;
     ``make_world(seed, copies=1)`` is the lesson's own world (None: the
     scenario's; a factory taking only a seed runs one episode at a time), and
-    ``success`` judges one agent at the end of a lesson's episode.
+    ``success`` judges one agent at the end of a lesson's episode. ``level``
+    is the level of the team it trains (0: the world's agents; 1 and up:
+    coordinators, see ``Scenario.team``), on unit ``agent`` of that level.
     """
 
     hfa: HFA
@@ -191,10 +204,31 @@ class Lesson:
     bindings: Mapping[str, str] = field(default_factory=dict)
     success: Callable[[World, Runtime, int], bool] | None = None
     make_world: Callable[..., World] | None = None
+    level: int = 0
+    agent: int = 0
 
     @property
     def name(self) -> str:
         return self.hfa.name
+
+
+@dataclass(frozen=True)
+class TeamLesson(Lesson):
+    """A lesson for the coordinators at ``level`` (default 1) of a team, trained on coordinator ``agent``."""
+
+    level: int = 1
+
+
+class Teachable(Protocol):
+    """What a scenario's hooks use of a teaching session (``hitab.teach.Session`` is one)."""
+
+    agents_runtime: Runtime
+    """The runtime of the world's own agents (level 0)."""
+    library: Library
+    team_factory: Callable[[Any], Any] | None
+    """Builds the session's team again over every world it moves to (None: no team)."""
+
+    def attach_team(self, team: Any) -> None: ...
 
 
 class Scenario(ABC):
@@ -207,22 +241,61 @@ class Scenario(ABC):
     max_ticks: int = 1000
     curriculum: tuple[Lesson, ...] = ()
     monolithic: Lesson
+    """The task as one flat HFA of basic behaviours (see ``flat``); with ``no_monolithic``, the task's own lesson."""
     no_monolithic: str = ""
     """Why the task has no flat form to compare with (empty: ``monolithic`` is one)."""
     curricula: tuple[str, ...] = ("basic",)
     """The curricula the scenario can be taught by: ``basic`` (from hand-written behaviours such as ``goto``)
     and, for single-robot tasks, ``atomic`` (from atomic behaviours only; see ``scenarios.atomic``)."""
     curriculum_name: str = "basic"
+    options: ClassVar[tuple[str, ...]] = ()
+    """The keyword options ``scenario(name, **options)`` may give the scenario (``hierarchy`` for swarm-forage)."""
+    draws_itself: ClassVar[bool] = False
+    """Whether ``render_world``'s worlds draw their own pictures (an environment's ``rgb_array`` frames,
+    ``world.frame()``); otherwise hitab draws the world (``hitab.world.render``)."""
 
     @abstractmethod
     def make_world(self, seed: int, *, copies: int = 1) -> World:
         """A world with a randomised start drawn from ``seed``; ``copies`` independent episodes side by side."""
+
+    def render_world(self, seed: int, *, copies: int = 1) -> World:
+        """A world to watch: like ``make_world``, and drawing itself when ``draws_itself`` (default: ``make_world``)."""
+        return self.make_world(seed, copies=copies)
 
     def library(self) -> Library:
         """The basic behaviours and features the curriculum is built from."""
         from hitab.model.library import basics
 
         return basics("arena")
+
+    def team(self, agents: Runtime) -> Team | None:
+        """The team over ``agents`` (a runtime of one of this scenario's worlds); None: the agents act alone.
+
+        A scenario whose lessons train coordinators (``Lesson.level`` > 0) builds the team they run in.
+        """
+        return None
+
+    def prepare_session(self, session: Teachable) -> None:
+        """Set up a new teaching session: by default, give it the scenario's team over every world it moves to."""
+        first = self.team(session.agents_runtime)
+        if first is None:
+            return
+        session.team_factory = lambda s: self.team(s.agents_runtime)
+        session.attach_team(first)
+
+    def evaluate_library(
+        self, library: Library, *, episodes: int = 100, first_seed: int = 0,
+        progress: Callable[[int], None] | None = None,
+    ) -> Evaluation:
+        """How well ``library`` does the whole task on ``episodes`` fresh episodes (the demo's and ``hitab run``'s measure).
+
+        The default runs the task's lesson with ``evaluate``; a team scenario runs its whole team instead.
+        """
+        return evaluate(self, library, episodes=episodes, first_seed=first_seed, progress=progress)
+
+    def demo_extra(self, session: Teachable, *, seed: int = 0, episodes: int = 100) -> dict[str, Any]:
+        """More figures for ``hitab demo``'s report, measured on the taught ``session`` (default: none)."""
+        return {}
 
     @abstractmethod
     def success(self, world: World, runtime: Runtime, agent: int = 0) -> bool:

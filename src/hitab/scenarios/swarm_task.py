@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 
 from hitab.errors import DefinitionError
-from hitab.world.scenarios.swarm_logic import PER_GROUP
+from hitab.scenarios.swarm_logic import PER_GROUP
 from hitab.world.swarm import SwarmField
 
 __all__ = [

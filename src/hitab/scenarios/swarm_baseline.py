@@ -25,8 +25,8 @@ from typing import Any
 
 import numpy as np
 
-from hitab.world.scenarios.swarm_logic import give_back, lend
-from hitab.world.scenarios.swarm_task import (
+from hitab.scenarios.swarm_logic import give_back, lend
+from hitab.scenarios.swarm_task import (
     GRIP_AT,
     TURN_AT,
     get_hierarchy,

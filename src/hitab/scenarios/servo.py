@@ -27,8 +27,8 @@ from hitab.model.hfa import HFA, Rules, State
 from hitab.model.library import Library
 from hitab.model.runtime import Runtime
 from hitab.model.world import World
+from hitab.scenarios.base import Lesson, RulePolicy, Scenario, raised_done
 from hitab.world.arena import Arena, ObjectSpec, RobotSpec
-from hitab.world.scenarios.base import Lesson, RulePolicy, Scenario, raised_done
 
 __all__ = ["HUMANOID", "REACH", "ServoScenario"]
 
@@ -89,8 +89,8 @@ class ServoScenario(Scenario):
         )
         self.curriculum = (approach, servo)
         if curriculum == "atomic":
-            from hitab.world.scenarios.atomic import goto_lesson
-            from hitab.world.scenarios.flat import flat_lesson
+            from hitab.scenarios.atomic import goto_lesson
+            from hitab.scenarios.flat import flat_lesson
 
             goto = goto_lesson(arrive=REACH - 0.1, bindings={"T": "ball"}, make_world=None, success=raised_done)
             self.curriculum = (goto, approach, servo)
@@ -113,7 +113,7 @@ class ServoScenario(Scenario):
 
     def library(self) -> Library:
         if self.curriculum_name == "atomic":
-            from hitab.world.scenarios.atomic import atomic_basics
+            from hitab.scenarios.atomic import atomic_basics
 
             return atomic_basics()
         return super().library()

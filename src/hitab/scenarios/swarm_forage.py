@@ -43,7 +43,7 @@ rules written directly in NumPy, no HFA.
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from typing import Any
 
 import numpy as np
@@ -56,14 +56,10 @@ from hitab.model.library import Library, register_basics
 from hitab.model.params import Param
 from hitab.model.runtime import Runtime
 from hitab.model.world import World
-from hitab.team.aggregates import any_done, any_of, team_feature
-from hitab.team.command import TeamBehaviour
-from hitab.team.hierarchy import Team
-from hitab.world.scenarios.base import Evaluation, Lesson, RulePolicy, Scenario
-from hitab.world.scenarios.patrol_swarm import TeamLesson
-from hitab.world.scenarios.swarm_baseline import run_baseline
-from hitab.world.scenarios.swarm_logic import PER_GROUP, displaced, give_back, help_state, lend
-from hitab.world.scenarios.swarm_task import (
+from hitab.scenarios.base import Evaluation, Lesson, RulePolicy, Scenario, TeamLesson
+from hitab.scenarios.swarm_baseline import run_baseline
+from hitab.scenarios.swarm_logic import PER_GROUP, displaced, give_back, help_state, lend
+from hitab.scenarios.swarm_task import (
     GRIP_AT,
     HIERARCHIES,
     TURN_AT,
@@ -74,6 +70,9 @@ from hitab.world.scenarios.swarm_task import (
     swarm_field,
     trace,
 )
+from hitab.team.aggregates import any_done, any_of, team_feature
+from hitab.team.command import TeamBehaviour
+from hitab.team.hierarchy import Team
 from hitab.world.swarm import SIGHT, SwarmField, swarm_field_basics
 
 __all__ = [
@@ -375,6 +374,7 @@ class SwarmForageScenario(Scenario):
 
     name = "swarm-forage"
     version = 1
+    options = ("hierarchy",)
 
     def __init__(self, hierarchy: str = "L1") -> None:
         self.config = get_hierarchy(hierarchy)
@@ -404,10 +404,6 @@ class SwarmForageScenario(Scenario):
     def team(self, agents: Runtime) -> Team:
         return swarm_team(agents)
 
-    def prepare_session(self, session: Any) -> None:
-        session.team_factory = lambda s: self.team(s.agents_runtime)
-        session.attach_team(session.team_factory(session))
-
     def success(self, world: World, runtime: Runtime, agent: int = 0) -> bool:
         """A whole episode has no end state; an episode counts as a success once any box is home."""
         assert isinstance(world, SwarmField)
@@ -421,7 +417,10 @@ class SwarmForageScenario(Scenario):
         team.assign(top, np.arange(team.size(top)), top_behaviour(self.config.levels))
         return trace(world, team.step, ticks or self.max_ticks, every)
 
-    def evaluate_library(self, library: Library, *, episodes: int = 3, first_seed: int = 0) -> Evaluation:
+    def evaluate_library(
+        self, library: Library, *, episodes: int = 3, first_seed: int = 0,
+        progress: Callable[[int], None] | None = None,
+    ) -> Evaluation:
         """``episodes`` seeded runs of the learned swarm; success: it collected at least 90% of the hand-coded swarm's boxes."""
         ok, ticks = [], []
         for i in range(episodes):

@@ -33,7 +33,7 @@ from hitab.model.library import Library
 from hitab.model.params import Binding, Param, Target
 from hitab.model.runtime import Runtime
 from hitab.model.world import World
-from hitab.world.scenarios.base import Lesson, PolicyView, Scenario, oracle_library
+from hitab.scenarios.base import Lesson, PolicyView, Scenario, oracle_library
 
 __all__ = ["ATOMIC_NAMES", "FLAT_RULE", "OraclePolicy", "flat_hfa", "flat_lesson"]
 

@@ -24,7 +24,7 @@ ever came within the boss's reach while it was present.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -34,26 +34,18 @@ from hitab.model.hfa import HFA, Rules, State
 from hitab.model.library import Library, register_basics
 from hitab.model.runtime import Runtime
 from hitab.model.world import World
+from hitab.scenarios.base import Evaluation, RulePolicy, Scenario, Teachable, TeamLesson
+from hitab.scenarios.patrol import BOSS_REACH, PIONEER, PatrolScenario
 from hitab.team.aggregates import all_of, any_of, global_feature
 from hitab.team.hierarchy import Team
 from hitab.world.arena import Arena, ObjectSpec
 from hitab.world.basics import arena_basics
-from hitab.world.scenarios.base import Evaluation, Lesson, RulePolicy, Scenario
-from hitab.world.scenarios.patrol import BOSS_REACH, PIONEER, PatrolScenario
 
-__all__ = ["HOME", "ROBOTS", "PatrolSwarmScenario", "TeamLesson", "swarm_arena", "swarm_basics"]
+__all__ = ["HOME", "ROBOTS", "PatrolSwarmScenario", "swarm_arena", "swarm_basics"]
 
 ROBOTS = 4
 HOME = 1.5
 """Metres from home's centre within which a robot counts as home."""
-
-
-@dataclass(frozen=True)
-class TeamLesson(Lesson):
-    """A lesson for the coordinators at ``level`` of a team, trained on coordinator ``agent``."""
-
-    level: int = 1
-    agent: int = 0
 
 
 def swarm_arena(seed: int, *, copies: int = 1, robots: int = ROBOTS) -> Arena:
@@ -142,11 +134,6 @@ class PatrolSwarmScenario(Scenario):
         per = int(getattr(world, "per_copy", world.n_agents))
         return Team(agents, [np.arange(world.n_agents) // per])
 
-    def prepare_session(self, session: Any) -> None:
-        """Give the session a team over every world it moves to, so the coordinator can be trained."""
-        session.team_factory = lambda s: self.team(s.agents_runtime)
-        session.attach_team(session.team_factory(session))
-
     # ------------------------------------------------------------------ judging
 
     def episode_done(self, world: World) -> np.ndarray:
@@ -196,11 +183,14 @@ class PatrolSwarmScenario(Scenario):
         name = "swarm" if coordinated else "patrol (each robot alone)"
         return Evaluation(name, tuple([first_seed] * episodes), tuple(ok.tolist()), tuple(ended.tolist()))
 
-    def evaluate_library(self, library: Library, *, episodes: int = 100, first_seed: int = 0) -> Evaluation:
+    def evaluate_library(
+        self, library: Library, *, episodes: int = 100, first_seed: int = 0,
+        progress: Callable[[int], None] | None = None,
+    ) -> Evaluation:
         """The demo's measure: the coordinated team over ``episodes`` fresh episodes."""
         return self.run_episodes(library, episodes=episodes, first_seed=first_seed)
 
-    def demo_extra(self, session: Any, *, seed: int = 0, episodes: int = 100) -> dict[str, Any]:
+    def demo_extra(self, session: Teachable, *, seed: int = 0, episodes: int = 100) -> dict[str, Any]:
         """The same episodes without the coordinator: every robot running the single-robot patrol alone."""
         alone = self.run_episodes(session.library, episodes=episodes, first_seed=1_000_000 + seed * 1000,
                                   coordinated=False)

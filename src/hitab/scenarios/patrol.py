@@ -36,8 +36,8 @@ from hitab.model.library import Library
 from hitab.model.params import Param
 from hitab.model.runtime import Runtime
 from hitab.model.world import World
+from hitab.scenarios.base import Lesson, RulePolicy, Scenario, raised_done
 from hitab.world.arena import Arena, ObjectSpec, RobotSpec
-from hitab.world.scenarios.base import Lesson, RulePolicy, Scenario, raised_done
 
 __all__ = ["BOSS_REACH", "PIONEER", "PatrolScenario", "patrol_arena"]
 
@@ -224,8 +224,8 @@ class PatrolScenario(Scenario):
         )
 
     def _atomic(self) -> None:
-        from hitab.world.scenarios.atomic import explore_lesson, flee_lesson, goto_lesson
-        from hitab.world.scenarios.flat import flat_lesson
+        from hitab.scenarios.atomic import explore_lesson, flee_lesson, goto_lesson
+        from hitab.scenarios.flat import flat_lesson
 
         T = Param("T")
         quiet = lambda seed, copies=1: patrol_arena(seed, copies=copies, boss=False)  # noqa: E731
@@ -261,7 +261,7 @@ class PatrolScenario(Scenario):
 
     def library(self) -> Library:
         if self.curriculum_name == "atomic":
-            from hitab.world.scenarios.atomic import atomic_basics
+            from hitab.scenarios.atomic import atomic_basics
 
             return atomic_basics()
         return super().library()

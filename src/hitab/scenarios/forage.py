@@ -30,7 +30,7 @@ Success: both boxes home within ``max_ticks``.
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from typing import Any, ClassVar
 
 import numpy as np
@@ -43,13 +43,12 @@ from hitab.model.library import Library, register_basics
 from hitab.model.params import Param
 from hitab.model.runtime import Runtime
 from hitab.model.world import World
+from hitab.scenarios.base import Evaluation, Lesson, RulePolicy, Scenario, TeamLesson, raised_done
 from hitab.team.aggregates import count, global_feature, size, team_feature
 from hitab.team.command import TeamBehaviour
 from hitab.team.hierarchy import Team
 from hitab.world.arena import Arena, ObjectSpec, RobotSpec
 from hitab.world.basics import arena_basics
-from hitab.world.scenarios.base import Evaluation, Lesson, RulePolicy, Scenario, raised_done
-from hitab.world.scenarios.patrol_swarm import TeamLesson
 
 __all__ = ["NEED", "PUSHER", "SCOUT", "ForageArena", "ForageScenario", "Recruit", "forage_arena", "forage_basics"]
 
@@ -361,10 +360,6 @@ class ForageScenario(Scenario):
         return Team(agents, [groups, np.arange(3 * world.copies) // 3], sizes=[3 * world.copies, world.copies],
                     roles={0: list(world.robot_kinds), 1: _group_roles(world)})
 
-    def prepare_session(self, session: Any) -> None:
-        session.team_factory = lambda s: self.team(s.agents_runtime)
-        session.attach_team(session.team_factory(session))
-
     # ------------------------------------------------------------------ judging
 
     def episode_done(self, world: World) -> np.ndarray:
@@ -394,6 +389,9 @@ class ForageScenario(Scenario):
         ended[~ok] = self.max_ticks
         return Evaluation("forage", tuple([first_seed] * episodes), tuple(ok.tolist()), tuple(ended.tolist()))
 
-    def evaluate_library(self, library: Library, *, episodes: int = 100, first_seed: int = 0) -> Evaluation:
+    def evaluate_library(
+        self, library: Library, *, episodes: int = 100, first_seed: int = 0,
+        progress: Callable[[int], None] | None = None,
+    ) -> Evaluation:
         return self.run_episodes(library, episodes=episodes, first_seed=first_seed)
 
