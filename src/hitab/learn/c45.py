@@ -25,7 +25,7 @@ from __future__ import annotations
 import math
 import numbers
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from typing import Any
 
 import numpy as np
@@ -71,8 +71,8 @@ _FORMAT = "hitab.c45"
 _FORMAT_VERSION = 1
 
 
-@dataclass(frozen=True)
-class TreeData:
+@dataclass(slots=True)
+class TreeData(Compiled):
     """A fitted C4.5 tree as plain arrays, for code that runs it without hitab (``hitab export --python``).
 
     Nodes are numbered breadth first, the root 0; the children of node ``q``
@@ -88,16 +88,6 @@ class TreeData:
     ``[-period/2, period/2)`` before the tree reads them (``periods``).
     """
 
-    kind: np.ndarray
-    feature: np.ndarray
-    threshold: np.ndarray
-    lo: np.ndarray
-    width: np.ndarray
-    period: np.ndarray
-    first_child: np.ndarray
-    n_children: np.ndarray
-    frac: np.ndarray
-    proba: np.ndarray
     classes: np.ndarray
     feature_kinds: tuple[str, ...]
     periods: tuple[float | None, ...]
@@ -366,12 +356,11 @@ class C45(OwnTree):
         """The fitted tree as plain arrays (copies), for code that runs it elsewhere (see ``TreeData``)."""
         self._check_fitted()
         c = self._compiled
-        return TreeData(
-            c.kind.copy(), c.feature.copy(), c.threshold.copy(), c.lo.copy(), c.width.copy(), c.period.copy(),
-            c.first_child.copy(), c.n_children.copy(), c.frac.copy(), c.proba.copy(), np.array(self.classes_),
-            tuple(self.feature_kinds_), tuple(self.periods_),
-            tuple(None if cats is None else np.array(cats) for cats in self.categories_),
-        )
+        nodes: dict[str, Any] = {f.name: getattr(c, f.name) for f in fields(Compiled)}
+        nodes = {k: v.copy() if isinstance(v, np.ndarray) else v for k, v in nodes.items()}
+        return TreeData(**nodes, classes=np.array(self.classes_), feature_kinds=tuple(self.feature_kinds_),
+                        periods=tuple(self.periods_),
+                        categories=tuple(None if cats is None else np.array(cats) for cats in self.categories_))
 
     # ------------------------------------------------------------------- JSON
     def to_json(self) -> dict[str, Any]:
