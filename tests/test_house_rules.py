@@ -20,6 +20,15 @@ SWITCHES_ON_THEIR_WAY_OUT = {
     ("hitab.learn.unlearn", "blame"),
 }
 
+PRIVATE_READS_ON_THEIR_WAY_OUT = {
+    # blame's C4.5 method reduces angles with C4.5's own helper; it goes with blame into the classifiers.
+    ("hitab.learn.unlearn", "_reduce"),
+    # The recorder reads the session's state; it goes when the recorder subscribes to the session's events.
+    ("hitab.teach.recorder", "_training"),
+    ("hitab.teach.recorder", "_episode_seed"),
+}
+"""Private names still read across modules by code that is being reshaped; each entry goes with its read."""
+
 
 @dataclass(frozen=True)
 class Module:
@@ -138,7 +147,7 @@ def test_every_switch_on_its_way_out_is_still_there() -> None:
 # ----------------------------------------------------------------------------- private names
 
 
-def private_reads(modules: dict[str, Module]) -> list[str]:
+def private_reads(modules: dict[str, Module], *, with_allowed: bool = False) -> list[str]:
     """Each place a hitab module reads another hitab module's private name.
 
     A name is private when it starts with one underscore (``_x``, not ``__x__``). The rule, as the
@@ -177,7 +186,7 @@ def private_reads(modules: dict[str, Module]) -> list[str]:
     def inside(m: Module, package: str) -> bool:
         return m.name == package or m.name.startswith(package + ".")
 
-    found: list[tuple[str, int, str]] = []
+    found: list[tuple[str, int, str, str]] = []
 
     def outside(m: Module) -> set[str]:
         """The names this module binds to third parties' modules (``import numpy as np``)."""
@@ -189,9 +198,9 @@ def private_reads(modules: dict[str, Module]) -> list[str]:
                 names |= {a.asname or a.name for a in node.names}
         return names
 
-    def add(m: Module, node: ast.AST, text: str) -> None:
+    def add(m: Module, node: ast.AST, text: str, name: str = "") -> None:
         line = getattr(node, "lineno", 0)
-        found.append((m.name, line, f"{m.name}:{line}: {text}"))
+        found.append((m.name, line, f"{m.name}:{line}: {text}", name))
 
     for m in modules.values():
         foreign = outside(m)
@@ -210,7 +219,7 @@ def private_reads(modules: dict[str, Module]) -> list[str]:
                         if not inside(m, base):
                             add(m, node, f"imports {base}.{a.name}, a private module of {base}")
                     else:
-                        add(m, node, f"imports {a.name}, a private name of {base}")
+                        add(m, node, f"imports {a.name}, a private name of {base}", a.name)
             elif isinstance(node, ast.Import):
                 for a in node.names:
                     owner = private_module(a.name)
@@ -232,12 +241,20 @@ def private_reads(modules: dict[str, Module]) -> list[str]:
                     continue
                 owners = defined.get(attr, set())
                 if owners and m.name not in owners:
-                    add(m, node, f"{ast.unparse(node)} reads {attr}, private to {sorted(owners)}")
-    return [text for _, _, text in sorted(found, key=lambda f: f[:2])]
+                    add(m, node, f"{ast.unparse(node)} reads {attr}, private to {sorted(owners)}", attr)
+    found.sort(key=lambda f: f[:2])
+    return [text for mod, _, text, name in found if with_allowed or (mod, name) not in PRIVATE_READS_ON_THEIR_WAY_OUT]
 
 
 def test_no_module_reads_another_modules_private_names() -> None:
     assert private_reads(_modules()) == []
+
+
+def test_every_private_read_on_its_way_out_is_still_there() -> None:
+    # When one goes, this fails: take its entry out of PRIVATE_READS_ON_THEIR_WAY_OUT.
+    reads = private_reads(_modules(), with_allowed=True)
+    for mod, name in PRIVATE_READS_ON_THEIR_WAY_OUT:
+        assert any(r.startswith(f"{mod}:") and (f"imports {name}," in r or f" reads {name}," in r) for r in reads), f"{mod} no longer reads {name}: remove it from PRIVATE_READS_ON_THEIR_WAY_OUT"
 
 
 # ----------------------------------------------------------------------------- the rules catch what they say
