@@ -140,8 +140,9 @@ def test_every_switch_on_its_way_out_is_still_there() -> None:
     modules = _modules()
     for mod, fn in SWITCHES_ON_THEIR_WAY_OUT:
         calls = [n for f, n in _functions(modules[mod].tree) if f == fn and isinstance(n, ast.Call)
-                 and isinstance(n.func, ast.Name) and n.func.id == "isinstance"]
-        assert calls, f"{mod}.{fn} no longer switches on classes: remove it from SWITCHES_ON_THEIR_WAY_OUT"
+                 and isinstance(n.func, ast.Name) and n.func.id == "isinstance"] if mod in modules else []
+        assert calls, f"{mod}.{fn} no longer switches on classes (or has moved): remove its entry from " \
+                      "SWITCHES_ON_THEIR_WAY_OUT"
 
 
 # ----------------------------------------------------------------------------- private names

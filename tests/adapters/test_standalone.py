@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 import hitab.model as m
-from hitab.adapters._common import parse_use
+from hitab.adapters.bindings import parse_use
 from hitab.adapters.standalone import export_python
 from hitab.errors import DefinitionError
 from hitab.model.library import Library

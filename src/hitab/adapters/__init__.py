@@ -5,7 +5,7 @@ hitab scenarios as environments, is ``hitab.scenarios.as_envs``; scenarios
 over these worlds are ``hitab.scenarios.envs``.
 """
 
-from hitab.adapters._common import need
+from hitab.adapters.bindings import need
 
 need("gymnasium")
 need("pettingzoo")

@@ -30,7 +30,7 @@ from typing import Any
 
 import numpy as np
 
-from hitab.adapters._common import need
+from hitab.adapters.bindings import need
 from hitab.errors import HitabError
 from hitab.store.project import EpisodeRecord, Project
 

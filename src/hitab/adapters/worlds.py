@@ -263,6 +263,12 @@ class EnvWorld(World):
         """Per copy: its episode is over."""
         raise NotImplementedError
 
+    @property
+    def episode_limit(self) -> int | None:
+        """The most steps an episode takes by the env's own rule (a Gymnasium spec's ``max_episode_steps``);
+        None when the env sets none."""
+        return None
+
     def targets(self) -> list[str]:
         return list(self._targets)
 
@@ -410,6 +416,11 @@ class GymWorld(EnvWorld):
     def episode_over(self) -> np.ndarray:
         """Per copy: its episode has ended (terminated or truncated)."""
         return self.terminated | self.truncated
+
+    @property
+    def episode_limit(self) -> int | None:
+        spec = self.envs[0].spec
+        return None if spec is None or spec.max_episode_steps is None else int(spec.max_episode_steps)
 
     def reset(self, seed: int | None = None) -> None:
         seeds = self._copy_seeds(seed)

@@ -26,7 +26,7 @@ from __future__ import annotations
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any, ClassVar
 
-from hitab.adapters._common import (
+from hitab.adapters.bindings import (
     BoundBehaviour,
     BoundFeature,
     bound_behaviours,

@@ -99,11 +99,7 @@ class EnvScenario(Scenario):
         self.no_monolithic = "an environment's scenario has no flat form to compare with"
         if self.curriculum:
             self.monolithic = self.curriculum[-1]
-        spec_steps = None
-        if isinstance(probe, GymWorld):
-            spec = probe.envs[0].spec
-            spec_steps = spec.max_episode_steps if spec is not None else None
-        self.max_ticks = int(max_ticks or spec_steps or 1000)
+        self.max_ticks = int(max_ticks or probe.episode_limit or 1000)
         self._success = success
 
     def make_world(self, seed: int, *, copies: int = 1) -> EnvWorld:

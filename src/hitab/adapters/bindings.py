@@ -1,4 +1,5 @@
-"""What the adapters share: the missing-extra error, bound behaviours and features, their parsing."""
+"""What the adapters and the scenarios over environments share: behaviours and features bound by name, their
+parsing, and the missing-extra error."""
 
 from __future__ import annotations
 
