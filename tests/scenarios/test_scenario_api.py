@@ -45,7 +45,9 @@ class _SameStartEverySeed(LineScenario):
 
 class _GlobalRandom(LineScenario):
     def make_world(self, seed: int, *, copies: int = 1) -> BounceLine:
-        return BounceLine(copies, seed=int(np.random.default_rng().integers(1 << 30)))
+        w = BounceLine(copies, seed=seed)
+        w.pos = np.random.default_rng().uniform(0, 10, copies)  # drawn from no seed at all
+        return w
 
 
 class _TopDown(LineScenario):
