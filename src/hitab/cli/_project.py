@@ -8,7 +8,6 @@ from typing import TYPE_CHECKING
 
 from hitab.cli.argtypes import names_of
 from hitab.errors import HitabError, StoreError
-from hitab.model.fileio import is_sqlite
 
 if TYPE_CHECKING:
     from hitab.store.inuse import Claim
@@ -23,6 +22,8 @@ CLAIM_WAIT = 60.0
 
 def is_project(path: str | Path) -> bool:
     """Whether ``path`` is a SQLite file (a hitab project) rather than a library JSON file."""
+    from hitab.model.fileio import is_sqlite
+
     return is_sqlite(path)
 
 
