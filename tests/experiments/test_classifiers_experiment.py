@@ -8,15 +8,8 @@ import numpy as np
 import pytest
 
 from hitab.experiments import Options, get
-from hitab.experiments.classifiers import (
-    CLASSIFIERS,
-    WEKA_DIR,
-    WEKA_JAR,
-    configs,
-    read_arff,
-    report,
-    run,
-)
+from hitab.experiments.classifiers import CLASSIFIERS, configs, report, run
+from hitab.learn.weka import SAMPLES, find_weka, read_arff
 
 
 def test_found_by_name_and_the_grid_covers_every_part_and_classifier():
@@ -49,13 +42,13 @@ def test_a_synthetic_run_measures_every_classifier_and_the_report_reads_it(tmp_p
     assert set(summary["synthetic"]["sequential"]) == set(CLASSIFIERS)
 
 
-@pytest.mark.skipif(not (WEKA_DIR / "iris.arff").is_file(), reason="Debian's weka package (its sample data) is absent")
+@pytest.mark.skipif(not (SAMPLES / "iris.arff").is_file(), reason="Debian's weka package (its sample data) is absent")
 def test_the_weka_samples_are_read_and_cross_validated(tmp_path: Path):
-    X, y, kinds = read_arff(WEKA_DIR / "soybean.arff")  # quoted values, many missing ones
-    assert X.shape == (683, 35) and np.unique(y).size == 19 and set(kinds) == {"categorical"}
+    soy = read_arff(SAMPLES / "soybean.arff")  # quoted values, many missing ones
+    assert soy.X.shape == (683, 35) and np.unique(soy.y).size == 19 and set(soy.kinds) == {"categorical"}
     r = run({"part": "weka", "dataset": "iris", "classifier": "oc1", "seed": 0})
     assert r["folds"] == 10 and r["accuracy"] > 0.9
-    if WEKA_JAR.is_file():
+    if find_weka() is not None:
         j = run({"part": "weka", "dataset": "iris", "classifier": "j48", "seed": 0})
         assert j["accuracy"] > 0.9 and j["size"] == 9
     with pytest.raises(ValueError, match="unknown Weka data set"):

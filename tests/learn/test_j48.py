@@ -11,12 +11,11 @@ import numpy as np
 import pytest
 
 from hitab.learn.c45 import C45
+from hitab.learn.weka import find_weka, run_j48, tree_size, tree_text, write_arff
 
 DATA = Path(__file__).resolve().parent / "data"
 sys.path.insert(0, str(DATA))
-sys.path.insert(0, str(DATA.parent))
 from make_j48_fixtures import OPTIONS, datasets  # noqa: E402
-from weka import arff, find_weka, run_j48, tree_size, tree_text  # noqa: E402
 
 PARAMS = {
     "default": {},
@@ -82,9 +81,9 @@ def test_live_j48_on_fresh_data(seed: int) -> None:
     classes = sorted(set(labels))
     with tempfile.TemporaryDirectory() as d:
         path = Path(d) / "t.arff"
-        path.write_text(arff(X, labels, kinds, classes=classes))
+        path.write_text(write_arff(X, labels, kinds, classes=classes))
         for flags, params in (([], {}), (["-U"], {"prune": False}), (["-S"], {"subtree_raising": False})):
-            out = run_j48(WEKA, path, flags)
+            out = run_j48(path, flags, classpath=WEKA)
             tree = C45(feature_kinds=kinds, **params).fit(X, labels)
             assert tree.to_text() == tree_text(out), f"{flags}\nC45:\n{tree.to_text()}\nJ48:\n{tree_text(out)}"
             assert (tree.get_n_leaves(), tree.node_count_) == tree_size(out)
