@@ -200,12 +200,13 @@ def test_unbound_root_parameters_and_unknown_targets_are_refused() -> None:
         rt.assign([0], "fetch", {"T": "moon"})
 
 
-def test_hold_and_request_drive_the_top_level() -> None:
+def test_hold_and_switch_drive_the_top_level() -> None:
     rt = m.Runtime(three_levels(), m.LineWorld(1, start=[5.0]), behaviour="tour")
     rt.hold([0])
     rt.step(3)
     assert rt.stack(0) == [("tour", "start")]  # held: the top level does not leave start on its own
-    rt.request([0], "back")
+    rt.switch([0], "back")
+    assert rt.stack(0) == [("tour", "back"), ("fetch", "start")]  # moved now; the sub-HFA starts at start
     rt.step()
     assert rt.stack(0) == [("tour", "back"), ("fetch", "go")]  # the sub-HFA still runs its own transitions
     rt.step(5)

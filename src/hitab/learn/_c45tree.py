@@ -79,10 +79,6 @@ class Node:
     children: list[Node] = field(default_factory=list)
     empty: bool = False
 
-    @property
-    def n_branches(self) -> int:
-        return len(self.children)
-
     def class_counts(self) -> np.ndarray:
         return self.dist.sum(axis=0)
 

@@ -3,7 +3,7 @@
 One tick, for every agent and every level of its stack from the top down
 (DESIGN.md, Semantics):
 
-1. choose the next state: a pending request wins; a held top level stays;
+1. choose the next state: a held top level stays;
    otherwise T_s(f), computed together for all agents in the same state of
    the same HFA instance; a state without a transition function stays;
 2. on a change: stop the old state's behaviour (and everything below it),
@@ -133,7 +133,6 @@ class Runtime:
         self.root_raised = np.zeros(self.n, dtype=np.int8)
         """The flag each agent's top level raised at the last tick it raised one (cleared by ``assign``)."""
         self.held = np.zeros(self.n, dtype=bool)
-        self.pending = np.full(self.n, -1, dtype=np.int64)
         self._listeners: list[tuple[Callable[[Event], None], frozenset[int] | None]] = []
         self._memo: dict[tuple[int, bytes], np.ndarray] = {}
         self._memo_token: object | None = None
@@ -291,7 +290,6 @@ class Runtime:
             return
         self._stop_below(0, agents)
         self.root_raised[agents] = 0
-        self.pending[agents] = -1
         self.node[0, agents] = nid
         self.state[0, agents] = 0
         self.raised[0, agents] = 0
@@ -356,15 +354,6 @@ class Runtime:
         """Stop (or let again) the top level of ``agents`` from transitioning by itself."""
         self.held[_as_agents(agents, self.n)] = on
 
-    def request(self, agents: Iterable[int] | np.ndarray, state: str) -> None:
-        """Move the top level of ``agents`` to ``state`` at the next tick."""
-        agents = _as_agents(agents, self.n)
-        for a in agents:
-            node = self._nodes[self.node[0, a]]
-            if state not in node.state_names:
-                raise DefinitionError(f"no state {state!r}; states are {node.state_names}", hfa=node.name)
-            self.pending[a] = node.state_names.index(state)
-
     def switch(self, agents: Iterable[int] | np.ndarray, state: str) -> None:
         """Move the top level of ``agents`` to ``state`` now, as a transition would (steps 2-3)."""
         agents = _as_agents(agents, self.n)
@@ -376,7 +365,6 @@ class Runtime:
                 raise DefinitionError(f"no state {state!r}; states are {node.state_names}", hfa=node.name)
             new = np.full(len(sub), node.state_names.index(state), dtype=np.int64)
             old = self.state[0, sub]
-            self.pending[sub] = -1
             moving = old != new
             if moving.any():
                 self._change(0, node, sub[moving], old[moving], new[moving])
@@ -562,12 +550,6 @@ class Runtime:
                 kept = np.nonzero(keep[who] > 0)[0]
                 if kept.size:
                     self._remember(node, agents[who[kept]], X[kept], keep[who[kept]])
-        if level == 0:
-            p = self.pending[agents]
-            asked = p >= 0
-            if asked.any():
-                nxt[asked] = p[asked]
-                self.pending[agents[asked]] = -1
         changed = nxt != cur
         if changed.any():
             self._change(level, node, agents[changed], cur[changed], nxt[changed])

@@ -31,7 +31,6 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from hitab.errors import DefinitionError, WorldError
-from hitab.model.behaviours import Flag
 from hitab.model.features import Feature, FeatureKind
 from hitab.model.params import Param
 from hitab.model.world import World
@@ -357,9 +356,3 @@ def team_feature(
 
     return TeamFeature(name, FeatureKind(kind), tuple(parameters), period=period,
                        values=tuple(values) if values else None, compute=compute, level=level, doc=doc)
-
-
-def flag_value(flags: np.ndarray, feature: str) -> np.ndarray:
-    """``done``/``failed`` as 0/1 from an array of ``Flag`` codes."""
-    want = Flag.DONE if feature == "done" else Flag.FAILED
-    return (np.asarray(flags) == want).astype(float)

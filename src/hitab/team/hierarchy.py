@@ -217,19 +217,6 @@ class Team:
         code = int(self._role[level][unit])
         return None if code < 0 else self.role_names[code]
 
-    def set_roles(self, level: int, units: Iterable[int] | np.ndarray, role: str | None) -> None:
-        """Give ``units`` of ``level`` a role (None: none); it selects their part of the next command."""
-        self._check_level(level)
-        idx = self._units(level, units)
-        self._members.clear()
-        self._firsts.clear()
-        if role is None:
-            self._role[level][idx] = -1
-            return
-        if role not in self.role_names:
-            self.role_names.append(role)
-        self._role[level][idx] = self.role_names.index(role)
-
     def members(self, level: int, coords: np.ndarray, *, role: str | None = None) -> tuple[np.ndarray, np.ndarray]:
         """The children of ``coords`` (coordinators of ``level``): their indices, and each one's position in ``coords``.
 
@@ -237,7 +224,7 @@ class Team:
         """
         self._check_coordinator_level(level)
         coords = np.asarray(coords, dtype=np.int64)
-        # Membership changes only by move, set_roles and reset, which clear this: every aggregate a
+        # Membership changes only by move and reset, which clear this: every aggregate a
         # coordinator reads in a tick (and in the ticks after) shares one look-up.
         key = (level, role, coords.tobytes())
         hit = self._members.get(key)
