@@ -62,7 +62,9 @@ def scenario_names() -> list[str]:
 
 
 def scenario_arg(text: str) -> str:
-    """A scenario's name, or an environment's (gymnasium:ID, pettingzoo:MODULE: checked when it is made)."""
-    if ":" in text and text.partition(":")[0] in ("gymnasium", "pettingzoo"):
+    """A scenario's name, or one of a family's (gymnasium:ID, pettingzoo:MODULE: checked when it is made)."""
+    from hitab.scenarios.registry import scenario_prefixes
+
+    if ":" in text and text.partition(":")[0] in scenario_prefixes():
         return text
     return names_of("scenario", scenario_names)(text)

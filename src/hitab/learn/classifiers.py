@@ -407,8 +407,9 @@ class ForestClassifier(SklearnClassifier):
 _REGISTRY: Registry[Callable[..., TransitionClassifier]] = Registry(
     "classifier",
     error=DefinitionError,
-    # Classifiers of other modules of hitab.learn register themselves when imported: found on a miss.
-    packages=("hitab.learn",),
+    # Any distribution's classifiers (hitab's own too) are found by name through these entry points; the
+    # built-ins also register here, in the order classifier_names() lists them.
+    group="hitab.classifiers",
 )
 for _name, _factory in (
     ("c45", C45Classifier),

@@ -12,7 +12,7 @@ import numpy as np
 from hitab.errors import DefinitionError
 from hitab.model.examples import Example, history_columns
 from hitab.model.features import FeatureKind
-from hitab.model.hfa import HFA, Decide, TransitionFunction, register_transition_kind
+from hitab.model.hfa import HFA, Decide, TransitionFunction
 from hitab.model.library import Library
 
 if TYPE_CHECKING:
@@ -97,7 +97,7 @@ class LearnedTransition(TransitionFunction):
         return cls(clf, cols, sts)
 
 
-register_transition_kind("learned", LearnedTransition.from_json)
+
 
 
 def column_kinds(lib: Library, hfa: HFA) -> tuple[list[str], list[str], list[float | None]]:

@@ -111,9 +111,8 @@ class TransitionFunction(ABC):
 _KINDS: Registry[Callable[[dict[str, Any]], TransitionFunction]] = Registry(
     "transition kind",
     error=DefinitionError,
-    # Found by name when a file first holds one, so loading learned trees needs no import of hitab.learn.
-    providers={"learned": "hitab.learn.trainer"},
-    packages=("hitab.learn",),
+    # Found by name through entry points when a file first holds one: learned trees need no import of hitab.learn.
+    group="hitab.transitions",
 )
 
 
@@ -335,9 +334,6 @@ class Rules(TransitionFunction):
 
     def __repr__(self) -> str:
         return f"Rules({self.rules!r}, otherwise={self.otherwise!r})"
-
-
-register_transition_kind("rules", Rules.from_json)
 
 
 # ----------------------------------------------------------------------------- HFA

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import importlib
 from collections.abc import Callable, Iterable, Iterator, Mapping
 from typing import Any
 
@@ -328,29 +327,12 @@ class Library:
         return f"<Library basics={self.basics!r}: {len(self._basic)} basic, {len(self._hfas)} HFAs>"
 
 
-def _environment_basics(name: str) -> None:
-    # "gymnasium:ID" and the like: building the environment's scenario registers its basics under that name.
-    if ":" in name:
-        importlib.import_module("hitab.scenarios").scenario(name)
-
-
 _BASICS: Registry[Callable[[], Library]] = Registry(
     "basics",
     error=DefinitionError,
-    # Found by name when first asked for, so loading a library needs no import of hitab.world.
-    providers={
-        "line": "hitab.model.world",
-        "arena": "hitab.world.basics",
-        "arena-atomic": "hitab.scenarios.atomic",
-        "harvest": "hitab.scenarios.harvest",
-        "harvest-atomic": "hitab.scenarios.harvest",
-        "forage": "hitab.scenarios.forage",
-        "patrol-swarm": "hitab.scenarios.patrol_swarm",
-        "swarm-field": "hitab.world.swarm",
-        "swarm-forage": "hitab.scenarios.swarm_forage",
-    },
-    packages=("hitab.scenarios",),
-    finders=(_environment_basics,),
+    # Found by name through entry points, hitab's own too: loading a library imports no world until it asks.
+    group="hitab.basics",
+    prefixes="hitab.basics.prefixes",
 )
 
 

@@ -15,7 +15,7 @@ import numpy as np
 from hitab.errors import WorldError
 from hitab.model.behaviours import Behaviour, Context, Flag
 from hitab.model.features import Feature, FeatureKind
-from hitab.model.library import Library, register_basics
+from hitab.model.library import Library
 from hitab.model.params import Target
 from hitab.model.scene import PALETTE, Agents, Marks, Poses, Scene, Segments, scene_api_checks
 
@@ -410,6 +410,3 @@ def line_basics() -> Library:
         Feature("clock", FeatureKind.TOROIDAL, period=8.0, doc="The tick, modulo 8."),
     ]
     return Library([Left, Right, Goto, Away], feats, basics="line")
-
-
-register_basics("line", line_basics)

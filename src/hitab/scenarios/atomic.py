@@ -22,7 +22,7 @@ from typing import Any
 
 from hitab.model.features import FeatureUse
 from hitab.model.hfa import HFA, Rules, State
-from hitab.model.library import Library, register_basics
+from hitab.model.library import Library
 from hitab.model.params import Param
 from hitab.scenarios.base import Lesson, RulePolicy
 from hitab.world.basics import FEATURES, Forward, Stop, TurnLeft, TurnRight
@@ -40,7 +40,7 @@ def atomic_basics() -> Library:
     return Library(ATOMIC, FEATURES, basics="arena-atomic")
 
 
-register_basics("arena-atomic", atomic_basics)
+
 
 
 def cond(feature: str, op: str, value: float) -> dict[str, Any]:

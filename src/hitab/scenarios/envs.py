@@ -51,7 +51,6 @@ from hitab.scenarios.base import (
     Teachable,
     TeamLesson,
 )
-from hitab.scenarios.registry import register_scenario_source
 from hitab.team.aggregates import mean
 from hitab.team.hierarchy import Team
 
@@ -59,7 +58,9 @@ __all__ = [
     "COVER",
     "EnvScenario",
     "SpreadScenario",
+    "env_basics",
     "env_scenario",
+    "env_scenarios",
     "mountain_car",
     "spread_world",
 ]
@@ -360,5 +361,20 @@ def env_scenario(spec: str) -> EnvScenario:
     return sc
 
 
-register_scenario_source("gymnasium", env_scenario)
-register_scenario_source("pettingzoo", env_scenario)
+
+def env_scenarios(spec: str) -> Callable[[], EnvScenario]:
+    """The factory of the scenario ``gymnasium:ID`` or ``pettingzoo:MODULE`` (the ``hitab.scenarios.prefixes``
+    entry points ``gymnasium`` and ``pettingzoo``)."""
+    if spec not in _KNOWN_SCENARIOS:
+        parse_env(spec)  # a name that cannot be an environment is refused before anything is built
+
+    def make() -> EnvScenario:
+        return env_scenario(spec)
+
+    return make
+
+
+def env_basics(spec: str) -> Callable[[], Library]:
+    """The basics of ``gymnasium:ID`` or ``pettingzoo:MODULE``: its scenario's library (the
+    ``hitab.basics.prefixes`` entry points), so a project saved on them reopens in a fresh process."""
+    return env_scenario(spec).library

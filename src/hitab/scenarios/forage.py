@@ -39,7 +39,7 @@ from hitab.errors import WorldError
 from hitab.model.behaviours import Context, Flag
 from hitab.model.features import Feature, FeatureKind, FeatureUse
 from hitab.model.hfa import HFA, Rules, State
-from hitab.model.library import Library, register_basics
+from hitab.model.library import Library
 from hitab.model.params import Param
 from hitab.model.runtime import Runtime
 from hitab.model.world import World
@@ -226,7 +226,7 @@ def forage_basics() -> Library:
     return lib
 
 
-register_basics("forage", forage_basics)
+
 
 
 def _found_one(world: World, runtime: Runtime, agent: int) -> bool:

@@ -31,7 +31,7 @@ import numpy as np
 from hitab.model.behaviours import Behaviour, Context
 from hitab.model.features import Feature, FeatureKind, FeatureUse
 from hitab.model.hfa import HFA, Rules, State
-from hitab.model.library import Library, register_basics
+from hitab.model.library import Library
 from hitab.model.runtime import Runtime
 from hitab.model.world import World
 from hitab.scenarios.base import Lesson, RulePolicy, Scenario, raised_done
@@ -142,8 +142,7 @@ def harvest_atomic_basics() -> Library:
     return lib
 
 
-register_basics("harvest", harvest_basics)
-register_basics("harvest-atomic", harvest_atomic_basics)
+
 
 
 def harvest_arena(seed: int, *, copies: int = 1, start_stored: int = 0) -> HarvestArena:

@@ -31,7 +31,7 @@ import numpy as np
 
 from hitab.model.features import FeatureKind, FeatureUse
 from hitab.model.hfa import HFA, Rules, State
-from hitab.model.library import Library, register_basics
+from hitab.model.library import Library
 from hitab.model.runtime import Runtime
 from hitab.model.world import World
 from hitab.scenarios.base import Evaluation, RulePolicy, Scenario, Teachable, TeamLesson
@@ -73,7 +73,7 @@ def swarm_basics() -> Library:
     return lib
 
 
-register_basics("patrol-swarm", swarm_basics)
+
 
 
 def _per_copy(world: Arena, values: np.ndarray) -> np.ndarray:

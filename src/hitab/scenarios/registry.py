@@ -1,4 +1,11 @@
-"""The scenarios registry: ``scenario(name)`` builds one, ``scenario_names()`` lists them, plugins add theirs."""
+"""The scenarios registry: ``scenario(name)`` builds one, ``scenario_names()`` lists them, plugins add theirs.
+
+hitab's own scenarios and any installed distribution's are declared as
+entry points of the group ``hitab.scenarios`` (``name = "module:Factory"``);
+a family of names ``PREFIX:REST`` (``gymnasium:MountainCar-v0``) as an entry
+point ``PREFIX`` of ``hitab.scenarios.prefixes``, whose object, called with
+the whole name, gives the factory. ``register_scenario`` adds one at run time.
+"""
 
 from __future__ import annotations
 
@@ -9,14 +16,10 @@ from hitab.errors import WorldError
 from hitab.model.registry import Registry
 from hitab.scenarios.base import Scenario
 
-__all__ = ["register_scenario", "register_scenario_source", "scenario", "scenario_names"]
+__all__ = ["register_scenario", "register_scenario_source", "scenario", "scenario_names", "scenario_prefixes"]
 
-_SCENARIOS: Registry[Callable[..., Scenario]] = Registry("scenario", error=WorldError)
-_SOURCES: Registry[Callable[[str], Scenario]] = Registry(
-    "scenario source",
-    error=WorldError,
-    # Prefixes whose scenarios a module outside the world package provides, imported on first use.
-    providers={"gymnasium": "hitab.scenarios.envs", "pettingzoo": "hitab.scenarios.envs"},
+_SCENARIOS: Registry[Callable[..., Scenario]] = Registry(
+    "scenario", error=WorldError, group="hitab.scenarios", prefixes="hitab.scenarios.prefixes"
 )
 
 
@@ -31,9 +34,13 @@ def register_scenario(name: str, factory: Callable[..., Scenario], *, replace: b
 def register_scenario_source(prefix: str, factory: Callable[[str], Scenario], *, replace: bool = False) -> None:
     """Make ``scenario("PREFIX:REST")`` build a scenario with ``factory("PREFIX:REST")``.
 
-    A prefix already registered with another factory is a WorldError unless ``replace``.
+    A prefix already provided by another factory is a WorldError unless ``replace``.
     """
-    _SOURCES.register(prefix, factory, replace=replace)
+
+    def factory_of(name: str) -> Callable[[], Scenario]:
+        return lambda: factory(name)
+
+    _SCENARIOS.register_prefix(prefix, factory_of, replace=replace)
 
 
 def scenario(name: str, curriculum: str = "basic", **options: Any) -> Scenario:
@@ -63,35 +70,16 @@ def scenario(name: str, curriculum: str = "basic", **options: Any) -> Scenario:
 
 def _factory(name: str) -> Callable[..., Scenario]:
     factory = _SCENARIOS.get(name)
-    if factory is not None:
-        return factory
-    prefix, sep, _ = name.partition(":")
-    source = _SOURCES.get(prefix) if sep else None
-    if source is None:
+    if factory is None:
         raise WorldError(f"unknown scenario {name!r}; known scenarios are {scenario_names()}")
-    return lambda: source(name)
+    return factory
 
 
 def scenario_names() -> list[str]:
+    """The scenarios known by name, sorted (the families such as ``gymnasium:ID`` are open: see ``scenario_prefixes``)."""
     return _SCENARIOS.names()
 
 
-def _register_builtin() -> None:
-    from hitab.scenarios.forage import ForageScenario
-    from hitab.scenarios.harvest import HarvestScenario
-    from hitab.scenarios.line import LineScenario
-    from hitab.scenarios.patrol import PatrolScenario
-    from hitab.scenarios.patrol_swarm import PatrolSwarmScenario
-    from hitab.scenarios.servo import ServoScenario
-    from hitab.scenarios.swarm_forage import SwarmForageScenario
-
-    register_scenario("line", LineScenario)
-    register_scenario("servo", ServoScenario)
-    register_scenario("patrol", PatrolScenario)
-    register_scenario("patrol-swarm", PatrolSwarmScenario)
-    register_scenario("forage", ForageScenario)
-    register_scenario("harvest", HarvestScenario)
-    register_scenario("swarm-forage", SwarmForageScenario)
-
-
-_register_builtin()
+def scenario_prefixes() -> list[str]:
+    """The prefixes of the scenario families: ``gymnasium`` and ``pettingzoo`` (``gymnasium:MountainCar-v0``)."""
+    return _SCENARIOS.prefix_names()

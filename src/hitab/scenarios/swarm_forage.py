@@ -52,7 +52,7 @@ from hitab.errors import WorldError
 from hitab.model.behaviours import Context, Flag
 from hitab.model.features import FeatureKind, FeatureUse
 from hitab.model.hfa import HFA, Rules, State
-from hitab.model.library import Library, register_basics
+from hitab.model.library import Library
 from hitab.model.params import Param
 from hitab.model.runtime import Runtime
 from hitab.model.world import World
@@ -196,7 +196,7 @@ def swarm_forage_basics() -> Library:
     return lib
 
 
-register_basics("swarm-forage", swarm_forage_basics)
+
 
 
 # ---------------------------------------------------------------------- lessons

@@ -28,7 +28,7 @@ import numpy as np
 
 from hitab.model.behaviours import Behaviour, Context, Flag
 from hitab.model.features import Feature, FeatureKind
-from hitab.model.library import Library, register_basics
+from hitab.model.library import Library
 from hitab.world._arena.geometry import clip
 from hitab.world._motions import Motion, motions
 from hitab.world.arena import Arena
@@ -269,4 +269,4 @@ def arena_basics() -> Library:
     return Library(BEHAVIOURS, FEATURES, basics="arena")
 
 
-register_basics("arena", arena_basics)
+

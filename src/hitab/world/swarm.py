@@ -37,7 +37,7 @@ from numba import njit
 from hitab.errors import WorldError
 from hitab.model.behaviours import Behaviour, Context, Flag
 from hitab.model.features import Feature, FeatureKind
-from hitab.model.library import Library, register_basics
+from hitab.model.library import Library
 from hitab.model.scene import CARRYING, Agents, Marks, Poses, Rect, Scene
 from hitab.model.world import World
 from hitab.world._motions import Motion, motions
@@ -504,4 +504,4 @@ def swarm_field_basics() -> Library:
     return lib
 
 
-register_basics("swarm-field", swarm_field_basics)
+
