@@ -280,3 +280,46 @@ def test_save_is_one_transaction_a_failure_half_way_leaves_the_file_as_it_was(
     assert after == before
     with Project.open(tmp_path / "p.hitab", readonly=True) as again:
         assert again.count("fetch", statuses=None) == 0 and again.count("fetch_a") == len(before[1])
+
+
+def test_listeners_see_every_tick_before_it_runs_and_every_end_before_it_happens(tmp_path: Path) -> None:
+    """The recorder and the trace are built on these events alone: what they say must be so when they say it."""
+    from hitab.teach import EpisodeEnding, EpisodeReset, Ticking
+
+    s = open_session(tmp_path / "p.hitab", seed=3)
+    world = s.world
+    assert isinstance(world, m.LineWorld)
+    seen: list[tuple[object, ...]] = []
+
+    def listen(e: object) -> None:
+        if isinstance(e, Ticking):
+            # Before the tick: the runtime has not moved yet.
+            assert e.tick == e.runtime.tick and e.runtime is s.runtime
+            seen.append(("tick", e.tick, e.hfa, e.mode, e.episode, e.seed, e.runtime.state_of(e.agent)))
+        elif isinstance(e, EpisodeEnding):
+            seen.append(("ending", e.episode, e.runtime.behaviour_of(e.agent), e.runtime.features(e.agent)))
+        elif isinstance(e, EpisodeReset):
+            seen.append(("reset", e.episode, e.seed))
+
+    s.subscribe(listen)
+    s.step()
+    s.new_hfa("bounce", ["left", "right"], ["position"])
+    s.choose("right")
+    s.step(2)
+    s.testing()
+    s.step()
+    s.reset(seed=7)
+    s.step()
+    s.close()
+    assert seen == [
+        ("tick", 0, None, Mode.TRAINING, 0, 3, "idle"),
+        ("ending", 0, "idle", {}),  # training begins: what the agent did until now ends
+        ("tick", 1, "bounce", Mode.TRAINING, 0, 3, "right"),
+        ("tick", 2, "bounce", Mode.TRAINING, 0, 3, "right"),
+        ("tick", 3, "bounce", Mode.TESTING, 0, 3, "right"),
+        ("ending", 0, "bounce", {"position": 8.0}),  # read before the world is reset
+        ("reset", 1, 7),
+        ("tick", 0, "bounce", Mode.TESTING, 1, 7, "start"),
+        ("ending", 1, "bounce", {"position": world.pos[0]}),  # the session closes
+    ]
+

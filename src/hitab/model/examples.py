@@ -7,7 +7,7 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from enum import Enum
 
-__all__ = ["Example", "ExampleKind", "ExampleStatus", "history_columns"]
+__all__ = ["Example", "ExampleKind", "ExampleStatus", "Mode", "history_columns"]
 
 
 def history_columns(columns: Sequence[str], ticks: int) -> list[str]:
@@ -24,6 +24,15 @@ class ExampleKind(str, Enum):
     """The demonstrator corrected the agent while it was testing."""
     DEFAULT = "default"
     """⟨S', f, S'⟩ recorded beside a transition ⟨S, f, S'⟩: keep doing the new thing here."""
+
+
+class Mode(str, Enum):
+    """Who drives the trained agent's top level (and so who chose each recorded tick's state)."""
+
+    TRAINING = "training"
+    """The demonstrator chooses its states; every choice is an example."""
+    TESTING = "testing"
+    """The learned HFA runs on its own."""
 
 
 class ExampleStatus(str, Enum):

@@ -15,14 +15,49 @@ from hitab.errors import DefinitionError, SessionError, StoreError
 from hitab.learn.classifiers import DEFAULT_CLASSIFIER, ClassifierChoice
 from hitab.learn.trainer import ExampleCache, LearnedTransition, LearnReport, learn_state
 from hitab.model.behaviours import RAISING_FLAGS
+from hitab.model.examples import Example, ExampleStatus
 from hitab.model.features import FeatureUse
 from hitab.model.hfa import HFA, State, TransitionFunction
 from hitab.model.jsonfmt import hfa_from_json, hfa_to_json
-from hitab.model.library import Library, basics
+from hitab.model.library import Library
+from hitab.model.library import basics as registered_basics
 from hitab.model.params import Param, Target
 from hitab.store.project import Project
 
-__all__ = ["classifier_of", "load_project_library", "parameterise", "project_library", "relearn"]
+__all__ = [
+    "classifier_of",
+    "load_project_library",
+    "parameterise",
+    "project_basics",
+    "project_library",
+    "relearn",
+    "save_with_parameters",
+]
+
+
+def project_basics(project: Project, basics: str | Library | None = None) -> Library:
+    """The basic behaviours and features a session on ``project`` runs on.
+
+    ``basics`` is a registered name or a ``Library`` of them; None takes the
+    ones the project names. A project that names none remembers them; one
+    that names others refuses.
+    """
+    stored = project.meta("basics")
+    if isinstance(basics, Library):
+        if basics.basics and stored is None:
+            project.set_meta("basics", basics.basics)
+        return basics
+    name = basics or stored
+    if name is None:
+        raise SessionError(
+            f"{project.path}: the project does not say which basic behaviours it uses; pass basics='NAME'"
+        )
+    if stored is not None and basics is not None and stored != basics:
+        raise SessionError(f"{project.path}: the project uses basics {stored!r}, not {basics!r}")
+    base = registered_basics(name)
+    if stored is None:
+        project.set_meta("basics", name)
+    return base
 
 
 def load_project_library(project: Project, base: Library) -> Library:
@@ -46,7 +81,7 @@ def project_library(project: Project) -> Library:
     if name is None:
         raise StoreError("the project names no basic behaviours (meta 'basics'); it holds no library yet",
                          file=str(project.path))
-    return load_project_library(project, basics(name))
+    return load_project_library(project, registered_basics(name))
 
 
 def classifier_of(project: Project, hfa: str, default: ClassifierChoice = DEFAULT_CLASSIFIER) -> ClassifierChoice:
@@ -138,3 +173,36 @@ def parameterise(lib: Library, h: HFA, name: str, params: Mapping[str, str]) -> 
     new_params = (*h.parameters, *dict.fromkeys(params.values()))
     return HFA(name, states, feats, new_params, trans, h.doc), rename
 
+
+def save_with_parameters(project: Project, library: Library, old: HFA, name: str, params: Mapping[str, str]) -> HFA:
+    """Save ``old`` as ``name``, the targets in ``params`` turned into parameters, in ``library`` and ``project``.
+
+    Its examples are carried over with their feature columns renamed; the
+    originals stay in the file, out of learning. A renamed HFA that nothing
+    else uses leaves the library. The new HFA has learned nothing yet.
+    """
+    new, rename = parameterise(library, old, name, params)
+    library.add(new)  # under the same name, users must still bind the same parameters
+    mine = project.examples(old.name)
+    copies = [
+        Example(
+            hfa=name, from_state=e.from_state, to_state=e.to_state,
+            features={rename.get(k, k): v for k, v in e.features.items()},
+            kind=e.kind, agent=e.agent, tick=e.tick, episode=e.episode, pair=e.pair, created=e.created,
+        )
+        for e in mine
+    ]
+    # The originals stay in the file, out of learning: their copies carry on under the new name.
+    project.set_status(
+        [e.id for e in mine if e.id is not None],
+        ExampleStatus.DELETED, reason=f"carried over to {name!r} when saved with parameters {list(params.values())}",
+    )
+    if copies:
+        project.add_examples(copies)
+    project.put_definition(name, hfa_to_json(new))
+    project.clear_learned(name)
+    if name != old.name and not library.used_by(old.name):
+        library.remove(old.name)
+        project.delete_definition(old.name)
+        project.clear_learned(old.name)
+    return new

@@ -9,6 +9,10 @@ relearns the states whose examples changed and lets the agent run; a
 correction. ``undo``/``redo`` take back or restore the last pair. ``save``
 puts the trained HFA into the library under a name, its targets turned into
 parameters, ready to be a state of the next HFA.
+
+What happens is told to listeners (``subscribe``; the events are
+``hitab.teach.events``'): the episode recorder and the trace that finds the
+level at fault listen like any other observer.
 """
 
 from __future__ import annotations
@@ -17,27 +21,47 @@ import math
 import threading
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
-from enum import Enum
 from typing import Any, Protocol
 
 from hitab.errors import SessionError
 from hitab.learn.classifiers import DEFAULT_CLASSIFIER, ClassifierChoice
 from hitab.learn.trainer import ExampleCache, LearnReport
 from hitab.model.behaviours import RAISING_FLAGS
-from hitab.model.examples import Example, ExampleKind, ExampleStatus
+from hitab.model.examples import Example, ExampleKind, ExampleStatus, Mode
 from hitab.model.features import FeatureUse
 from hitab.model.hfa import HFA, State
 from hitab.model.jsonfmt import hfa_to_json
-from hitab.model.library import Library, basics
+from hitab.model.library import Library
 from hitab.model.params import Param, Target
 from hitab.model.runtime import Event as RuntimeEvent
 from hitab.model.runtime import Runtime
 from hitab.model.world import World
-from hitab.store.project import Project
-from hitab.teach.projectlib import classifier_of, load_project_library, parameterise, relearn
+from hitab.store.project import EpisodeRecord, Project
+from hitab.teach.events import (
+    ChildEvent,
+    EpisodeEnding,
+    EpisodeReset,
+    ExamplesChanged,
+    ExamplesRecorded,
+    Learned,
+    ModeChanged,
+    Saved,
+    SessionEvent,
+    Ticking,
+)
+from hitab.teach.projectlib import (
+    classifier_of,
+    load_project_library,
+    project_basics,
+    relearn,
+    save_with_parameters,
+)
+from hitab.teach.recorder import EpisodeRecorder, replayed_examples
 from hitab.teach.unlearning import Trace, UnlearnReport, Why
 
 __all__ = [
+    "ChildEvent",
+    "EpisodeEnding",
     "EpisodeReset",
     "ExamplesChanged",
     "ExamplesRecorded",
@@ -47,60 +71,8 @@ __all__ = [
     "Saved",
     "Session",
     "SessionEvent",
+    "Ticking",
 ]
-
-
-
-class Mode(str, Enum):
-    """Who drives the trained agent's top level."""
-
-    TRAINING = "training"
-    """The demonstrator chooses its states; every choice is an example."""
-    TESTING = "testing"
-    """The learned HFA runs on its own."""
-
-
-@dataclass(frozen=True)
-class ExamplesRecorded:
-    examples: tuple[Example, ...]
-
-    def describe(self) -> str:
-        e = self.examples[0]
-        return f"recorded {e.from_state} → {e.to_state}" + (" (correction)" if e.kind is ExampleKind.CORRECTION else "")
-
-
-@dataclass(frozen=True)
-class ExamplesChanged:
-    """Examples undone, redone or deleted."""
-
-    ids: tuple[int, ...]
-    status: ExampleStatus
-    why: str
-
-
-@dataclass(frozen=True)
-class ModeChanged:
-    mode: Mode
-
-
-@dataclass(frozen=True)
-class Learned:
-    report: LearnReport
-
-
-@dataclass(frozen=True)
-class EpisodeReset:
-    episode: int
-    seed: int | None
-
-
-@dataclass(frozen=True)
-class Saved:
-    name: str
-    parameters: tuple[str, ...]
-
-
-SessionEvent = ExamplesRecorded | ExamplesChanged | ModeChanged | Learned | EpisodeReset | Saved | RuntimeEvent
 
 
 class TeamLike(Protocol):
@@ -145,33 +117,18 @@ class Session:
     ) -> None:
         self.default_classifier = _choice(classifier)
         """What learns an HFA for which the project names no classifier."""
+        if isinstance(history, bool) or not isinstance(history, int) or history < 0:
+            raise SessionError(f"history must be a number of ticks >= 0; got {history!r}")
         self.project = project
         self.world = world
         self._lock = threading.RLock()
         self._listeners: list[Callable[[SessionEvent], None]] = []
-        stored = project.meta("basics")
-        if isinstance(basics, Library):
-            base = basics
-            if basics.basics and stored is None:
-                project.set_meta("basics", basics.basics)
-        else:
-            name = basics or stored
-            if name is None:
-                raise SessionError(
-                    f"{project.path}: the project does not say which basic behaviours it uses; pass basics='NAME'"
-                )
-            if stored is not None and basics is not None and stored != basics:
-                raise SessionError(f"{project.path}: the project uses basics {stored!r}, not {basics!r}")
-            base = _basics(name)
-            if stored is None:
-                project.set_meta("basics", name)
-        self.library = load_project_library(project, base)
-        if isinstance(history, bool) or not isinstance(history, int) or history < 0:
-            raise SessionError(f"history must be a number of ticks >= 0; got {history!r}")
+        self.library = load_project_library(project, project_basics(project, basics))
         self.history = history
         """Past ticks recorded with every example whatever the classifier (more if the classifier reads more)."""
         self.seed = seed
         self.episode = int(project.meta("episodes") or 0)
+        self._episode_seed: int | None = seed
         world.reset(seed)
         self.runtime = Runtime(self.library, world, behaviour="idle", seed=seed)
         """The runtime of the level being trained (the world's agents, or a layer of coordinators)."""
@@ -189,16 +146,17 @@ class Session:
         self._correcting = False
         self.last_unlearn: UnlearnReport | None = None
         self._examples = ExampleCache()
-        self.recorder: Any = None
+        self.recorder: EpisodeRecorder | None = None
         """Records whole episodes when on (``record_episodes``)."""
-        self._episode_seed: int | None = seed
+        self._stop_recording: Callable[[], None] | None = None
         self.trace = Trace()
         """The trained agent's last ticks (states at each level, features, flags), for finding the level at fault."""
+        self.subscribe(self.trace.observe)
 
     # ------------------------------------------------------------------ events
 
     def subscribe(self, listener: Callable[[SessionEvent], None]) -> Callable[[], None]:
-        """Call ``listener`` with every session event (examples, modes, learning, the trained agent's states)."""
+        """Call ``listener`` with every session event (``hitab.teach.events``); returns what unsubscribes it."""
         with self._lock:
             self._listeners.append(listener)
 
@@ -216,13 +174,15 @@ class Session:
     def _forwarder(self, runtime: Runtime) -> Callable[[RuntimeEvent], None]:
         def forward(event: RuntimeEvent) -> None:
             if runtime is self.runtime and event.agent == self.agent:
-                self.trace.event(event)
-                if self._listeners:
-                    self._emit(event)
+                self._emit(event)
             elif self.level > 0 and self.team is not None and runtime is self.team.layer(self.level - 1):
-                self.trace.child_event(runtime, event)
+                self._emit(ChildEvent(runtime, event))
 
         return forward
+
+    def _episode_ends(self) -> None:
+        """Tell listeners, before anything changes, that what the trained agent was doing ends."""
+        self._emit(EpisodeEnding(self.runtime, self.agent, self.episode))
 
     # ------------------------------------------------------------------ teams
 
@@ -298,8 +258,7 @@ class Session:
         """Train (or go on training) HFA ``name`` on the selected agent, in training mode."""
         with self._lock:
             self.library.hfa(name)
-            if self.recorder is not None:
-                self.recorder.end()
+            self._episode_ends()
             self._training = _Training(name, dict(bindings or {}))
             self._redo.clear()
             self.runtime.assign([self.agent], name, bindings)
@@ -308,8 +267,7 @@ class Session:
     def stop_training(self) -> None:
         """Stop training: the trained agent goes idle and no HFA is being trained."""
         with self._lock:
-            if self.recorder is not None:
-                self.recorder.end()
+            self._episode_ends()
             if self._training is not None:
                 self.runtime.hold([self.agent], False)
                 self.runtime.assign([self.agent], "idle")
@@ -414,24 +372,15 @@ class Session:
             h = self.library.hfa(t.hfa)
             h.state(state)  # unknown state: DefinitionError naming the HFA
             cur = self.state()
-            f = self.runtime.features(self.agent)
             kind = ExampleKind.CORRECTION if self._correcting else ExampleKind.DEMONSTRATION
-            base = {"hfa": t.hfa, "features": f, "agent": self.agent, "tick": self.runtime.tick, "episode": self.episode}
-            past = self._history_ticks()
             # A classifier that reads history learns from what the agent saw in this state before now.
             lagged = {
                 f"{c}@-{k}": v
-                for k, row in enumerate(self.runtime.past_features(self.agent, past), start=1)
+                for k, row in enumerate(self.runtime.past_features(self.agent, self._history_ticks()), start=1)
                 for c, v in row.items()
                 if not math.isnan(v)
             }
-            rows = [Example(from_state=cur, to_state=state, kind=kind, **{**base, "features": {**f, **lagged}})]  # type: ignore[arg-type]
-            if state != cur and h.state(state).behaviour not in RAISING_FLAGS:
-                # The default describes the moment after the change: the world as it is, but the new
-                # state has raised no flag yet (flags are cleared on every change of state).
-                after = {**f, **dict.fromkeys(self._flag_columns(h), 0.0)}
-                base_after = {**base, "features": after}
-                rows.append(Example(from_state=state, to_state=state, kind=ExampleKind.DEFAULT, **base_after))  # type: ignore[arg-type]
+            rows = self._pair(h, cur, state, self.runtime.features(self.agent), kind, lagged)
             recorded = self.project.add_examples(rows)  # durably committed before we report it
             self._redo.clear()
             self.runtime.switch([self.agent], state)
@@ -447,6 +396,22 @@ class Session:
 
     def _watch_history(self) -> None:
         self.runtime.watch([self.agent], self._history_ticks())
+
+    def _pair(self, h: HFA, old: str, new: str, features: dict[str, float], kind: ExampleKind,
+              lagged: Mapping[str, float]) -> list[Example]:
+        """The examples a move of ``h`` from ``old`` to ``new`` at ``features`` records: it, and its default.
+
+        ``lagged`` (past ticks' features) goes with the move only. Nothing is
+        recorded as the default of a flag state.
+        """
+        agent, tick, episode = self.agent, self.runtime.tick, self.episode
+        rows = [Example(h.name, old, new, {**features, **lagged}, kind, agent, tick, episode)]
+        if new != old and h.state(new).behaviour not in RAISING_FLAGS:
+            # The default describes the moment after the change: the world as it is, but the new
+            # state has raised no flag yet (flags are cleared on every change of state).
+            after = {**features, **dict.fromkeys(self._flag_columns(h), 0.0)}
+            rows.append(Example(h.name, new, new, after, ExampleKind.DEFAULT, agent, tick, episode))
+        return rows
 
     def _flag_columns(self, h: HFA) -> list[str]:
         return [fu.column(()) for fu in h.features if self.library.feature(fu.feature).builtin]
@@ -561,7 +526,8 @@ class Session:
 
     # ------------------------------------------------------------------ learning
 
-    def learn(self, hfa: str | None = None, *, classifier: str | ClassifierChoice | None = None, force: bool = False) -> LearnReport:
+    def learn(self, hfa: str | None = None, *, classifier: str | ClassifierChoice | None = None,
+              force: bool = False) -> LearnReport:
         """Rebuild the transition functions of the states of ``hfa`` whose examples changed."""
         with self._lock:
             name = hfa or self._need_hfa().hfa
@@ -614,29 +580,7 @@ class Session:
         if not params and name == t.hfa:
             self.project.put_definition(name, hfa_to_json(old))
             return old
-        new, rename = parameterise(self.library, old, name, params)
-        self.library.add(new)  # under the same name, users must still bind the same parameters
-        copies = [
-            Example(
-                hfa=name, from_state=e.from_state, to_state=e.to_state,
-                features={rename.get(k, k): v for k, v in e.features.items()},
-                kind=e.kind, agent=e.agent, tick=e.tick, episode=e.episode, pair=e.pair, created=e.created,
-            )
-            for e in self.project.examples(t.hfa)
-        ]
-        # The originals stay in the file, out of learning: their copies carry on under the new name.
-        self.project.set_status(
-            [e.id for e in self.project.examples(t.hfa) if e.id is not None],
-            ExampleStatus.DELETED, reason=f"carried over to {name!r} when saved with parameters {list(params.values())}",
-        )
-        if copies:
-            self.project.add_examples(copies)
-        self.project.put_definition(name, hfa_to_json(new))
-        self.project.clear_learned(name)
-        if name != t.hfa and not self.library.used_by(t.hfa):
-            self.library.remove(t.hfa)
-            self.project.delete_definition(t.hfa)
-            self.project.clear_learned(t.hfa)
+        save_with_parameters(self.project, self.library, old, name, params)
         bindings = {**t.bindings, **{p: target for target, p in params.items()}}
         self._training = _Training(name, bindings)
         self._redo.clear()
@@ -653,9 +597,9 @@ class Session:
             if self.paused and not force:
                 return 0
             for _ in range(n):
-                if self.recorder is not None:
-                    self.recorder.tick()
-                self.trace.begin(self.runtime, self.agent)
+                t = self._training
+                self._emit(Ticking(self.runtime.tick, self.runtime, self.agent, self.level,
+                                   None if t is None else t.hfa, self.mode, self.episode, self._episode_seed))
                 if self.team is not None:
                     self.team.step(1)
                 else:
@@ -677,13 +621,11 @@ class Session:
             else:
                 self.runtime.reset(seed)
             self.runtime.hold([self.agent], self._training is not None and self.mode is Mode.TRAINING)
-            self.trace.clear()
             self._emit(EpisodeReset(self.episode, seed))
 
     def _next_episode(self, seed: int | None) -> None:
-        """Close the recording of this episode and count the next one (its number is saved in the project)."""
-        if self.recorder is not None:
-            self.recorder.end()
+        """End this episode and count the next one (its number is saved in the project)."""
+        self._episode_ends()
         self._episode_seed = seed
         self.episode += 1
         self.project.set_meta("episodes", str(self.episode))
@@ -715,21 +657,21 @@ class Session:
             if t is not None:
                 self.runtime.assign([self.agent], t.hfa, t.bindings)
                 self.runtime.hold([self.agent], self.mode is Mode.TRAINING)
-            self.trace.clear()
             self._emit(EpisodeReset(self.episode, seed))
 
     def record_episodes(self, on: bool = True) -> None:
         """Record every tick of the trained agent from now on (or stop): see ``hitab.teach.recorder``."""
-        from hitab.teach.recorder import EpisodeRecorder
-
         with self._lock:
             if on and self.recorder is None:
-                self.recorder = EpisodeRecorder(self)
+                self.recorder = EpisodeRecorder(self.project, self.library)
+                self._stop_recording = self.subscribe(self.recorder)
             elif not on and self.recorder is not None:
-                self.recorder.end()
-                self.recorder = None
+                self.recorder.end(self.runtime, self.agent)
+                if self._stop_recording is not None:
+                    self._stop_recording()
+                self.recorder = self._stop_recording = None
 
-    def replay(self, episode: Any) -> list[Example]:
+    def replay(self, episode: EpisodeRecord | int) -> list[Example]:
         """Record a recorded (or imported) episode's transitions as demonstrations of the HFA being trained.
 
         ``episode`` is an ``EpisodeRecord`` or its id in this project. Every
@@ -750,25 +692,15 @@ class Session:
                     f"features {cols}"
                 )
             out: list[Example] = []
-            prev = "start"
-            for i, state in enumerate(rec.states):
-                if state != prev and h.state(prev).behaviour not in RAISING_FLAGS:
-                    f = {c: float(v) for c, v in zip(rec.columns, rec.features[i], strict=True)}
-                    pair = [
-                        Example(t.hfa, prev, state, f, ExampleKind.DEMONSTRATION, agent=rec.agent, tick=int(rec.ticks[i]),
-                           episode=rec.episode),
-                        Example(t.hfa, state, state, f, ExampleKind.DEFAULT, agent=rec.agent, tick=int(rec.ticks[i]),
-                           episode=rec.episode),
-                    ]
-                    out += self.project.add_examples(pair)
-                prev = state
+            for pair in replayed_examples(rec, h):
+                out += self.project.add_examples(pair)
             if out:
                 self._emit(ExamplesRecorded(tuple(out)))
             return out
 
     def close(self) -> None:
-        if self.recorder is not None:
-            self.recorder.end()
+        """End the episode (a recording ends with it) and close the project."""
+        self._episode_ends()
         self.project.close()
 
     def __enter__(self) -> Session:
@@ -776,10 +708,6 @@ class Session:
 
     def __exit__(self, *exc: object) -> None:
         self.close()
-
-
-def _basics(name: str) -> Library:
-    return basics(name)
 
 
 def _choice(classifier: str | ClassifierChoice) -> ClassifierChoice:

@@ -37,24 +37,24 @@ from __future__ import annotations
 from collections import deque
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any
+from typing import Any, Protocol
 
 import numpy as np
 
 from hitab.errors import SessionError
 from hitab.learn.trainer import LearnReport, column_kinds
 from hitab.learn.unlearn import Blame, Decision, Verdict, blame, distances, judge
+from hitab.model.behaviours import RAISING_FLAGS
 from hitab.model.examples import Example, ExampleKind, ExampleStatus
+from hitab.model.library import Library
 from hitab.model.runtime import Event, FlagRaised, Runtime, StateChanged
+from hitab.store.project import Project
+from hitab.teach.events import ChildEvent, EpisodeReset, SessionEvent, Ticking
 from hitab.teach.projectlib import classifier_of, relearn
 
-if TYPE_CHECKING:
-    pass
+__all__ = ["Fault", "ProjectContext", "Trace", "TraceTick", "UnlearnReport", "UnlearningContext", "Why",
+           "find_fault", "restore", "unlearn_correction", "why"]
 
-__all__ = ["Fault", "ProjectContext", "Trace", "TraceTick", "UnlearnReport", "Why", "find_fault", "restore",
-           "unlearn_correction", "why"]
-
-_FLAGS = ("done", "failed")
 
 
 @dataclass
@@ -80,10 +80,21 @@ class TraceTick:
 
 
 class Trace:
-    """The last ``length`` ticks of one agent (the one being trained)."""
+    """The last ``length`` ticks of one agent (the one being trained): a session listener (``observe``)."""
 
     def __init__(self, length: int = 64) -> None:
         self.ticks: deque[TraceTick] = deque(maxlen=length)
+
+    def observe(self, e: SessionEvent) -> None:
+        """Follow the session: each tick as it begins, the trained agent's changes and flags, its children's."""
+        if isinstance(e, Ticking):
+            self.begin(e.runtime, e.agent)
+        elif isinstance(e, StateChanged | FlagRaised):
+            self.event(e)
+        elif isinstance(e, ChildEvent):
+            self.child_event(e.runtime, e.event)
+        elif isinstance(e, EpisodeReset):
+            self.clear()
 
     def clear(self) -> None:
         self.ticks.clear()
@@ -105,7 +116,7 @@ class Trace:
 
     def child_event(self, runtime: Runtime, e: Event) -> None:
         """A child's top level entering a flag state (its features read now: the world has not moved)."""
-        if not self.ticks or not isinstance(e, StateChanged) or e.level != 0 or e.new not in _FLAGS:
+        if not self.ticks or not isinstance(e, StateChanged) or e.level != 0 or e.new not in RAISING_FLAGS:
             return
         h = runtime.library.hfa(e.hfa) if runtime.library.is_hfa(e.hfa) else None
         flag = h.state(e.new).behaviour if h is not None else e.new
@@ -113,6 +124,47 @@ class Trace:
 
     def to_json(self) -> list[dict[str, Any]]:
         return [t.to_json() for t in self.ticks]
+
+
+class UnlearningContext(Protocol):
+    """What unlearning reads and does: a :class:`~hitab.teach.session.Session` is one, :class:`ProjectContext` another."""
+
+    @property
+    def project(self) -> Project: ...
+
+    @property
+    def library(self) -> Library: ...
+
+    @property
+    def seed(self) -> int:
+        """The seed classifiers are fitted with."""
+        ...
+
+    @property
+    def trace(self) -> Trace:
+        """The trained agent's last ticks (empty without a running agent)."""
+        ...
+
+    @property
+    def level(self) -> int:
+        """The level of the trained agent: 0 for the world's agents, 1 and up for coordinators."""
+        ...
+
+    @property
+    def agent(self) -> int: ...
+
+    @property
+    def runtime(self) -> Runtime | None:
+        """The runtime the trained agent runs in; None without a world."""
+        ...
+
+    def classifier_for(self, hfa: str) -> str:
+        """The name of the classifier that learns ``hfa``."""
+        ...
+
+    def learn(self, hfa: str) -> LearnReport:
+        """Relearn what changed in ``hfa``, in the library and the project."""
+        ...
 
 
 class ProjectContext:
@@ -123,7 +175,7 @@ class ProjectContext:
     blamed.
     """
 
-    def __init__(self, project: Any, library: Any, *, seed: int = 0) -> None:
+    def __init__(self, project: Project, library: Library, *, seed: int = 0) -> None:
         self.project = project
         self.library = library
         self.seed = seed
@@ -139,8 +191,8 @@ class ProjectContext:
         return relearn(self.project, self.library, hfa, classifier=classifier_of(self.project, hfa), seed=self.seed)
 
 
-Context = Any
-"""A :class:`~hitab.teach.session.Session` or a :class:`ProjectContext`."""
+Context = UnlearningContext
+"""What the functions below are given: a :class:`~hitab.teach.session.Session` or a :class:`ProjectContext`."""
 
 
 @dataclass(frozen=True)
@@ -252,7 +304,7 @@ def find_fault(session: Context, hfa: str, state: str, features: dict[str, float
         # A coordinator: did its decision turn on a feature its children's flags feed?
         child_flags = [t for t in trace if t.children]
         for col, v in features.items():
-            if not any(w in col for w in _FLAGS) or col in flag_cols:
+            if not any(w in col for w in RAISING_FLAGS) or col in flag_cols:
                 continue
             flipped = {**features, col: 0.0 if v else 1.0}
             if _choice(session, hfa, state, flipped, exclude) == wanted and child_flags:
