@@ -12,6 +12,7 @@ from types import ModuleType
 import numpy as np
 
 from hitab.errors import DefinitionError, HitabError
+from hitab.model.behaviours import FLAG_BEHAVIOURS
 from hitab.model.features import Feature, FeatureKind, FeatureUse
 from hitab.model.library import Library
 from hitab.model.params import Param, Target
@@ -110,7 +111,7 @@ def bound_behaviours(library: Library, world: World, wanted: Sequence[str | Boun
             raise DefinitionError(f"behaviour {bb.behaviour!r} takes parameters {list(params)}; got {dict(bb.bindings)}")
         for t in bb.bindings.values():
             world.check_target(t)
-        if bb.behaviour in ("start", "done", "failed"):
+        if bb.behaviour in FLAG_BEHAVIOURS:
             raise DefinitionError(f"{bb.behaviour!r} is a flag state, not an action")
         out.append(bb)
     if not out:

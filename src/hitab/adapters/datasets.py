@@ -32,6 +32,7 @@ import numpy as np
 
 from hitab.adapters.bindings import need
 from hitab.errors import HitabError
+from hitab.model.examples import Mode
 from hitab.store.project import EpisodeRecord, Project
 
 __all__ = ["TABLE_COLUMNS", "export_minari", "export_table", "import_minari", "import_table"]
@@ -121,7 +122,7 @@ def export_minari(project: Project, dataset_id: str, *, hfa: str | None = None, 
             rewards=[0.0] * T, terminations=[False] * T, truncations=[False] * (T - 1) + [True],
             # Minari's Arrow storage reads back infos of at least two dimensions.
             infos={"tick": np.append(r.ticks, r.ticks[-1] + 1)[:, None],
-                   "demonstrated": np.array([m == "training" for m in r.modes] + [False])[:, None]},
+                   "demonstrated": np.array([m == Mode.TRAINING for m in r.modes] + [False])[:, None]},
         ))
     about = {"hfa": recs[0].hfa, "states": list(recs[0].state_names), "columns": list(recs[0].columns),
              "project": str(project.path)}
@@ -185,7 +186,8 @@ def import_minari(project: Project, dataset_id: str) -> list[int]:
         shown = np.asarray(infos.get("demonstrated", np.ones((len(acts) + 1, 1), bool))).reshape(-1)
         episodes.append({
             "hfa": doc["hfa"], "episode": int(ep.id),
-            "ticks": [(int(ticks[t]), "training" if shown[t] else "testing", states[int(acts[t])], obs[t].tolist())
+            "ticks": [(int(ticks[t]), (Mode.TRAINING if shown[t] else Mode.TESTING).value, states[int(acts[t])],
+                       obs[t].tolist())
                       for t in range(len(acts))],
             "final": obs[-1].tolist(),
         })

@@ -27,7 +27,7 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
 from hitab.errors import DefinitionError
-from hitab.model.behaviours import FLAG_BEHAVIOURS
+from hitab.model.behaviours import FLAG_BEHAVIOURS, RAISING_FLAGS
 from hitab.model.hfa import HFA, Rules, TransitionFunction
 from hitab.model.library import Library
 from hitab.model.params import Param
@@ -37,7 +37,8 @@ if TYPE_CHECKING:
 
 __all__ = ["export_python"]
 
-_KIND = {"start": 0, "done": 1, "failed": 2}
+# A flag state's kind is the flag it raises (start: none), as the generated module's START, DONE, FAILED say.
+_KIND = {name: int(b.flag) for name, b in FLAG_BEHAVIOURS.items()}
 _BASIC, _CHILD = 3, 4
 
 
@@ -131,7 +132,7 @@ class _Writer:
         nd.decide = [None] * len(h.states)
         for sname, fn in h.transitions.items():
             i = h.state_names.index(sname)
-            if nd.kinds[i] in (_KIND["done"], _KIND["failed"]):
+            if h.states[i].behaviour in RAISING_FLAGS:
                 continue
             nd.decide[i] = self.transition(nd, h, sname, fn)
         return nd.id

@@ -34,6 +34,7 @@ import numpy as np
 
 from hitab.experiments.registry import Experiment, Options, register
 from hitab.experiments.report import fmt, line_plot, markdown_table, mean_ci
+from hitab.model.behaviours import RAISING_FLAGS
 from hitab.scenarios.flat import FLAT_RULE
 
 __all__ = ["BUDGETS", "EXPERIMENT", "METHODS", "SCENARIOS", "configs", "report", "run"]
@@ -119,7 +120,7 @@ def _learn_library(sc: Any, names: list[str], examples: dict[str, list[Any]], se
         h = lessons[name].hfa
         trans = {}
         for s in h.states:
-            if s.behaviour in ("done", "failed"):
+            if s.behaviour in RAISING_FLAGS:
                 continue
             fn = learn_state(lib, h, s.name, examples[name], lambda: make_classifier("c45"), seed=seed)
             if fn is not None:
@@ -143,7 +144,7 @@ def _bc_library(sc: Any, rows: list[dict[str, float]], labels: list[str], seed: 
     clf = make_classifier("c45").fit(X, y, kinds=kinds, periods=periods, seed=seed)
     fn = LearnedTransition(clf, cols, present)
     bc = flat.renamed(f"{flat.name}_bc")
-    lib.add(bc.with_transitions({s.name: fn for s in bc.states if s.behaviour not in ("done", "failed")}))
+    lib.add(bc.with_transitions({s.name: fn for s in bc.states if s.behaviour not in RAISING_FLAGS}))
     return lib, bc.name
 
 

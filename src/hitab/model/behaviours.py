@@ -15,7 +15,7 @@ from hitab.model.params import valid_name
 if TYPE_CHECKING:
     from hitab.model.world import World
 
-__all__ = ["FLAG_BEHAVIOURS", "RAISING_FLAGS", "Behaviour", "Context", "Flag", "FlagBehaviour", "Idle"]
+__all__ = ["FLAG_BEHAVIOURS", "FLAG_RAISED_BY", "RAISING_FLAGS", "Behaviour", "Context", "Flag", "FlagBehaviour", "Idle"]
 
 
 class Flag(IntEnum):
@@ -121,5 +121,8 @@ START = FlagBehaviour("start", Flag.NONE, "Every HFA begins here; does nothing."
 DONE = FlagBehaviour("done", Flag.DONE, "Raise done to the parent, then return to start.")
 FAILED = FlagBehaviour("failed", Flag.FAILED, "Raise failed to the parent, then return to start.")
 FLAG_BEHAVIOURS: dict[str, FlagBehaviour] = {b.name: b for b in (START, DONE, FAILED)}
-RAISING_FLAGS: tuple[str, ...] = tuple(n for n, b in FLAG_BEHAVIOURS.items() if b.flag is not Flag.NONE)
+"""The behaviours the framework interprets, by name: ``start``, ``done``, ``failed``."""
+FLAG_RAISED_BY: dict[str, Flag] = {n: b.flag for n, b in FLAG_BEHAVIOURS.items() if b.flag is not Flag.NONE}
+"""The flag each raising behaviour raises (``done``: ``Flag.DONE``); the built-in features named alike read it."""
+RAISING_FLAGS: tuple[str, ...] = tuple(FLAG_RAISED_BY)
 """The flag behaviours that raise a flag to the parent: ``done`` and ``failed`` (nothing is learned from them)."""

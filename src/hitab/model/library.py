@@ -6,7 +6,7 @@ from collections.abc import Callable, Iterable, Iterator, Mapping
 from typing import Any
 
 from hitab.errors import DefinitionError
-from hitab.model.behaviours import FLAG_BEHAVIOURS, Behaviour, FlagBehaviour, Idle
+from hitab.model.behaviours import FLAG_BEHAVIOURS, RAISING_FLAGS, Behaviour, FlagBehaviour, Idle
 from hitab.model.features import DONE, FAILED, Feature
 from hitab.model.hfa import HFA
 from hitab.model.params import Param, valid_name
@@ -273,7 +273,7 @@ class Library:
         for state, fn in hfa.transitions.items():
             if state not in names:
                 raise DefinitionError("a transition function is given for a state the HFA does not have", hfa=name, state=state)
-            if hfa.state(state).behaviour in ("done", "failed"):
+            if hfa.state(state).behaviour in RAISING_FLAGS:
                 raise DefinitionError("a flag state returns to start at once and has no transitions", hfa=name, state=state)
             bad_t = sorted(fn.targets() - names)
             if bad_t:

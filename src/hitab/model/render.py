@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from hitab.model.behaviours import FLAG_BEHAVIOURS
 from hitab.model.hfa import HFA
 from hitab.model.library import Library
 from hitab.model.params import binding_text
@@ -47,7 +48,7 @@ def to_text(lib: Library, name: str, *, recursive: bool = True) -> str:
             lines.append(f"  {h.doc}")
         lines.append("  states:")
         for i, s in enumerate(h.states):
-            kind = "HFA" if lib.is_hfa(s.behaviour) else ("flag" if s.behaviour in ("start", "done", "failed") else "basic")
+            kind = "HFA" if lib.is_hfa(s.behaviour) else ("flag" if s.behaviour in FLAG_BEHAVIOURS else "basic")
             lines.append(f"    {s.name:<14} {_signature(lib, h, i)}  [{kind}]")
         cols = _columns(lib, h)
         lines.append("  features: " + (", ".join(cols) if cols else "(none)"))
@@ -78,7 +79,7 @@ def to_dot(lib: Library, name: str, *, recursive: bool = True) -> str:
         out.append(f"  subgraph {_q('cluster_' + h.name)} {{")
         out.append(f"    label={_q(h.name + ('(' + ', '.join(h.parameters) + ')' if h.parameters else ''))};")
         for i, s in enumerate(h.states):
-            shape = ", shape=circle" if s.behaviour in ("start", "done", "failed") else ""
+            shape = ", shape=circle" if s.behaviour in FLAG_BEHAVIOURS else ""
             style = ", peripheries=2" if lib.is_hfa(s.behaviour) else ""
             label = s.name if s.name == s.behaviour else f"{s.name}\\n{_signature(lib, h, i)}"
             out.append(f"    {_q(h.name + '.' + s.name)} [label={_q(label)}{shape}{style}];")
@@ -103,7 +104,7 @@ def to_mermaid(lib: Library, name: str, *, recursive: bool = True) -> str:
         for i, s in enumerate(h.states):
             label = s.name if s.name == s.behaviour else f"{s.name}: {_signature(lib, h, i)}"
             label = label.replace('"', "'")
-            if s.behaviour in ("start", "done", "failed"):
+            if s.behaviour in FLAG_BEHAVIOURS:
                 out.append(f'    {_mid(h.name, s.name)}(("{label}"))')
             elif lib.is_hfa(s.behaviour):
                 out.append(f'    {_mid(h.name, s.name)}[["{label}"]]')

@@ -27,7 +27,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from hitab.errors import DefinitionError, WorldError
-from hitab.model.behaviours import FLAG_BEHAVIOURS, Behaviour, Context, Flag
+from hitab.model.behaviours import FLAG_BEHAVIOURS, FLAG_RAISED_BY, Behaviour, Context, Flag
 from hitab.model.features import Feature
 from hitab.model.hfa import HFA, Decide
 from hitab.model.library import Library
@@ -37,7 +37,9 @@ from hitab.model.world import World
 __all__ = ["Event", "FlagRaised", "Runtime", "StateChanged"]
 
 _START, _DONE, _FAILED, _BASIC, _CHILD = 0, 1, 2, 3, 4
-_FLAG_KIND = {"start": _START, "done": _DONE, "failed": _FAILED}
+# A flag behaviour's kind is the flag it raises: start raises none.
+_FLAG_KIND = {name: int(b.flag) for name, b in FLAG_BEHAVIOURS.items()}
+assert sorted(_FLAG_KIND.values()) == [_START, _DONE, _FAILED]
 
 
 @dataclass(frozen=True, slots=True)
@@ -513,7 +515,7 @@ class Runtime:
             X = self._world_columns(node, agents)
         for j, (f, args) in enumerate(node.features):
             if f.builtin:
-                X[:, j] = self.raised[level, agents] == (Flag.DONE if f.name == "done" else Flag.FAILED)
+                X[:, j] = self.raised[level, agents] == FLAG_RAISED_BY[f.name]
             elif f.compute is not None:
                 X[:, j] = f.compute(self.world, agents, args)
         return X

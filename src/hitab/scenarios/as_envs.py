@@ -43,6 +43,7 @@ from gymnasium import spaces  # noqa: E402
 from pettingzoo import ParallelEnv  # noqa: E402
 
 from hitab.errors import DefinitionError  # noqa: E402
+from hitab.model.behaviours import FLAG_BEHAVIOURS, RAISING_FLAGS  # noqa: E402
 from hitab.model.features import FeatureUse  # noqa: E402
 from hitab.model.library import Library  # noqa: E402
 from hitab.model.params import Target  # noqa: E402
@@ -69,9 +70,6 @@ ATOMIC = ("forward", "backward", "turn_left", "turn_right", "stop")
 Reward = Callable[[World, Runtime, int, bool], float]
 """``reward(world, runtime, agent, ended)``: the reward of one agent at one step."""
 
-_FLAGS = ("start", "done", "failed")
-
-
 def _targets_only(bindings: Mapping[str, Any], env: Mapping[str, str] | None = None) -> dict[str, str] | None:
     """The bindings as targets, a parameter of the HFA taken from ``env``; None if one is left unbound."""
     out: dict[str, str] = {}
@@ -93,7 +91,7 @@ def default_features(scen: Scenario) -> list[FeatureUse]:
     for les in lessons:
         for fu in les.hfa.features:
             b = _targets_only(fu.bindings, les.bindings)
-            if fu.feature in ("done", "failed") or b is None:
+            if fu.feature in RAISING_FLAGS or b is None:
                 continue
             bound = FeatureUse(fu.feature, b)
             if bound not in out:
@@ -116,7 +114,7 @@ def default_actions(scen: Scenario, library: Library, kind: str = "flat") -> lis
     if not scen.no_monolithic:
         for s in scen.monolithic.hfa.states:
             b = _targets_only(s.bindings)
-            if s.behaviour in _FLAGS or b is None:
+            if s.behaviour in FLAG_BEHAVIOURS or b is None:
                 continue
             bb = BoundBehaviour(s.behaviour, b)
             if bb not in out:

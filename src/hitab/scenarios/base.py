@@ -35,7 +35,7 @@ from typing import Any, ClassVar, Protocol
 import numpy as np
 
 from hitab.errors import DefinitionError
-from hitab.model.behaviours import Flag
+from hitab.model.behaviours import RAISING_FLAGS, Flag
 from hitab.model.hfa import HFA, Decide, Rules, TransitionFunction
 from hitab.model.library import Library
 from hitab.model.runtime import Runtime
@@ -60,7 +60,6 @@ __all__ = [
     "takes_copies",
 ]
 
-_FLAGS = ("done", "failed")
 
 
 @dataclass(frozen=True)
@@ -345,7 +344,7 @@ def with_policy(lesson: Lesson) -> HFA:
     """The lesson's HFA with the policy as the transition function of every non-flag state."""
     h = lesson.hfa
     base = PolicyTransition(lesson.policy, h.name)
-    return h.with_transitions({s.name: base.for_state(s.name) for s in h.states if s.behaviour not in _FLAGS})
+    return h.with_transitions({s.name: base.for_state(s.name) for s in h.states if s.behaviour not in RAISING_FLAGS})
 
 
 def oracle_library(scenario: Scenario, *, monolithic: bool = True) -> Library:

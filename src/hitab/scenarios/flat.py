@@ -27,6 +27,7 @@ from collections.abc import Mapping
 from typing import Any
 
 from hitab.errors import DefinitionError
+from hitab.model.behaviours import FLAG_BEHAVIOURS
 from hitab.model.features import FeatureUse
 from hitab.model.hfa import HFA, State
 from hitab.model.library import Library
@@ -39,7 +40,6 @@ __all__ = ["ATOMIC_NAMES", "FLAT_RULE", "OraclePolicy", "flat_hfa", "flat_lesson
 
 ATOMIC_NAMES = frozenset({"forward", "backward", "turn_left", "turn_right", "stop", "load", "unload"})
 """Atomic behaviours: the lowest actions of a robot, which raise no flags."""
-_FLAGS = ("start", "done", "failed")
 
 FLAT_RULE = (
     "Flat (monolithic) baseline, derived from the hierarchy by rule: its states are every (atomic behaviour, "
@@ -88,7 +88,7 @@ def flat_hfa(library: Library, task: str, bindings: Mapping[str, str] | None = N
             return
         seen.add(key)
         h = library.hfa(hname)
-        basic_leaves = [s for s in h.states if s.behaviour not in _FLAGS and not library.is_hfa(s.behaviour)]
+        basic_leaves = [s for s in h.states if s.behaviour not in FLAG_BEHAVIOURS and not library.is_hfa(s.behaviour)]
         may_flag = any(s.behaviour not in ATOMIC_NAMES for s in basic_leaves)
         for fu in h.features:
             f = library.feature(fu.feature)
@@ -97,7 +97,7 @@ def flat_hfa(library: Library, task: str, bindings: Mapping[str, str] | None = N
             b = _resolve(fu.bindings, env)
             feats.setdefault((fu.feature, tuple(sorted(b.items()))), FeatureUse(fu.feature, b))
         for s in h.states:
-            if s.behaviour in _FLAGS:
+            if s.behaviour in FLAG_BEHAVIOURS:
                 continue
             b = _resolve(s.bindings, env)
             if library.is_hfa(s.behaviour):
@@ -168,7 +168,7 @@ class OraclePolicy:
         beh, bind = self.task, env
         for hname, sname in self._rt.stack(agent):
             st = self.library.hfa(hname).state(sname)
-            if st.behaviour in _FLAGS:
+            if st.behaviour in FLAG_BEHAVIOURS:
                 return None
             bind = _resolve(st.bindings, env)
             beh, env = st.behaviour, bind

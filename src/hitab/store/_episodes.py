@@ -11,9 +11,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from hitab.errors import StoreError
+from hitab.model.examples import Mode
 from hitab.store._core import ProjectFile
 
 __all__ = ["EpisodeRecord", "EpisodeTables"]
+
+_MODES = frozenset(m.value for m in Mode)
 
 
 def _encode(row: Sequence[float]) -> str:
@@ -108,7 +111,7 @@ class EpisodeTables:
                     raise ValueError(f"episode {episode}, tick {t}: {len(feats)} features, expected {n}")
                 if state not in states:
                     raise ValueError(f"episode {episode}, tick {t}: {state!r} is not one of the states {sorted(states)}")
-                if mode not in ("training", "testing"):
+                if mode not in _MODES:
                     raise ValueError(f"episode {episode}, tick {t}: mode must be training or testing, not {mode!r}")
             db.executemany(
                 "INSERT INTO episode_ticks (episode, tick, mode, state, features) VALUES (?, ?, ?, ?, ?)",

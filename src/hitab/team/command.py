@@ -43,7 +43,8 @@ from hitab.team.aggregates import TeamFeature
 if TYPE_CHECKING:
     from hitab.team.hierarchy import Team
 
-__all__ = ["RUN_PREFIX", "Command", "TeamBehaviour", "TeamLibrary", "behaviour_level", "is_wrapper"]
+__all__ = ["RUN_PREFIX", "Command", "TeamBehaviour", "TeamLibrary", "behaviour_level", "commanded", "is_wrapper",
+           "run_name"]
 
 RUN_PREFIX = "_team_run__"
 """A commanded child's top level runs the HFA ``RUN_PREFIX + behaviour``, held in its one state ``run``."""
@@ -114,8 +115,19 @@ class Command(Behaviour):
         return f"<command {self.doc[len('command the children: '):]}>"
 
 
+def run_name(behaviour: str) -> str:
+    """The name of the wrapper HFA a commanded child's top level runs to run ``behaviour``."""
+    return RUN_PREFIX + behaviour
+
+
+def commanded(name: str) -> str | None:
+    """The behaviour the wrapper HFA ``name`` runs; None if ``name`` is not a wrapper (``run_name`` undone)."""
+    return name[len(RUN_PREFIX):] if name.startswith(RUN_PREFIX) else None
+
+
 def is_wrapper(name: str) -> bool:
-    return name.startswith(RUN_PREFIX)
+    """Whether ``name`` is the wrapper HFA of a commanded behaviour."""
+    return commanded(name) is not None
 
 
 def behaviour_level(lib: Library, name: str, memo: dict[str, int] | None = None) -> int:
@@ -193,8 +205,9 @@ class TeamLibrary(Library):
     def get(self, name: str) -> Behaviour | HFA:
         if name in FLAG_BEHAVIOURS or name in _OWN:
             return self.base.get(name)
-        if is_wrapper(name):
-            return self._wrapper(name[len(RUN_PREFIX):])
+        inner = commanded(name)
+        if inner is not None:
+            return self._wrapper(inner)
         if name in self._commands:
             return self._commands[name]
         if self.layer == 0:
@@ -269,7 +282,7 @@ class TeamLibrary(Library):
         hit = self._wrappers.get(behaviour)
         if hit is not None and hit[0] == params:
             return hit[1]
-        h = HFA(RUN_PREFIX + behaviour, (State("run", behaviour, {p: Param(p) for p in params}),), (), params,
+        h = HFA(run_name(behaviour), (State("run", behaviour, {p: Param(p) for p in params}),), (), params,
                 doc=f"run {behaviour!r} as commanded by a coordinator, without leaving it")
         self._wrappers[behaviour] = (params, h)
         return h

@@ -25,11 +25,11 @@ from typing import Any
 import numpy as np
 
 from hitab.errors import DefinitionError, WorldError
-from hitab.model.behaviours import Flag
+from hitab.model.behaviours import FLAG_RAISED_BY, START
 from hitab.model.library import Library
 from hitab.model.runtime import Runtime
 from hitab.model.world import World
-from hitab.team.command import RUN_PREFIX, Command, TeamLibrary, is_wrapper
+from hitab.team.command import Command, TeamLibrary, commanded, is_wrapper, run_name
 
 __all__ = ["CoordinatorWorld", "Team"]
 
@@ -275,8 +275,8 @@ class Team:
     def read(self, level: int, feature: str, args: Mapping[str, str], units: np.ndarray) -> np.ndarray:
         """The value of ``feature`` for ``units`` of ``level``, as those units themselves observe it."""
         units = np.asarray(units, dtype=np.int64)
-        if feature in ("done", "failed"):
-            return (self.flags(level, units) == (Flag.DONE if feature == "done" else Flag.FAILED)).astype(float)
+        if feature in FLAG_RAISED_BY:
+            return (self.flags(level, units) == FLAG_RAISED_BY[feature]).astype(float)
         f = self.library.feature(feature)
         rt = self.layer(level)
         if f.compute is not None:
@@ -311,7 +311,7 @@ class Team:
         """Whether each unit's top behaviour (its command, if commanded) is ``behaviour``."""
         rt = self.layer(level)
         node, _ = self.top(level, units)
-        names = (behaviour, RUN_PREFIX + behaviour)
+        names = (behaviour, run_name(behaviour))
         table = np.array([n.name in names for n in rt.nodes] + [False], dtype=bool)
         return table[node]
 
@@ -325,8 +325,9 @@ class Team:
 
         def index(n: Any) -> int:
             name, states = n.name, n.state_names
-            if is_wrapper(name):
-                name, states = name[len(RUN_PREFIX):], ["start", name[len(RUN_PREFIX):]]
+            inner = commanded(name)
+            if inner is not None:
+                name, states = inner, [START.name, inner]
             if (hfa is not None and name != hfa) or state not in states:
                 return -2
             return int(states.index(state))
@@ -339,11 +340,11 @@ class Team:
         full = self.layer(level).stack(unit)
         out = []
         for i, (b, st) in enumerate(full):
-            if not is_wrapper(b):
+            inner = commanded(b)
+            if inner is None:
                 out.append((b, st))
             elif i == len(full) - 1:  # a commanded basic behaviour: shown as a basic top level is
-                name = b[len(RUN_PREFIX):]
-                out.append((name, name))
+                out.append((inner, inner))
         return out
 
     # ------------------------------------------------------------------ control
@@ -383,7 +384,7 @@ class Team:
             if behaviour == "idle":
                 continue  # this role goes on with its last command
             bindings = {p: args[own] for p, own in binds.items()}
-            rt.assign(sub, RUN_PREFIX + behaviour, bindings)
+            rt.assign(sub, run_name(behaviour), bindings)
             rt.switch(sub, "run")
             rt.hold(sub, True)
 

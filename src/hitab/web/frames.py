@@ -31,6 +31,7 @@ import numpy as np
 from hitab.model.runtime import Runtime
 from hitab.model.scene import BUMPED, CARRYING, PALETTE
 from hitab.model.world import World
+from hitab.team.command import commanded
 
 __all__ = [
     "FLAG_BUMPED",
@@ -78,17 +79,6 @@ def scene(world: World) -> dict[str, Any]:
     return {**world.scene().to_json(), "n": int(world.n_agents)}
 
 
-def _run_prefix() -> str | None:
-    try:
-        from hitab.team.command import RUN_PREFIX
-    except ImportError:  # pragma: no cover - teams are part of hitab; frames work without them
-        return None
-    return RUN_PREFIX
-
-
-_RUN_PREFIX = _run_prefix()
-
-
 def _shown(hfa: str, state: str) -> str:
     """What one level of an agent's stack is called on the page.
 
@@ -96,9 +86,8 @@ def _shown(hfa: str, state: str) -> str:
     wrapper HFA (``hitab.team.command``); the page says B, not the wrapper's
     state.
     """
-    if _RUN_PREFIX and hfa.startswith(_RUN_PREFIX):
-        return hfa[len(_RUN_PREFIX):]
-    return state
+    inner = commanded(hfa)
+    return state if inner is None else inner
 
 
 def labels(runtime: Runtime, depth: int = 3) -> tuple[list[str], np.ndarray]:

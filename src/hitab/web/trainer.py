@@ -506,8 +506,8 @@ class Trainer:
             case P.SetClassifier(name=name):
                 s.set_classifier(name)
                 out["text"] = f"{s.hfa} learns with {name}" + (
-                    ": switch to testing to relearn" if s.mode.value == "training" else "")
-                if s.mode.value == "testing":
+                    ": switch to testing to relearn" if s.mode is Mode.TRAINING else "")
+                if s.mode is Mode.TESTING:
                     out["text"] += "; " + s.testing().summary()
             case _:  # pragma: no cover - the connection's own commands never get here
                 raise ProtocolError(f"expected a command that changes the session, got {cmd.cmd}")
