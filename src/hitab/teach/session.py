@@ -10,8 +10,8 @@ correction. ``undo``/``redo`` take back or restore the last pair. ``save``
 puts the trained HFA into the library under a name, its targets turned into
 parameters, ready to be a state of the next HFA.
 
-What happens is told to listeners (``subscribe``; the events are
-``hitab.teach.events``'): the episode recorder and the trace that finds the
+What happens is told to listeners (``subscribe``, with the events of
+``hitab.teach.events``): the episode recorder and the trace that finds the
 level at fault listen like any other observer.
 """
 
