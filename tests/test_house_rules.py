@@ -23,9 +23,6 @@ SWITCHES_ON_THEIR_WAY_OUT = {
 PRIVATE_READS_ON_THEIR_WAY_OUT = {
     # blame's C4.5 method reduces angles with C4.5's own helper; it goes with blame into the classifiers.
     ("hitab.learn.unlearn", "_reduce"),
-    # The recorder reads the session's state; it goes when the recorder subscribes to the session's events.
-    ("hitab.teach.recorder", "_training"),
-    ("hitab.teach.recorder", "_episode_seed"),
 }
 """Private names still read across modules by code that is being reshaped; each entry goes with its read."""
 
