@@ -13,8 +13,9 @@ same way, as the anchor no command can beat (the interpreter's own start).
 
 The default ``--against`` is the last revision before the command loaded
 its libraries lazily. Without ``--project`` the script makes a real project
-first, with ``hitab demo servo --episodes 1 --project`` (this version's
-code), and times ``hitab examples`` and ``hitab show`` on it.
+for each version, with ``hitab demo servo --episodes 1 --project`` and that
+version's own code (a project file's schema can be newer than the earlier
+version reads), and times ``hitab examples`` and ``hitab show`` on it.
 """
 
 from __future__ import annotations
@@ -56,12 +57,24 @@ def _heavy(cmd: list[str], src: Path, cwd: Path) -> list[str]:
     return [h for h in HEAVY if h in loaded]
 
 
-def _make_project(folder: Path) -> Path:
-    project = folder / "servo.hitab"
+def _make_project(folder: Path, version: str, src: Path) -> Path:
+    project = folder / f"servo-{version}.hitab"
     print(f"making {project} with hitab demo servo --episodes 1 (not timed) ...", file=sys.stderr, flush=True)
     subprocess.run([str(SCRIPT), "demo", "servo", "--episodes", "1", "--quiet", "--project", str(project)],
-                   env=_env(ROOT / "src"), cwd=folder, check=True, capture_output=True)
+                   env=_env(src), cwd=folder, check=True, capture_output=True)
     return project
+
+
+def _cases(project: Path) -> list[tuple[str, list[str]]]:
+    return [
+        ("python -c pass", [sys.executable, "-c", "pass"]),
+        ("hitab --help", [str(SCRIPT), "--help"]),
+        ("hitab serve --help", [str(SCRIPT), "serve", "--help"]),
+        ("hitab experiment run --help", [str(SCRIPT), "experiment", "run", "--help"]),
+        ("hitab examples P", [str(SCRIPT), "examples", str(project)]),
+        ("hitab show", [str(SCRIPT), "show"]),
+        ("hitab show P", [str(SCRIPT), "show", str(project)]),
+    ]
 
 
 def main() -> None:
@@ -77,32 +90,24 @@ def main() -> None:
         old = folder / "old"
         subprocess.run(["git", "-C", str(ROOT), "worktree", "add", "--detach", "-q", str(old), args.against], check=True)
         try:
-            project = args.project.resolve() if args.project else _make_project(folder)
-            cases = [
-                ("python -c pass", [sys.executable, "-c", "pass"]),
-                ("hitab --help", [str(SCRIPT), "--help"]),
-                ("hitab serve --help", [str(SCRIPT), "serve", "--help"]),
-                ("hitab experiment run --help", [str(SCRIPT), "experiment", "run", "--help"]),
-                ("hitab examples P", [str(SCRIPT), "examples", str(project)]),
-                ("hitab show", [str(SCRIPT), "show"]),
-                ("hitab show P", [str(SCRIPT), "show", str(project)]),
-            ]
             versions = {"then": old / "src", "now": ROOT / "src"}
-            for src in versions.values():  # compiled code and byte code, once per checkout, not timed
-                for _, cmd in cases:
+            cases = {k: _cases(args.project.resolve() if args.project else _make_project(folder, k, src))
+                     for k, src in versions.items()}
+            for k, src in versions.items():  # compiled code and byte code, once per checkout, not timed
+                for _, cmd in cases[k]:
                     _time(cmd, src, folder)
             load = os.getloadavg()[0]
             print(f"{os.cpu_count()} cores, load {load:.1f}; {args.runs} runs each, alternating; "
                   f"then = {args.against}, now = this checkout")
             print(f"{'command':<30} {'s then':>7} {'s now':>7} {'then/now':>9}  heavy then -> now")
-            for label, cmd in cases:
+            for i, (label, _) in enumerate(cases["now"]):
                 walls: dict[str, list[float]] = {k: [] for k in versions}
                 for _ in range(args.runs):
                     for k, src in versions.items():
-                        walls[k].append(_time(cmd, src, folder))
+                        walls[k].append(_time(cases[k][i][1], src, folder))
                 then, now = statistics.median(walls["then"]), statistics.median(walls["now"])
-                heavy = " -> ".join(",".join(_heavy(cmd[1:] if cmd[0] == sys.executable else cmd, src, folder))
-                                    or "none" for src in versions.values())
+                heavy = " -> ".join(",".join(_heavy(c[1:] if c[0] == sys.executable else c, src, folder)) or "none"
+                                    for c, src in ((cases[k][i][1], src) for k, src in versions.items()))
                 print(f"{label:<30} {then:>7.3f} {now:>7.3f} {then / now:>8.2f}x  {heavy}", flush=True)
         finally:
             subprocess.run(["git", "-C", str(ROOT), "worktree", "remove", "--force", str(old)], check=False)
