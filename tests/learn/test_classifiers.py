@@ -84,7 +84,7 @@ def test_the_api_test_catches_broken_classifiers():
         classifier_api_test(Forgetful)
     with pytest.raises(AssertionError, match="same data and seed, different models"):
         classifier_api_test(lambda: Noisy(max_features=2))
-    classifier_api_test(Majority, min_accuracy=0.3)  # the tiny reference implementation passes
+    classifier_api_test(Majority, min_accuracy=0.3, local=False)  # the tiny reference implementation passes
 
 
 def test_c45_describes_its_tree_with_state_names():

@@ -208,6 +208,29 @@ class Compiled:
         )
 
 
+    def reach(self, X: np.ndarray, cats: np.ndarray, n_cats: np.ndarray) -> np.ndarray:
+        """(rows, nodes): the weight with which each row reaches each leaf (0 at inner nodes).
+
+        The very routing of :meth:`predict_proba` (the same compiled walk, an
+        unknown value going down every branch with the branch's share of the
+        cases), with each leaf answering its own index instead of its classes.
+        """
+        n = self.kind.size
+        return predict_tree(
+            np.ascontiguousarray(X, dtype=np.float64), cats, n_cats,
+            self.kind, self.feature, self.threshold, self.lo, self.width, self.period, self.first_child,
+            self.frac, self.n_children, np.eye(n),
+        )
+
+    def parents(self) -> np.ndarray:
+        """Each node's parent (-1 for the root)."""
+        out = np.full(self.kind.size, -1, dtype=np.int64)
+        for q in range(self.kind.size):
+            for t in range(int(self.n_children[q])):
+                out[int(self.first_child[q]) + t] = q
+        return out
+
+
 def compile_tree(root: Node, n_classes: int) -> Compiled:
     """Flatten a tree for vectorised prediction."""
     order: list[Node] = [root]

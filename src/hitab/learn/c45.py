@@ -32,7 +32,7 @@ import numpy as np
 from sklearn.utils.multiclass import check_classification_targets
 from sklearn.utils.validation import validate_data
 
-from hitab.learn._c45kernels import first_max
+from hitab.learn._c45kernels import SMALL, first_max
 from hitab.learn._c45tree import (
     ARC,
     CAT,
@@ -303,11 +303,63 @@ class C45(OwnTree):
             table = self._cats_table = (cats, n_cats)
         return table
 
+    def responsibility(
+        self, X: np.ndarray, x: np.ndarray, feature_names: Sequence[str] | None = None
+    ) -> tuple[np.ndarray, str, float]:
+        """Each row of ``X``'s share of the decision at ``x``, where it was made, and how many cases made it.
+
+        ``x`` goes down the tree exactly as prediction sends it, and so does
+        every row (the training rows, for blame), fractional weights for
+        unknown values included. A row's share is ``sum over leaves L of
+        w_x(L) * w_i(L) / n(L)``: the part of the leaf's class distribution it
+        supplies, weighted by how much of the query reached the leaf. A leaf
+        without cases answers as its parent does, so its parent's cases are
+        the ones responsible. Returns the shares, the tests leading to the
+        leaves reached, and the cases there (weighted by the query's share).
+        """
+        self._check_fitted()
+        names = list(feature_names) if feature_names is not None else [f"x{j}" for j in range(self.n_features_in_)]
+        comp = self._compiled
+        reach = self._reach(np.asarray(X, dtype=np.float64))
+        at_x = self._reach(np.asarray(x, dtype=np.float64).reshape(1, -1))[0]
+        parent = comp.parents()
+        # A row's weight at an inner node is its weight over the leaves below (children come after parents).
+        at_node = reach.copy()
+        for q in range(comp.kind.size - 1, 0, -1):
+            at_node[:, parent[q]] += at_node[:, q]
+        order = _breadth_first(self.tree_)
+        share = np.zeros(reach.shape[0])
+        where: list[str] = []
+        size = 0.0
+        for q in np.flatnonzero(at_x > 0).tolist():
+            home = q
+            if abs(float(order[q].dist.sum())) < SMALL and parent[q] >= 0:  # an empty leaf answers as its parent
+                home = int(parent[q])
+            n = float(at_node[:, home].sum())
+            if n < SMALL:
+                continue
+            share += at_x[q] * at_node[:, home] / n
+            size += at_x[q] * n
+            tests = []
+            k = home
+            while parent[k] >= 0:
+                p = int(parent[k])
+                tests.append(names[order[p].feature] + self._test(order[p], k - int(comp.first_child[p])))
+                k = p
+            text = " and ".join(reversed(tests)) or "the root (a tree of one leaf)"
+            where.append(text if at_x[q] > 1 - 1e-9 else f"{text} (weight {at_x[q]:.2f})")
+        return share, "; ".join(where), size
+
+    def _reach(self, X: np.ndarray) -> np.ndarray:
+        tor, periods = self._tor_plan
+        if tor:
+            X = X.copy()
+            X[:, tor] = _reduce(X[:, tor], periods)
+        return self._compiled.reach(X, *self._category_table())
+
     def predict(self, X: Any) -> np.ndarray:
         """The most probable class of each row; on a tie (within 1e-6, as J48 has it) the first."""
         proba = self.predict_proba(X)
-        from hitab.learn._c45kernels import first_max
-
         return self.classes_[first_max(np.ascontiguousarray(proba))]
 
     def get_depth(self) -> int:
@@ -395,6 +447,16 @@ class C45(OwnTree):
 
 
 # ---------------------------------------------------------------------- helpers
+def _breadth_first(root: Node) -> list[Node]:
+    """The tree's nodes in the order the compiled tree stores them."""
+    order = [root]
+    i = 0
+    while i < len(order):
+        order.extend(order[i].children)
+        i += 1
+    return order
+
+
 def _toroidal_plan(kinds: tuple[str, ...], periods: tuple[float | None, ...]) -> tuple[list[int], np.ndarray]:
     """The toroidal columns and their periods, found once when the kinds are set (every tick predicts)."""
     tor = [j for j, k in enumerate(kinds) if k == "toroidal"]

@@ -23,6 +23,11 @@ A classifier that has seen one class answers it everywhere. Models go to and
 from JSON without pickle: C4.5 stores its tree; the scikit-learn adapters
 store their training data and seed and fit again on loading, which gives the
 same model on the same scikit-learn version.
+
+Every classifier also says which of its examples are behind one of its
+decisions (:meth:`TransitionClassifier.blame`, see :mod:`hitab.learn.blame`):
+C4.5 and OC1 with the examples of the leaf the query reaches, k-NN with its
+voters, any other by refitting without the nearest disagreeing examples.
 """
 
 from __future__ import annotations
@@ -37,6 +42,7 @@ import numpy as np
 
 from hitab.errors import DefinitionError, LibraryFormatError, NotFittedError
 from hitab.learn._encode import Encoder
+from hitab.learn.blame import Blame, BlameQuery, distances, refit_flip
 from hitab.learn.c45 import C45, FEATURE_KINDS, TreeData
 from hitab.learn.oc1 import OC1
 from hitab.learn.stored import as_training_data, refit_from, training_data
@@ -108,6 +114,68 @@ class TransitionClassifier(ABC):
         """Its decisions as a C4.5 tree in plain arrays (``hitab.learn.c45.TreeData``), which code outside
         hitab can run (``hitab export --python`` writes it out); None when they are not such a tree."""
         return None
+
+    def fresh(self) -> TransitionClassifier:
+        """An unfitted classifier of this kind with this one's parameters (its ``params``, if it has them)."""
+        return type(self)(**dict(getattr(self, "params", {})))
+
+    def refit(
+        self, X: np.ndarray, y: np.ndarray, *, kinds: Sequence[str], periods: Sequence[float | None], seed: int = 0
+    ) -> TransitionClassifier:
+        """A new classifier fitted on other rows the way this one was fitted (what blame and unlearning refit)."""
+        return self.fresh().fit(X, y, kinds=kinds, periods=periods, seed=seed)
+
+    def blame(
+        self,
+        X: np.ndarray,
+        y: np.ndarray,
+        query: np.ndarray,
+        wanted: int,
+        *,
+        kinds: Sequence[str],
+        periods: Sequence[float | None],
+        seed: int = 0,
+        eligible: np.ndarray | None = None,
+        candidates: int = 12,
+        feature_names: Sequence[str] | None = None,
+        class_names: Sequence[str] | None = None,
+    ) -> Blame:
+        """The examples (rows of ``X``) behind this classifier's decision at ``query``, when ``wanted`` was right.
+
+        The classifier must be fitted on ``X``, ``y`` (with ``kinds``,
+        ``periods`` and ``seed``); ``wanted`` may be a label it never saw.
+        Only rows marked ``eligible`` (default: all) may be suspects. The
+        default method refits without the ``candidates`` nearest disagreeing
+        examples (:func:`hitab.learn.blame.refit_flip`); a classifier that can
+        say more overrides :meth:`_blame`. See :mod:`hitab.learn.blame`.
+        """
+        self._fitted()
+        X = np.asarray(X, dtype=np.float64)
+        y = np.asarray(y, dtype=np.int64)
+        x = np.asarray(query, dtype=np.float64).reshape(-1)
+        if X.ndim != 2 or y.shape != (X.shape[0],) or x.shape != (X.shape[1],):
+            raise ValueError(f"blame needs X (n, m), y (n,) and a query (m,); got {X.shape}, {y.shape}, {x.shape}")
+        ok = np.ones(X.shape[0], dtype=bool) if eligible is None else np.asarray(eligible, dtype=bool)
+        if ok.shape != y.shape:
+            raise ValueError(f"eligible must mark each of the {y.size} rows; got shape {ok.shape}")
+        predicted = int(self.predict(x.reshape(1, -1))[0])
+        names = ([str(s) for s in feature_names] if feature_names is not None and len(feature_names) >= X.shape[1]
+                 else [f"x{j}" for j in range(X.shape[1])])
+        q = BlameQuery(X, y, x, int(wanted), predicted, list(kinds), list(periods), int(seed), ok,
+                       distances(X, x, kinds=kinds, periods=periods), int(candidates), names, class_names)
+        if predicted == q.wanted:
+            return Blame("agrees", predicted, q.wanted, (), tuple(np.flatnonzero(y == q.wanted).tolist()),
+                         "the classifier already chooses the corrected state here", float(X.shape[0]))
+        if np.unique(y).size == 1:
+            n = X.shape[0]
+            return q.ranked(np.full(n, 1.0 / n),
+                            lambda i: f"every example of this state says {q.name(int(y[i]))}",
+                            "constant", "all examples (they have one class)", float(n))
+        return self._blame(q)
+
+    def _blame(self, q: BlameQuery) -> Blame:
+        """The method behind :meth:`blame` once the question is checked (the decision is wrong, two classes seen)."""
+        return refit_flip(self, q)
 
     def _fitted(self) -> None:
         """Raise NotFittedError unless ``fit`` has run (it sets ``classes_``)."""
@@ -191,6 +259,16 @@ class _OwnTree(TransitionClassifier, Generic[_Tree]):
 
     def to_json(self) -> dict[str, Any]:
         return {"classifier": self.name, "params": dict(self.params), "model": self._est().to_json()}
+
+    def _blame(self, q: BlameQuery) -> Blame:
+        """The examples of the leaf (or leaves, for an unknown value) the query reaches, as prediction routes it."""
+        share, region, size = self._est().responsibility(q.X, q.x, q.feature_names)
+
+        def why(i: int) -> str:
+            return (f"in the leaf {region or 'reached'}, it says {q.name(int(q.y[i]))} and supplies "
+                    f"{share[i]:.0%} of the decision for {q.name(q.predicted)}")
+
+        return q.ranked(share, why, f"{self.name}-leaf", region, size)
 
     def _adopt(self, est: Any) -> Self:
         """Take a tree read from JSON as this classifier's, its classes checked to be state indices."""
@@ -380,6 +458,30 @@ class KNNClassifier(SklearnClassifier):
         p = {"n_neighbors": 5, **self.params}
         p["n_neighbors"] = max(1, min(int(p["n_neighbors"]), n))
         return KNeighborsClassifier(**p)
+
+    def _blame(self, q: BlameQuery) -> Blame:
+        """The neighbours that voted (found by the fitted model, in its own scaled features), with their shares."""
+        knn = self.estimator_
+        d, idx = knn.kneighbors(self.encoder_.transform(q.x.reshape(1, -1)), n_neighbors=knn.n_neighbors)
+        d, idx = d[0], idx[0]
+        if knn.weights == "distance":
+            zero = d <= 0
+            w = zero.astype(float) if zero.any() else 1.0 / d
+            w = w / w.sum()
+        else:
+            w = np.full(idx.size, 1.0 / idx.size)
+        weight = np.zeros(q.X.shape[0])
+        rank = {}
+        for r, (i, wi, di) in enumerate(zip(idx.tolist(), w.tolist(), d.tolist(), strict=True), start=1):
+            weight[i] += max(wi, 1e-9)
+            rank[i] = (r, di, wi)
+
+        def why(i: int) -> str:
+            r, di, wi = rank[i]
+            return (f"neighbour {r} of {idx.size} (distance {di:.3g} in the model's scaled features) votes "
+                    f"{q.name(int(q.y[i]))} with {wi:.0%} of the vote")
+
+        return q.ranked(weight, why, "knn-neighbours", f"the {idx.size} nearest neighbours", float(idx.size))
 
 
 class CARTClassifier(SklearnClassifier):

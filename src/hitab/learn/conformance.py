@@ -8,8 +8,12 @@
 Like ``world_api_test`` for worlds: a registered name or a factory goes in;
 the check fits on data of every feature kind with missing values, one class,
 one row, duplicate rows with different labels, predicts for no rows and for
-many, round-trips JSON (when the classifier says it can), and fits twice
-with one seed to compare the models. A classifier that reads history (its
+many, round-trips JSON (when the classifier says it can), fits twice with
+one seed to compare the models, and asks ``blame`` about a decision that a
+planted cluster of wrong labels makes wrong (the suspects are responsible
+rows of other labels, nearest first; without them the refit finds the wrong
+state less likely there), about one that is right (nobody to blame), and about a
+classifier that saw one class (every example). A classifier that reads history (its
 ``history`` attribute, e.g. ``"hmm"``) gets windows: the current features
 then ``history`` past blocks, NaN where a tick is not known.
 """
@@ -24,6 +28,7 @@ from typing import Any
 import numpy as np
 
 from hitab.errors import NotFittedError
+from hitab.learn.blame import Blame, distances
 from hitab.learn.classifiers import TransitionClassifier, classifier_from_json, make_classifier
 
 __all__ = ["classifier_api_test"]
@@ -54,13 +59,17 @@ def _task(n: int, seed: int, history: int) -> tuple[np.ndarray, np.ndarray]:
 
 
 def classifier_api_test(
-    classifier: str | Callable[[], TransitionClassifier], *, seed: int = 0, min_accuracy: float = 0.8
+    classifier: str | Callable[[], TransitionClassifier], *, seed: int = 0, min_accuracy: float = 0.8,
+    local: bool = True,
 ) -> None:
     """Check that a transition classifier honours the ``TransitionClassifier`` contract; AssertionError names what fails.
 
     ``classifier`` is a registered name or a factory of unfitted instances.
     ``min_accuracy`` is the training accuracy expected on an easy task of
     every feature kind (a decision depending on a distance and an angle).
+    ``local``: the classifier decides by the examples near the query (every
+    one of hitab's does), so eight wrong labels planted around a point decide
+    it, and ``blame`` must name them.
     """
     make: Callable[[], TransitionClassifier] = (
         (lambda: make_classifier(classifier)) if isinstance(classifier, str) else classifier
@@ -141,6 +150,8 @@ def classifier_api_test(
     gone[:, 2::4] = np.nan
     outputs(fit(gone, y), gone, "a column always missing")
 
+    _check_blame(label, fit, X, y, h, seed, kinds, periods, local)
+
     # Same seed, same model; JSON round trip.
     a, b = fit(X, y, seed + 7), fit(X, y, seed + 7)
     assert np.array_equal(a.predict_proba(Xq), b.predict_proba(Xq)), f"{label}: same data and seed, different models"
@@ -157,3 +168,64 @@ def classifier_api_test(
     back = classifier_from_json(doc)
     assert np.array_equal(back.predict(Xq), a.predict(Xq)), f"{label}: JSON round trip changed predictions"
     assert np.allclose(back.predict_proba(Xq), a.predict_proba(Xq)), f"{label}: JSON round trip changed probabilities"
+
+
+def _check_blame(
+    label: str, fit: Callable[..., TransitionClassifier], X: np.ndarray, y: np.ndarray, h: int, seed: int,
+    kinds: list[str], periods: list[float | None], local: bool,
+) -> None:
+    """``blame`` on a wrong decision made by planted wrong labels, on a right one, and on a constant classifier."""
+    rng = np.random.default_rng(seed + 11)
+    query = np.array([8.0, 0.0, 1.0, 0.0])  # far from x0 < 3 and at cos(angle) > 0: the task says 0 here
+    planted = np.column_stack([8.0 + rng.uniform(-0.15, 0.15, 8), rng.uniform(-0.05, 0.05, 8),
+                               np.ones(8), np.zeros(8)])
+    if h:
+        planted = np.hstack([planted, *[planted + rng.normal(0, 0.02, planted.shape) * [1, 1, 0, 0]
+                                        for _ in range(h)]])
+        query = np.concatenate([query] * (1 + h))
+    Xp = np.vstack([X, planted])
+    yp = np.append(y, np.ones(8, dtype=np.int64))
+    mine = np.arange(X.shape[0], Xp.shape[0])
+    clf = fit(Xp, yp)
+    wrong = int(clf.predict(query[None])[0])
+    if local:
+        assert wrong == 1, f"{label}: eight planted rows of label 1 around the query should decide it; got {wrong}"
+    wanted = 0 if wrong != 0 else 2
+    names = [f"f{j}" for j in range(Xp.shape[1])]
+    b = clf.blame(Xp, yp, query, wanted, kinds=kinds, periods=periods, seed=seed, feature_names=names,
+                  class_names=["forward", "turn", "stop"])
+    where = f"{label}: blame ({getattr(b, 'method', '?')})"
+    assert isinstance(b, Blame) and isinstance(b.method, str) and b.method, f"{label}: blame must return a Blame"
+    assert b.predicted == wrong and b.wanted == wanted, f"{where}: predicted {b.predicted}, wanted {b.wanted}"
+    idx = [s.index for s in b.suspects]
+    assert len(set(idx)) == len(idx), f"{where}: expected distinct suspects, got {idx}"
+    assert all(0 <= i < yp.size and yp[i] != wanted and s.label == yp[i]
+               for i, s in zip(idx, b.suspects, strict=True)), (
+        f"{where}: suspects must be rows whose label is not the wanted one, with that label")
+    assert all(yp[i] == wanted for i in b.supporters), f"{where}: supporters must say the wanted label"
+    dist = distances(Xp, query, kinds=kinds, periods=periods)
+    assert np.allclose([s.distance for s in b.suspects], dist[idx]), f"{where}: distances from the query"
+    assert all(a.distance <= c.distance + 1e-12 for a, c in zip(b.suspects, b.suspects[1:], strict=False)), (
+        f"{where}: suspects must come nearest first")
+    assert all(s.why and s.weight > 0 for s in b.suspects), f"{where}: each suspect needs a reason and a weight"
+    assert b.size > 0 and isinstance(b.region, str), f"{where}: the region and its size"
+    json.dumps(b.to_json(), allow_nan=False)
+    if local:
+        assert set(idx) & set(mine.tolist()), f"{where}: none of the planted rows is a suspect ({idx})"
+        keep = np.setdiff1d(np.arange(yp.size), idx)
+        after = fit(Xp[keep], yp[keep])
+        p_after = float(after.predict_proba(query[None])[0, list(after.classes_).index(1)]) if 1 in after.classes_ else 0.0
+        p_before = float(clf.predict_proba(query[None])[0, list(clf.classes_).index(1)])
+        assert p_after < p_before, (
+            f"{where}: refitted without its suspects the wrong state is not less likely ({p_after:.3f} vs {p_before:.3f})")
+    # Rows that may not be blamed are not; a decision that is already right blames nobody.
+    off = np.zeros(yp.size, dtype=bool)
+    off[mine] = True
+    b2 = clf.blame(Xp, yp, query, wanted, kinds=kinds, periods=periods, seed=seed, eligible=~off)
+    assert not {s.index for s in b2.suspects} & set(mine.tolist()), f"{label}: blame named rows marked not eligible"
+    right = clf.blame(Xp, yp, query, wrong, kinds=kinds, periods=periods, seed=seed)
+    assert right.method == "agrees" and not right.suspects, f"{label}: blame of a right decision must name nobody"
+    one = fit(X[:6], np.full(6, 2, dtype=np.int64))
+    c = one.blame(X[:6], np.full(6, 2, dtype=np.int64), query, 0, kinds=kinds, periods=periods, seed=seed)
+    assert c.method == "constant" and sorted(s.index for s in c.suspects) == list(range(6)), (
+        f"{label}: a classifier that saw one class: every example is behind its decisions, got {c.method}")

@@ -243,6 +243,12 @@ class HMMClassifier(TransitionClassifier):
             self.log_prior_[c_i] = math.log(max(len(seqs[int(c)]), 0.5) / total)
         return self
 
+    def refit(
+        self, X: np.ndarray, y: np.ndarray, *, kinds: Sequence[str], periods: Sequence[float | None], seed: int = 0
+    ) -> HMMClassifier:
+        """A new HMM classifier fitted on other rows as this one was (the same label for staying)."""
+        return type(self)(**self.params).fit(X, y, kinds=kinds, periods=periods, seed=seed, stay=self.stay_)
+
     # -------------------------------------------------------------- predicting
     def log_likelihoods(self, X: np.ndarray) -> np.ndarray:
         """(k, n_classes) log prior + forward log-likelihood of each window under each class's HMM."""

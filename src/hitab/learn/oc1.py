@@ -296,6 +296,44 @@ class OC1(OwnTree):
         proba = self.predict_proba(X)
         return self.classes_[np.argmax(proba, axis=1)]
 
+    def responsibility(
+        self, X: np.ndarray, x: np.ndarray, feature_names: Sequence[str] | None = None
+    ) -> tuple[np.ndarray, str, float]:
+        """Each row of ``X``'s share of the decision at ``x``, where it was made, and how many rows made it.
+
+        ``x`` and the rows go down the tree exactly as prediction sends them
+        (a missing value takes the training mean, so each reaches one leaf);
+        the rows reaching ``x``'s leaf share the decision equally. Returns the
+        shares, the hyperplane tests leading to the leaf, and its row count.
+        """
+        self._check_fitted()
+        names = list(feature_names) if feature_names is not None else [f"x{j}" for j in range(self.n_features_in_)]
+        rows = self._leaf_of(np.asarray(X, dtype=np.float64))
+        leaf = int(self._leaf_of(np.asarray(x, dtype=np.float64).reshape(1, -1))[0])
+        mine = rows == leaf
+        n = int(mine.sum())
+        share = mine / n if n else np.zeros(rows.size)
+        parent = np.full(self.node_count_, -1, dtype=np.int64)
+        for k in range(self.node_count_):
+            if self.children_left_[k] >= 0:
+                parent[self.children_left_[k]] = parent[self.children_right_[k]] = k
+        tests = []
+        k = leaf
+        while parent[k] >= 0:
+            p = int(parent[k])
+            expr, thr = self.hyperplane(p, names)
+            tests.append(f"{expr} {'<=' if self.children_left_[p] == k else '>'} {weka_number(thr, 4)}")
+            k = p
+        return share, " and ".join(reversed(tests)) or "the root (a tree of one leaf)", float(n)
+
+    def _leaf_of(self, X: np.ndarray) -> np.ndarray:
+        """The leaf each row reaches, by prediction's own walk (each leaf answering its own index)."""
+        if X.shape[0] == 0:
+            return np.zeros(0, dtype=np.int64)
+        Z = np.ascontiguousarray(self.encoder_.transform(X))
+        eye = np.eye(self.node_count_)
+        return np.argmax(K.predict_tree(Z, self.coef_, self.children_left_, self.children_right_, eye), axis=1)
+
     def get_n_leaves(self) -> int:
         """Number of leaves."""
         self._check_fitted()
