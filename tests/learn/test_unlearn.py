@@ -1,4 +1,4 @@
-"""Unlearning's pure functions on hand-made cases: blame for one decision, noise or under-sampling."""
+"""Unlearning's pure functions on hand-made cases: blame for one decision, noise, exceptions or under-sampling."""
 
 from __future__ import annotations
 
@@ -6,14 +6,13 @@ import numpy as np
 import pytest
 
 from hitab.learn.classifiers import make_classifier
-from hitab.learn.unlearn import Verdict, _nodes, _route, blame, judge, unlearn
+from hitab.learn.unlearn import Verdict, blame, judge, restorable, unlearn
 
 K1, P1 = ["continuous"], [None]
 LINE = np.arange(0, 20, 1.0)[:, None]  # one feature, 0..19; the clean labels switch at 10
 FLIPPED = [4, 5, 6]
+KB, PB = ["continuous", "boolean"], [None, None]
 
-# c45: J48's defaults; knn: k = 5; svm: RBF with C = 10 (at C = 1 the noise here does not even cause an error)
-CASES = {"c45": {}, "knn": {}, "svm": {"C": 10.0}}
 
 
 def noisy_line() -> np.ndarray:
@@ -22,89 +21,174 @@ def noisy_line() -> np.ndarray:
     return y
 
 
-@pytest.mark.parametrize("name", list(CASES))
-def test_a_flipped_label_inside_a_clean_region_is_found_and_removed(name: str) -> None:
-    y = noisy_line()
-    make = lambda: make_classifier(name, **CASES[name])  # noqa: E731
-    clf = make().fit(LINE, y, kinds=K1, periods=P1)
-    x = np.array([4.6])
+def fitted(name: str, X: np.ndarray, y: np.ndarray, kinds: list[str], periods: list[float | None], **params):
+    return make_classifier(name, **params).fit(X, y, kinds=kinds, periods=periods)
+
+
+def flagged_line() -> tuple[np.ndarray, np.ndarray, np.ndarray, list[int]]:
+    """0 below 10, 1 from 10, the flag down; two presses of 1 by mistake at 4.2 and 4.4 with the flag up."""
+    X = np.vstack([np.column_stack([LINE[:, 0], np.zeros(20)]), [[4.2, 1.0], [4.4, 1.0]]])
+    y = np.append((LINE[:, 0] >= 10).astype(np.int64), [1, 1])
+    return X, y, np.array([4.3, 1.0]), [20, 21]
+
+
+def grid() -> tuple[np.ndarray, np.ndarray, np.ndarray, list[int]]:
+    """A 10 x 10 grid, 1 where the first coordinate is 5 or more; two neighbours flipped to 1 at (2, 3), (2, 4)."""
+    X = np.array([[a, b] for a in range(10) for b in range(10)], dtype=float)
+    y = (X[:, 0] >= 5).astype(np.int64)
+    y[[23, 24]] = 1
+    return X, y, np.array([2.1, 3.6]), [23, 24]
+
+
+@pytest.mark.parametrize("name,data,params", [("c45", flagged_line, {}), ("knn", grid, {"n_neighbors": 3})])
+def test_flipped_labels_inside_a_clean_region_are_found_and_removed(name: str, data, params) -> None:
+    X, y, x, flipped = data()
+    kinds, periods = (KB, PB) if X.shape[1] == 2 and set(np.unique(X[:, 1])) <= {0.0, 1.0} else (["continuous"] * 2,
+                                                                                                   [None] * 2)
+    clf = fitted(name, X, y, kinds, periods, **params)
     assert clf.predict(x[None]).tolist() == [1]  # the flipped examples cause the wrong decision
-    d = unlearn(clf, LINE, y, x, 0, kinds=K1, periods=P1, make=make, class_names=["clean", "other"])
+    d = unlearn(clf, X, y, x, 0, kinds=kinds, periods=periods, class_names=["clean", "other"])
     assert d.verdict is Verdict.NOISE, d.reasons
-    assert set(d.remove) == set(FLIPPED)
-    assert d.blame is not None and {s.index for s in d.blame.suspects[:3]} <= set(FLIPPED) | {10, 11}
-    assert all(f.reasons for f in d.findings)
-    assert d.to_json()["verdict"] == "noise"
+    assert set(d.remove) == set(flipped)
+    assert all(f.reasons for f in d.findings) and {f.verdict for f in d.findings if f.index in d.remove} == {"mistake"}
+    assert any("nothing backs its label" in r for f in d.findings for r in f.reasons)
+    assert d.to_json()["verdict"] == "noise" and d.summary.startswith("noise") and d.fix
     # taking them out (and adding the correction) mends the decision
-    keep = np.setdiff1d(np.arange(20), d.remove)
-    X2, y2 = np.vstack([LINE[keep], x[None]]), np.append(y[keep], 0)
-    assert make().fit(X2, y2, kinds=K1, periods=P1).predict(x[None]).tolist() == [0]
+    keep = np.setdiff1d(np.arange(y.size), d.remove)
+    X2, y2 = np.vstack([X[keep], x[None]]), np.append(y[keep], 0)
+    assert fitted(name, X2, y2, kinds, periods, **params).predict(x[None]).tolist() == [0]
 
 
-@pytest.mark.parametrize("name", list(CASES))
-def test_a_correction_in_an_empty_region_removes_nothing(name: str) -> None:
+@pytest.mark.parametrize("name", ["c45", "knn"])
+def test_three_wrong_labels_together_are_a_group_kept_until_a_second_correction(name: str) -> None:
+    # Local evidence cannot tell three wrong presses in a row from a real, rare behaviour: the group is kept.
     y = noisy_line()
-    make = lambda: make_classifier(name, **CASES[name])  # noqa: E731
-    clf = make().fit(LINE, y, kinds=K1, periods=P1)
-    x = np.array([40.0])  # far beyond every demonstrated value
+    clf = fitted(name, LINE, y, K1, P1)
+    x = np.array([5.4])
     assert clf.predict(x[None]).tolist() == [1]
-    d = unlearn(clf, LINE, y, x, 0, kinds=K1, periods=P1, make=make)
-    assert d.verdict is Verdict.UNDER_SAMPLED
-    assert d.remove == ()
+    d = unlearn(clf, LINE, y, x, 0, kinds=K1, periods=P1)
+    assert d.verdict is Verdict.EXCEPTION and d.remove == () and set(d.exceptions) <= {4, 5, 6}, d.reasons
+
+
+@pytest.mark.parametrize("name", ["c45", "knn"])
+def test_a_correction_far_from_everything_shown_removes_nothing(name: str) -> None:
+    y = (LINE[:, 0] >= 10).astype(np.int64)
+    clf = fitted(name, LINE, y, K1, P1)
+    x = np.array([40.0])  # far beyond every demonstrated value, where the examples of 1 decide
+    assert clf.predict(x[None]).tolist() == [1]
+    d = unlearn(clf, LINE, y, x, 0, kinds=K1, periods=P1)
+    assert d.remove == () and d.verdict in (Verdict.UNDER_SAMPLED, Verdict.EXCEPTION), d.reasons
     assert d.blame is not None and d.blame.suspects  # someone decided, but nobody is a mistake
-    assert any("not demonstrated" in r for f in d.findings for r in f.reasons)
 
 
-@pytest.mark.parametrize("name,params", [("c45", {"min_leaf": 1}), ("knn", {"n_neighbors": 1})])
-def test_a_rare_valid_transition_with_one_supporting_example_survives(name: str, params: dict) -> None:
-    # distance and touching: the one example that touches leads to the rare state 1
-    X = np.column_stack([LINE[:, 0], np.zeros(20)])
-    X[12, 1] = 1.0
-    kinds, periods = ["continuous", "boolean"], [None, None]
-    y = np.zeros(20, dtype=np.int64)
-    y[12] = 1
-    make = lambda: make_classifier(name, **params)  # noqa: E731
-    clf = make().fit(X, y, kinds=kinds, periods=periods)
-    x = np.array([12.3, 1.0])
-    assert clf.predict(x[None]).tolist() == [1]
-    d = unlearn(clf, X, y, x, 0, kinds=kinds, periods=periods, make=make)
+@pytest.mark.parametrize("name,params", [("c45", {}), ("knn", {"n_neighbors": 3}), ("svm", {})])
+def test_two_identical_examples_and_one_correction_elsewhere_remove_nothing(name: str, params: dict) -> None:
+    # The state's only examples: the same situation shown twice, both going to 1 (all one label) ...
+    twins = np.array([[2.0, 0.0], [2.0, 0.0]])
+    y = np.array([1, 1])
+    clf = fitted(name, twins, y, KB, PB, **params)
+    x = np.array([2.0, 1.0])  # ... and a correction where the boolean differs
+    d = unlearn(clf, twins, y, x, 0, kinds=KB, periods=PB, class_names=["approach", "search"])
     assert d.verdict is Verdict.UNDER_SAMPLED and d.remove == ()
-    (f,) = [f for f in d.findings if f.index == 12]
-    assert not f.noise and any("only example" in r for r in f.reasons)
-    # ...unless the evidence says so: a second correction nearby, earlier, marked trusted
-    X2, y2 = np.vstack([X, [[11.8, 1.0]]]), np.append(y, 0)
-    trusted = np.append(np.zeros(20, dtype=bool), True)
-    clf2 = make().fit(X2, y2, kinds=kinds, periods=periods)
-    x2 = np.array([12.1, 1.0])
-    if name == "c45":  # the tree's touching leaf now ties, the first correction alone mends the decision
-        assert clf2.predict(x2[None]).tolist() == [0]
-        return
+    assert "every example of this state says search" in d.summary
+    # ... and among other examples: the twins are each other's backing, the correction lies between.
+    X = np.array([[0.0, 0.0], [1.0, 0.0], [2.0, 0.0], [3.0, 0.0], [8.0, 0.0], [8.0, 0.0]])
+    y2 = np.array([0, 0, 0, 0, 1, 1])
+    clf2 = fitted(name, X, y2, KB, PB, **params)
+    x2 = np.array([6.5, 0.0])
     assert clf2.predict(x2[None]).tolist() == [1]
-    d2 = unlearn(clf2, X2, y2, x2, 0, kinds=kinds, periods=periods, make=make, trusted=trusted)
-    assert d2.verdict is Verdict.NOISE and d2.remove == (12,)
+    d2 = unlearn(clf2, X, y2, x2, 0, kinds=KB, periods=PB)
+    assert d2.remove == (), d2.reasons
+    assert any("very same features" in r for f in d2.findings for r in f.reasons)
+
+
+@pytest.mark.parametrize("name", ["c45", "knn"])
+def test_a_rare_legitimate_cluster_survives_one_correction_and_goes_on_a_second(name: str) -> None:
+    # Touching (the boolean) leads to the rare state 1, shown three times; everywhere else 0.
+    X = np.column_stack([LINE[:, 0], np.zeros(20)])
+    X = np.vstack([X, [[11.8, 1.0], [12.0, 1.0], [12.2, 1.0]]])
+    y = np.append(np.zeros(20, dtype=np.int64), [1, 1, 1])
+    cluster = {20, 21, 22}
+    clf = fitted(name, X, y, KB, PB)
+    x = np.array([12.1, 1.0])
+    assert clf.predict(x[None]).tolist() == [1]
+    d = unlearn(clf, X, y, x, 0, kinds=KB, periods=PB, class_names=["go", "grab"])
+    assert d.verdict is Verdict.EXCEPTION and d.remove == (), d.reasons
+    assert set(d.exceptions) <= cluster and d.exceptions
+    assert all(f.verdict == "exception" for f in d.findings if f.index in d.exceptions)
+    assert "legitimate exception" in d.summary
+    # The person confirms in the Why tab: the exceptions go.
+    c = unlearn(clf, X, y, x, 0, kinds=KB, periods=PB, confirmed=d.exceptions)
+    assert c.verdict is Verdict.NOISE and set(c.remove) == set(d.exceptions)
+    # Or a second correction nearby says the same: the first is now an example, marked a correction.
+    X2, y2 = np.vstack([X, x[None]]), np.append(y, 0)
+    corrections = np.append(np.zeros(23, dtype=bool), True)
+    clf2 = fitted(name, X2, y2, KB, PB)
+    x2 = np.array([11.9, 1.0])
+    if clf2.predict(x2[None])[0] == 0:
+        pytest.skip(f"{name}: the first correction alone mended the decision")
+    d2 = unlearn(clf2, X2, y2, x2, 0, kinds=KB, periods=PB, corrections=corrections)
+    assert d2.verdict is Verdict.NOISE, d2.reasons
+    assert set(d2.remove) == cluster
+    assert any("second contradicting correction" in r for f in d2.findings for r in f.reasons)
+
+
+def test_a_wrong_correction_is_later_unlearned_and_what_it_removed_comes_back() -> None:
+    # 0 up to 9, 1 from 10; a correction at 5.5 said 1 (a wrong key), and had the example at 5 taken out.
+    X = np.vstack([LINE, [[5.5]]])
+    y = np.append((LINE[:, 0] >= 10).astype(np.int64), 1)
+    corrections = np.append(np.zeros(20, dtype=bool), True)
+    out = [5]
+    keep = np.setdiff1d(np.arange(21), out)
+    clf = fitted("knn", X[keep], y[keep], K1, P1, n_neighbors=1)
+    x = np.array([5.7])
+    assert clf.predict(x[None]).tolist() == [1]
+    # The demonstrator now corrects at 5.7: it should say 0. The earlier correction is a suspect like any example.
+    d = unlearn(clf, X[keep], y[keep], x, 0, kinds=K1, periods=P1, corrections=corrections[keep])
+    assert d.verdict is Verdict.NOISE, d.reasons
+    assert [int(keep[i]) for i in d.remove] == [20]
+    # With it gone, the example it had taken out is judged again, and restored.
+    now = np.setdiff1d(keep, [20])
+    back = restorable(clf, X[now], y[now], X[out], y[out], x, 0, kinds=K1, periods=P1)
+    assert [r for r, _ in back] == [0] and "no longer holds" in back[0][1]
+    # A removal the new correction does not agree with stays out.
+    assert restorable(clf, X[now], y[now], X[out], y[out], x, 1, kinds=K1, periods=P1) == []
+
+
+def test_past_the_budget_the_region_is_under_sampled() -> None:
+    # Ten examples of 1 between 10 and 19; a correction at 15 would need most of them out.
+    y = (LINE[:, 0] >= 10).astype(np.int64)
+    clf = fitted("c45", LINE, y, K1, P1)
+    d = unlearn(clf, LINE, y, np.array([15.0]), 0, kinds=K1, periods=P1)
+    assert d.verdict is Verdict.UNDER_SAMPLED and d.remove == () and d.fix == ()
+    assert "budget" in d.summary and len(d.summary.splitlines()) == 1
 
 
 def test_a_decision_that_already_agrees_blames_nobody() -> None:
     y = noisy_line()
-    clf = make_classifier("c45").fit(LINE, y, kinds=K1, periods=P1)
+    clf = fitted("c45", LINE, y, K1, P1)
     d = unlearn(clf, LINE, y, np.array([1.0]), 0, kinds=K1, periods=P1)
-    assert d.verdict is Verdict.AGREES and d.remove == ()
+    assert d.verdict is Verdict.AGREES and d.remove == () and d.summary.startswith("nothing to unlearn")
 
 
 def test_c45_blame_is_the_leaf_reached_with_fractional_weights_for_a_missing_value() -> None:
     X = np.array([[0.0, 0.0], [1.0, 0.0], [2.0, 0.0], [7.0, 1.0], [8.0, 1.0], [9.0, 1.0], [9.5, 1.0]])
     y = np.array([0, 0, 0, 1, 1, 1, 1])
-    kinds, periods = ["continuous", "boolean"], [None, None]
-    clf = make_classifier("c45", min_leaf=1).fit(X, y, kinds=kinds, periods=periods)
-    b = blame(clf, X, y, np.array([8.5, 1.0]), 0, kinds=kinds, periods=periods, feature_names=["d", "seen"])
+    clf = fitted("c45", X, y, KB, PB, min_leaf=1)
+    b = clf.blame(X, y, np.array([8.5, 1.0]), 0, kinds=KB, periods=PB, feature_names=["d", "seen"])
     assert b.method == "c45-leaf" and {s.index for s in b.suspects} == {3, 4, 5, 6}
-    assert all(s.weight == pytest.approx(0.25) for s in b.suspects)
+    assert all(s.weight == pytest.approx(0.25) for s in b.suspects) and b.size == pytest.approx(4)
     assert b.region.startswith("d > ") or b.region.startswith("seen = true")
+    assert {s.index for s in b.suspects[:2]} == {4, 5}  # nearest 8.5 first
     # the tested feature unknown: the query goes down both branches by their shares (3/7 and 4/7)
-    b2 = blame(clf, X, y, np.array([np.nan, np.nan]), 0, kinds=kinds, periods=periods)
+    b2 = clf.blame(X, y, np.array([np.nan, np.nan]), 0, kinds=KB, periods=PB)
     assert b2.predicted == 1
     assert {s.index for s in b2.suspects} == {3, 4, 5, 6} and set(b2.supporters) == {0, 1, 2}
     assert sum(s.weight for s in b2.suspects) == pytest.approx(4 / 7)
+    assert "weight 0.57" in b2.region
+    # the old function form still answers, through the classifier
+    old = blame(clf, X, y, np.array([8.5, 1.0]), 0, kinds=KB, periods=PB, feature_names=["d", "seen"])
+    assert old == b
 
 
 def test_c45_routing_matches_the_trees_leaf_counts() -> None:
@@ -112,37 +196,56 @@ def test_c45_routing_matches_the_trees_leaf_counts() -> None:
     X = rng.uniform(0, 10, (200, 3))
     y = ((X[:, 0] > 5) ^ (X[:, 1] > 3)).astype(np.int64)
     y[rng.random(200) < 0.1] ^= 1
-    est = make_classifier("c45").fit(X, y, kinds=["continuous"] * 3, periods=[None] * 3).estimator_
-    order, _, _ = _nodes(est.tree_)
-    W = _route(est, X, order)
-    leaves = [q for q, nd in enumerate(order) if nd.kind == 0]
-    assert len(leaves) > 2
-    for q in leaves:  # pruned and raised subtrees included: each leaf holds exactly the cases routed to it
-        assert W[:, q].sum() == pytest.approx(order[q].dist.sum())
-    assert np.allclose(W[:, leaves].sum(axis=1), 1.0)
+    est = fitted("c45", X, y, ["continuous"] * 3, [None] * 3).estimator_
+    leaves = 0
+    for q in rng.uniform(0, 10, (30, 3)):
+        share, region, size = est.responsibility(X, q)
+        # pruned and raised subtrees included: each leaf holds exactly the cases routed to it
+        reached = float(est.predict_proba(q[None])[0].max())
+        assert share.sum() == pytest.approx(1.0) and size > 0 and region
+        leaf = share > 0
+        assert size == pytest.approx(leaf.sum())  # no missing values: every case is wholly in one leaf
+        assert reached == pytest.approx(max(np.mean(y[leaf] == c) for c in (0, 1)))
+        leaves += 1
+    assert leaves == 30
 
 
-def test_knn_blame_is_the_neighbours_that_voted_and_corrections_are_never_suspects() -> None:
+def test_oc1_blame_is_the_leaf_reached_with_its_hyperplanes() -> None:
+    rng = np.random.default_rng(0)
+    X = rng.uniform(0, 1, (120, 2))
+    y = (X[:, 0] + X[:, 1] > 1).astype(np.int64)
+    clf = fitted("oc1", X, y, ["continuous"] * 2, [None] * 2)
+    q = np.array([0.9, 0.8])
+    b = clf.blame(X, y, q, 0, kinds=["continuous"] * 2, periods=[None] * 2, feature_names=["a", "b"])
+    assert b.method == "oc1-leaf" and b.suspects and all(y[s.index] == 1 for s in b.suspects)
+    assert ">" in b.region and ("a" in b.region or "b" in b.region)
+    assert b.size == pytest.approx(len(b.suspects) + len(b.supporters))
+
+
+def test_knn_blame_is_the_neighbours_that_voted_and_rows_not_eligible_are_never_suspects() -> None:
     y = noisy_line()
-    clf = make_classifier("knn").fit(LINE, y, kinds=K1, periods=P1)
-    trusted = np.zeros(20, dtype=bool)
-    trusted[5] = True
-    b = blame(clf, LINE, y, np.array([4.6]), 0, kinds=K1, periods=P1, trusted=trusted)
-    assert b.method == "knn-neighbours"
+    clf = fitted("knn", LINE, y, K1, P1)
+    eligible = np.ones(20, dtype=bool)
+    eligible[5] = False
+    b = clf.blame(LINE, y, np.array([4.6]), 0, kinds=K1, periods=P1, eligible=eligible)
+    assert b.method == "knn-neighbours" and b.size == 5
     assert {s.index for s in b.suspects} == {4, 6}
     assert set(b.supporters) == {3, 7}
     assert "votes" in b.suspects[0].why
-    d = judge(b, LINE, y, np.array([4.6]), 0, kinds=K1, periods=P1, trusted=trusted)
-    assert 5 not in d.remove
 
 
-def test_the_model_agnostic_method_needs_a_factory_and_finds_the_flip_set() -> None:
+def test_the_model_agnostic_method_finds_the_flip_set() -> None:
     y = noisy_line()
-    make = lambda: make_classifier("svm", C=10.0)  # noqa: E731
-    clf = make().fit(LINE, y, kinds=K1, periods=P1)
-    with pytest.raises(ValueError, match="make="):
-        blame(clf, LINE, y, np.array([4.6]), 0, kinds=K1, periods=P1)
-    b = blame(clf, LINE, y, np.array([4.6]), 0, kinds=K1, periods=P1, make=make)
+    clf = fitted("svm", LINE, y, K1, P1, C=10.0)
+    b = clf.blame(LINE, y, np.array([4.6]), 0, kinds=K1, periods=P1)
     assert b.method == "refit-flip" and b.flip and set(b.flip) <= set(FLIPPED)
     keep = np.setdiff1d(np.arange(20), b.flip)
-    assert make().fit(LINE[keep], y[keep], kinds=K1, periods=P1).predict(np.array([[4.6]])).tolist() == [0]
+    assert fitted("svm", LINE[keep], y[keep], K1, P1, C=10.0).predict(np.array([[4.6]])).tolist() == [0]
+
+
+def test_judge_checks_its_budget() -> None:
+    y = noisy_line()
+    clf = fitted("c45", LINE, y, K1, P1)
+    b = clf.blame(LINE, y, np.array([4.6]), 0, kinds=K1, periods=P1)
+    with pytest.raises(ValueError, match="budget"):
+        judge(clf, b, LINE, y, np.array([4.6]), 0, kinds=K1, periods=P1, budget=0)

@@ -15,14 +15,17 @@ without the new correction), by what fixes the decision:
    kept and the correction added (*under-sampled*). So it is when the state's
    examples all share one label: one correction never shows them wrong.
 2. **Mistake, exception or sound.** Each suspect within the budget is judged
-   on held-out evidence (its own label is never scored on a model that saw
-   it): it is a *mistake* when a refit without it, with the correction,
-   contradicts its own label at its own features, and a refit without every
-   suspect of its label contradicts it too (no same-label group elsewhere
-   backs it up). A suspect among those that fix the decision whose own label
-   is upheld so is a *legitimate exception* (a rare but real transition):
-   kept, and taken out only on a second correction nearby that contradicts it
-   or on the person's confirmation (``confirmed``). The others are sound.
+   on held-out evidence (its label is never scored on a model that saw it).
+   It is a *mistake* when a refit without it contradicts its own label at its
+   own features, with the correction and without it (the other examples say
+   so, not the correction alone), and no same-label group backs it up: fewer
+   than ``group`` of its ``neighbours`` nearest examples say its label, and
+   no example with the very same features does. The suspects that fix the
+   decision and are not mistakes, with the judged examples of their label
+   that back them, are a *legitimate exception* (a rare but real
+   transition): kept, and taken out only on a second correction nearby that
+   says what this one says, or on the person's confirmation
+   (``confirmed``). The others are sound.
 3. **Corrections can be wrong too.** Earlier corrections are examples like
    any other here: a later correction can find one a mistake. And an earlier
    removal is judged again when new evidence contradicts it
@@ -54,6 +57,9 @@ __all__ = ["Blame", "Decision", "Finding", "Suspect", "Verdict", "blame", "dista
 BUDGET = 3
 """Default: at most this many examples (or ``SHARE`` of the region, whichever is more) may be blamed at once."""
 SHARE = 1 / 3
+NEIGHBOURS = 7
+"""A suspect's label is backed up by a group when at least ``GROUP`` of its ``NEIGHBOURS`` nearest examples say it."""
+GROUP = 2
 
 
 class Verdict(str, Enum):
@@ -181,6 +187,8 @@ def judge(
     confirmed: Sequence[int] = (),
     budget: int = BUDGET,
     share: float = SHARE,
+    neighbours: int = NEIGHBOURS,
+    group: int = GROUP,
     class_names: Sequence[str] | None = None,
 ) -> Decision:
     """Noise, a legitimate exception or under-sampling for the suspects of ``found``; which rows of ``X`` to take out.
@@ -231,76 +239,89 @@ def judge(
                         (why,), found)
     # 2. Each suspect within the budget, on held-out evidence.
     judged = order[:limit]
-    by_label: dict[int, list[int]] = {}
-    for i in judged:
-        by_label.setdefault(int(y[i]), []).append(i)
     dist_x = {s.index: s.distance for s in suspects}
-    radius = max(dist_x[i] for i in judged)
     enc = Encoder(kinds, periods, scale=True).fit(np.vstack([X, x.reshape(1, -1)]))
     E = enc.transform(X)
     ex = enc.transform(x.reshape(1, -1))[0]
-    near_corrections = [int(e) for e in np.flatnonzero(earlier & (y == wanted))
-                        if float(np.sqrt(((E[e] - ex) ** 2).sum())) <= radius + 1e-12]
-    findings: list[Finding] = []
-    remove: list[int] = []
-    exceptions: list[int] = []
+    radius = max(dist_x[i] for i in judged)
+    kk = min(int(neighbours), n - 1)
+    findings: dict[int, Finding] = {}
+    mistakes: list[int] = []
+    nearest: dict[int, np.ndarray] = {}
     for i in judged:
         lab = int(y[i])
-        alone = refits.says([i], X[i])
-        group = by_label[lab]
-        elsewhere = refits.says(group, X[i]) if len(group) > 1 else alone
+        d = np.sqrt(((E - E[i]) ** 2).sum(axis=1))
+        d[i] = np.inf
+        nearest[i] = np.argsort(d, kind="stable")[:kk]
+        twin = bool(np.any((d < 1e-9) & (y == lab)))
+        backing = int((y[nearest[i]] == lab).sum())
+        backed = twin or backing >= group
+        with_c = refits.says([i], X[i])
+        alone = refits.says([i, n], X[i])  # row n is the correction: the other examples alone
+        contradicted = with_c != lab and alone != lab
         reasons = [f"distance {dist_x[i]:.3g} from the correction"]
-        if alone == lab:
-            reasons.append(f"a refit without it (with the correction) still says {name(lab)} at its features: "
-                           "the examples around it back it up")
+        if contradicted:
+            reasons.append(f"a refit without it says {name(with_c)} at its features, not its {name(lab)} (and so "
+                           "do the other examples without the correction)")
+        elif with_c != lab:
+            reasons.append(f"a refit without it says {name(with_c)} at its features only with the correction; "
+                           f"the other examples alone say {name(lab)}")
         else:
-            reasons.append(f"a refit without it (with the correction) says {name(alone)} at its features, "
-                           f"not its {name(lab)}")
-        if len(group) > 1:
-            reasons.append(f"without all {len(group)} suspects saying {name(lab)}, the refit says {name(elsewhere)} "
-                           "there" + (": a same-label group elsewhere backs it up" if elsewhere == lab else ""))
-        mistake = alone != lab and elsewhere != lab
-        verdict = "mistake" if mistake else "sound"
-        if not mistake and i in fix:
-            if i in sure:
-                verdict = "confirmed"
-                reasons.append("a legitimate exception by the evidence, taken out on the person's confirmation")
-            elif near_corrections:
-                verdict = "mistake"
-                reasons.append(f"a legitimate exception by the evidence, but {len(near_corrections)} earlier "
-                               f"correction{'s' if len(near_corrections) > 1 else ''} nearby also said "
-                               f"{name(wanted)}: a second contradicting correction takes it out")
-            else:
-                verdict = "exception"
-                reasons.append("it is one of the examples that give this decision, and the evidence upholds it: a "
-                               "legitimate exception, kept (a second correction here, or your confirmation, takes "
-                               "it out)")
-        elif mistake:
+            reasons.append(f"a refit without it still says {name(lab)} at its features")
+        if twin:
+            reasons.append(f"an example with the very same features also says {name(lab)}: they back each other")
+        else:
+            reasons.append(f"{backing} of its {kk} nearest examples say {name(lab)}"
+                           + (": a group of its label backs it up" if backed else f" (a group needs {group})"))
+        mistake = contradicted and not backed
+        if mistake:
             reasons.append("nothing backs its label here: a mistake")
-        elif i in sure:
-            verdict = "confirmed"
-            reasons.append("taken out on the person's confirmation")
-        if verdict in ("mistake", "confirmed"):
+            mistakes.append(i)
+        findings[i] = Finding(i, mistake, tuple(reasons), "mistake" if mistake else "sound")
+    # The legitimate exception: the examples that give this decision, upheld by the evidence, and those of
+    # their label that back them.
+    group_of = [i for i in fix if i not in mistakes]
+    for f in list(group_of):
+        group_of += [int(j) for j in nearest[f] if int(j) in findings and int(j) not in mistakes
+                     and y[int(j)] == y[f] and int(j) not in group_of]
+    second = [int(e) for e in np.flatnonzero(earlier & (y == wanted))
+              if float(np.sqrt(((E[e] - ex) ** 2).sum())) <= radius + 1e-12 and e not in group_of]
+    exceptions: list[int] = []
+    remove = list(mistakes)
+    for i in group_of:
+        f = findings[i]
+        if i in sure:
+            extra, verdict = "a legitimate exception by the evidence, taken out on the person's confirmation", "confirmed"
+        elif second:
+            extra, verdict = (f"a legitimate exception by the evidence, but {len(second)} earlier correction"
+                              f"{'s' if len(second) > 1 else ''} nearby also said {name(wanted)}: a second "
+                              "contradicting correction takes the exception out"), "mistake"
+        else:
+            extra, verdict = ("one of the examples that give this decision (or of the group backing them), upheld "
+                              "by the evidence: a legitimate exception, kept until a second correction here or your "
+                              "confirmation"), "exception"
+        findings[i] = Finding(i, verdict != "exception", (*f.reasons, extra), verdict)
+        (exceptions if verdict == "exception" else remove).append(i)
+    for i in sure - set(remove):
+        if i in findings:
+            f = findings[i]
+            findings[i] = Finding(i, True, (*f.reasons, "taken out on the person's confirmation"), "confirmed")
             remove.append(i)
-        elif verdict == "exception":
-            exceptions.append(i)
-        findings.append(Finding(i, verdict in ("mistake", "confirmed"), tuple(reasons), verdict))
-    for s in suspects:
-        if s.index not in judged:
-            findings.append(Finding(s.index, False, (f"beyond the budget of {limit} nearest suspects: not judged",),
-                                    "not judged"))
+    out = [findings[i] for i in judged]
+    out += [Finding(s.index, False, (f"beyond the budget of the {limit} nearest suspects: not judged",), "not judged")
+            for s in suspects if s.index not in findings]
     fix_text = f"taking out the {len(fix)} nearest suspect{'s' if len(fix) != 1 else ''} gives {name(wanted)} here"
     if remove:
-        head = (f"noise: {len(remove)} of the {len(judged)} suspects judged are mistakes (nothing backs their label "
-                "where they are)")
-        return Decision(Verdict.NOISE, tuple(remove), tuple(findings), (head, fix_text), found, tuple(fix),
-                        tuple(exceptions))
+        head = (f"noise: {len(remove)} of the {len(judged)} suspects judged are mistakes "
+                f"({', '.join(sorted({findings[i].verdict for i in remove}))})")
+        return Decision(Verdict.NOISE, tuple(sorted(remove, key=order.index)), tuple(out), (head, fix_text), found,
+                        tuple(fix), tuple(exceptions))
     if exceptions:
-        head = (f"a legitimate exception: the {len(exceptions)} example{'s' if len(exceptions) > 1 else ''} that give "
-                "this decision are upheld by the evidence; kept until a second correction or your confirmation")
-        return Decision(Verdict.EXCEPTION, (), tuple(findings), (head, fix_text), found, tuple(fix), tuple(exceptions))
+        head = (f"a legitimate exception: the {len(exceptions)} example{'s' if len(exceptions) > 1 else ''} behind "
+                "this decision are upheld by the evidence; kept until a second correction here or your confirmation")
+        return Decision(Verdict.EXCEPTION, (), tuple(out), (head, fix_text), found, tuple(fix), tuple(exceptions))
     head = "under-sampled: every suspect judged is backed by the examples around it; the correction is added"
-    return Decision(Verdict.UNDER_SAMPLED, (), tuple(findings), (head, fix_text), found, tuple(fix))
+    return Decision(Verdict.UNDER_SAMPLED, (), tuple(out), (head, fix_text), found, tuple(fix))
 
 
 def restorable(
