@@ -77,7 +77,7 @@ def test_a_correction_far_from_everything_shown_removes_nothing(name: str) -> No
     x = np.array([40.0])  # far beyond every demonstrated value, where the examples of 1 decide
     assert clf.predict(x[None]).tolist() == [1]
     d = unlearn(clf, LINE, y, x, 0, kinds=K1, periods=P1)
-    assert d.remove == () and d.verdict in (Verdict.UNDER_SAMPLED, Verdict.EXCEPTION), d.reasons
+    assert d.remove == () and d.verdict is Verdict.UNDER_SAMPLED, d.reasons
     assert d.blame is not None and d.blame.suspects  # someone decided, but nobody is a mistake
 
 

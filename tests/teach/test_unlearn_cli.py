@@ -15,7 +15,7 @@ from hitab.teach import Session
 
 
 def make_project(path: Path) -> list[int]:
-    """bounce: from 'right', stays up to 7 and turns at 8+; three keys pressed too early near 5; a correction at 5.3."""
+    """bounce: from 'right', stays up to 7 and turns at 8+; two keys pressed too early near 5; a correction at 5.3."""
     s = Session(Project.open(path), m.LineWorld(1, start=[5.0]), basics="line")
     s.new_hfa("bounce", ["left", "right"], ["position"])
 
@@ -32,7 +32,7 @@ def make_project(path: Path) -> list[int]:
         add("right", "left", x)
     for x in (1.0, 1.5, 2.0):
         add("left", "right", x)
-    wrong = [e.id for x in (4.9, 5.1, 5.2) for e in add("right", "left", x)]
+    wrong = [e.id for x in (5.0, 5.4) for e in add("right", "left", x)]
     add("right", "right", 5.3, ExampleKind.CORRECTION)
     s.close()
     return [i for i in wrong if i is not None]
@@ -57,7 +57,7 @@ def test_unlearn_dry_run_then_unlearn_then_restore(tmp_path: Path, capsys: pytes
     wrong = make_project(p)
     assert main(["unlearn", str(p), "--dry-run"]) == 0
     out = capsys.readouterr().out
-    assert "own-transition at bounce.right (wanted right): noise, would unlearn 6 examples" in out
+    assert "own-transition at bounce.right (wanted right): noise, would unlearn 4 examples" in out
     with Project.open(p) as proj:
         assert proj.count("bounce", statuses=(ExampleStatus.UNLEARNED,)) == 0
     assert main(["unlearn", str(p), "--hfa", "bounce", "--json"]) == 0
@@ -67,8 +67,27 @@ def test_unlearn_dry_run_then_unlearn_then_restore(tmp_path: Path, capsys: pytes
         assert {e.id for e in proj.examples("bounce", statuses=(ExampleStatus.UNLEARNED,))} == set(wrong)
         assert "noise" in proj.status_history(wrong[0])[0].reason
     assert main(["unlearn", str(p), "--restore"]) == 0
-    assert capsys.readouterr().out.strip() == "restored 6 unlearned examples"
+    assert capsys.readouterr().out.strip() == "restored 4 unlearned examples"
     with Project.open(p) as proj:
         assert proj.count("bounce", statuses=(ExampleStatus.UNLEARNED,)) == 0
     assert main(["unlearn", str(p), "--correction", str(wrong[0])]) == 1
     assert "not a correction" in capsys.readouterr().err
+
+
+def test_unlearn_confirms_a_legitimate_exception(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    p = tmp_path / "p.hitab"
+    make_project(p)
+    with Project.open(p) as proj:  # a third press beside the two: now a group the evidence keeps
+        more = proj.add_examples([Example(hfa="bounce", from_state="right", to_state="left",
+                                          features={"position": 5.2})])[0].id
+    assert main(["unlearn", str(p), "--json", "--dry-run"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["verdict"] == "exception" and doc["unlearned"] == [] and doc["exceptions"]
+    assert doc["why"].startswith("a legitimate exception")
+    confirm = [a for i in doc["exceptions"] for a in ("--confirm", str(i))]
+    assert main(["unlearn", str(p), *confirm]) == 0
+    out = capsys.readouterr().out
+    assert "noise, unlearned" in out and "CONFIRMED" in out
+    with Project.open(p) as proj:
+        assert {e.id for e in proj.examples("bounce", statuses=(ExampleStatus.UNLEARNED,))} >= set(doc["exceptions"])
+        assert more is not None

@@ -32,7 +32,7 @@ def test_wrong_examples_of_the_trained_hfa_are_unlearned_with_reasons_and_restor
         add(s, "bounce", "right", "left", {"position": x})
     for x in [1.0, 1.5, 2.0]:
         add(s, "bounce", "left", "right", {"position": x})
-    wrong = [add(s, "bounce", "right", "left", {"position": x}) for x in (4.9, 5.1, 5.2)]  # keys pressed too early
+    wrong = [add(s, "bounce", "right", "left", {"position": x}) for x in (5.0, 5.4)]  # keys pressed too early
     wrong_ids = {e.id for pair in wrong for e in pair}
     s.testing()
     s.runtime.switch([0], "right")
@@ -59,6 +59,30 @@ def test_wrong_examples_of_the_trained_hfa_are_unlearned_with_reasons_and_restor
     assert s.project.count("bounce") == before + 1
     assert s.project.count("bounce", statuses=(ExampleStatus.UNLEARNED,)) == 0
     assert s.project.status_history(next(iter(wrong_ids)))[-1].reason == "restored after unlearning"
+
+
+def test_a_group_of_the_same_press_is_kept_on_one_correction_and_goes_on_confirmation(tmp_path: Path) -> None:
+    s = session(tmp_path / "p.hitab", 5.3)
+    s.new_hfa("bounce", ["left", "right"], ["position"])
+    for x in [2.0, 3.0, 4.0, 6.0, 7.0]:
+        add(s, "bounce", "right", "right", {"position": x})
+    for x in [8.0, 8.5, 9.0, 9.5]:
+        add(s, "bounce", "right", "left", {"position": x})
+    group = [add(s, "bounce", "right", "left", {"position": x})[0].id for x in (4.9, 5.1, 5.2)]
+    s.testing()
+    s.runtime.switch([0], "right")
+    assert s.next_state() == "left"
+    s.correct("right", unlearn=True)
+    r = s.last_unlearn
+    assert r is not None and r.decision.verdict is Verdict.EXCEPTION and r.unlearned == (), r.decision.reasons
+    doc = r.to_json()
+    assert doc["exceptions"] and set(doc["exceptions"]) <= set(group)
+    assert doc["why"].startswith("a legitimate exception") and "\n" not in doc["why"]
+    assert {x["verdict"] for x in doc["suspects"] if x["id"] in doc["exceptions"]} == {"exception"}
+    # The person confirms in the Why tab: those go (with their default examples).
+    c = s.unlearn(r.correction, confirm=doc["exceptions"])
+    assert c.decision.verdict is Verdict.NOISE and set(doc["exceptions"]) <= set(c.unlearned)
+    assert all(s.project.example(i).status is ExampleStatus.UNLEARNED for i in doc["exceptions"])
 
 
 def test_a_correction_in_an_undemonstrated_region_only_adds_the_correction(tmp_path: Path) -> None:

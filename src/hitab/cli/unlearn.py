@@ -41,7 +41,8 @@ def _plain(doc: Any) -> Any:
 def _table(rows: list[dict[str, Any]]) -> None:
     for r in rows:
         feats = ", ".join(f"{k}={v:g}" for k, v in r["features"].items())
-        mark = " NOISE" if r.get("noise") else ""
+        verdict = r.get("verdict") or ("mistake" if r.get("noise") else "")
+        mark = f" {verdict.upper()}" if verdict in ("mistake", "exception", "confirmed") else ""
         print(f"  #{r['id']:<5} {r['from']} -> {r['to']:<12} distance {r['distance']:<8.3g} weight {r['weight']:<6.3g}"
               f" [{feats}]{mark}")
         print(f"         {r['why']}")
@@ -87,7 +88,7 @@ def cmd_unlearn(args: argparse.Namespace) -> int:
             if not found:
                 raise SessionError(f"{args.project}: no active correction" + (f" of {args.hfa!r}" if args.hfa else ""))
             ex = found[-1]
-        rep = unlearn_correction(ctx, ex, apply=not args.dry_run)
+        rep = unlearn_correction(ctx, ex, apply=not args.dry_run, confirm=args.confirm)
     if args.json:
         print(json.dumps(_plain(rep.to_json()), allow_nan=False))
         return 0
@@ -114,6 +115,8 @@ def add_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> No
     u.add_argument("project")
     u.add_argument("--hfa", help="the latest correction of this HFA (default: the latest of any)")
     u.add_argument("--correction", type=int, metavar="ID", help="the correction example to judge")
+    u.add_argument("--confirm", type=int, action="append", default=[], metavar="ID",
+                   help="take out this example although the evidence keeps it (a legitimate exception); repeatable")
     u.add_argument("--dry-run", action="store_true", help="report what would be unlearned, change nothing")
     u.add_argument("--restore", action="store_true", help="bring back every unlearned example (of --hfa)")
     u.add_argument("--json", action="store_true")

@@ -32,6 +32,12 @@ corrections anew); corrections are never removed by any method. Measured: test
 accuracy after 0, 1, 2, 3, 5, 10, 15 and 20 corrections, and the precision and
 recall of the removed rows against the truly flipped ones at the end.
 
+The committed run (``docs/experiments/unlearning/``) measured the judge of
+revision c19ab8e (nearest-neighbour votes, corrections trusted); hitab's
+unlearning has since been remade, so running this experiment again measures
+the current one under this protocol. ``unlearning-v2`` is the protocol made
+for the current judge (per decision, cleaners like for like).
+
 **(b) In the loop**: the servo and patrol curricula taught by the scripted
 demonstrator with a 10% wrong-key rate (``ErrorModel(wrong_key=0.1)``), with
 and without ``Session.correct(..., unlearn=True)``; each taught library is
@@ -260,8 +266,8 @@ def _stream(method: str, clf_name: str, X: np.ndarray, y: np.ndarray, split: dic
             keep = active()
             XA, yA = np.asarray(rows_X)[keep], np.asarray(rows_y)[keep]
             tA = np.asarray(trusted)[keep]
-            d = unlearn(model, XA, yA, X[x_pt], int(y[x_pt]), kinds=kinds, periods=periods, make=make, seed=0,
-                        trusted=tA)
+            d = unlearn(model, XA, yA, X[x_pt], int(y[x_pt]), kinds=kinds, periods=periods, seed=0,
+                        corrections=tA)
             verdicts[d.verdict.value] = verdicts.get(d.verdict.value, 0) + 1
             where = np.flatnonzero(keep)
             for i in d.remove:

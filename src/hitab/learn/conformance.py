@@ -180,7 +180,7 @@ def _check_blame(
     planted = np.column_stack([8.0 + rng.uniform(-0.15, 0.15, 8), rng.uniform(-0.05, 0.05, 8),
                                np.ones(8), np.zeros(8)])
     if h:
-        planted = np.hstack([planted, *[planted + rng.normal(0, 0.02, planted.shape) * [1, 1, 0, 0]
+        planted = np.hstack([planted, *[planted + rng.normal(0, 0.02, planted.shape) * np.array([1.0, 1.0, 0.0, 0.0])
                                         for _ in range(h)]])
         query = np.concatenate([query] * (1 + h))
     Xp = np.vstack([X, planted])

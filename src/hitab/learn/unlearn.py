@@ -19,8 +19,9 @@ without the new correction), by what fixes the decision:
    It is a *mistake* when a refit without it contradicts its own label at its
    own features, with the correction and without it (the other examples say
    so, not the correction alone), and no same-label group backs it up: fewer
-   than ``group`` of its ``neighbours`` nearest examples say its label, and
-   no example with the very same features does. The suspects that fix the
+   than ``group`` of its ``neighbours`` nearest examples (at most a third of
+   the others, at least 3) say its label, and no example with the very same
+   features does. The suspects that fix the
    decision and are not mistakes, with the judged examples of their label
    that back them, are a *legitimate exception* (a rare but real
    transition): kept, and taken out only on a second correction nearby that
@@ -242,17 +243,18 @@ def judge(
     dist_x = {s.index: s.distance for s in suspects}
     enc = Encoder(kinds, periods, scale=True).fit(np.vstack([X, x.reshape(1, -1)]))
     E = enc.transform(X)
-    ex = enc.transform(x.reshape(1, -1))[0]
-    radius = max(dist_x[i] for i in judged)
-    kk = min(int(neighbours), n - 1)
+    # In a small state the nearest examples are a large part of it: no more than a third of the others look.
+    kk = min(int(neighbours), max(3, (n - 1) // 3), n - 1)
     findings: dict[int, Finding] = {}
     mistakes: list[int] = []
     nearest: dict[int, np.ndarray] = {}
+    reach: dict[int, float] = {}
     for i in judged:
         lab = int(y[i])
         d = np.sqrt(((E - E[i]) ** 2).sum(axis=1))
         d[i] = np.inf
         nearest[i] = np.argsort(d, kind="stable")[:kk]
+        reach[i] = float(d[nearest[i][-1]])
         twin = bool(np.any((d < 1e-9) & (y == lab)))
         backing = int((y[nearest[i]] == lab).sum())
         backed = twin or backing >= group
@@ -280,12 +282,14 @@ def judge(
         findings[i] = Finding(i, mistake, tuple(reasons), "mistake" if mistake else "sound")
     # The legitimate exception: the examples that give this decision, upheld by the evidence, and those of
     # their label that back them.
-    group_of = [i for i in fix if i not in mistakes]
-    for f in list(group_of):
-        group_of += [int(j) for j in nearest[f] if int(j) in findings and int(j) not in mistakes
-                     and y[int(j)] == y[f] and int(j) not in group_of]
-    second = [int(e) for e in np.flatnonzero(earlier & (y == wanted))
-              if float(np.sqrt(((E[e] - ex) ** 2).sum())) <= radius + 1e-12 and e not in group_of]
+    # Only where the correction lies within their own neighbourhood: farther, the region between them and
+    # the correction was never shown (under-sampled), and nothing there speaks against them.
+    group_of = [i for i in fix if i not in mistakes and dist_x[i] <= reach[i] + 1e-12]
+    for member in list(group_of):
+        group_of += [int(j) for j in nearest[member] if int(j) in findings and int(j) not in mistakes
+                     and y[int(j)] == y[member] and int(j) not in group_of]
+    second = [int(e) for e in np.flatnonzero(earlier & (y == wanted)) if e not in group_of and any(
+        float(np.sqrt(((E[e] - E[i]) ** 2).sum())) <= reach[i] + 1e-12 for i in group_of)]
     exceptions: list[int] = []
     remove = list(mistakes)
     for i in group_of:
@@ -320,7 +324,11 @@ def judge(
         head = (f"a legitimate exception: the {len(exceptions)} example{'s' if len(exceptions) > 1 else ''} behind "
                 "this decision are upheld by the evidence; kept until a second correction here or your confirmation")
         return Decision(Verdict.EXCEPTION, (), tuple(out), (head, fix_text), found, tuple(fix), tuple(exceptions))
-    head = "under-sampled: every suspect judged is backed by the examples around it; the correction is added"
+    if any(i not in mistakes and dist_x[i] > reach[i] + 1e-12 for i in fix):
+        head = ("under-sampled: the correction lies beyond the neighbourhood of the examples behind this decision; "
+                "the region between was never shown, the correction is added")
+    else:
+        head = "under-sampled: every suspect judged is backed by the examples around it; the correction is added"
     return Decision(Verdict.UNDER_SAMPLED, (), tuple(out), (head, fix_text), found, tuple(fix))
 
 

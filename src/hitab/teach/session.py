@@ -432,12 +432,14 @@ class Session:
                 self.unlearn(recorded[0].id)
             return recorded
 
-    def unlearn(self, correction: int | None = None, *, apply: bool = True) -> UnlearnReport:
+    def unlearn(self, correction: int | None = None, *, apply: bool = True, confirm: Sequence[int] = ()) -> UnlearnReport:
         """Find the examples (and the level) behind the decision a correction contradicts; unlearn the mistakes.
 
         ``correction`` is the id of a correction example (default: the trained
         HFA's latest active one). The HFA at fault is relearned; the report
         says what was found and done. ``apply=False`` only reports.
+        ``confirm`` lists examples the person confirms to take out: legitimate
+        exceptions that the evidence alone keeps.
         """
         from hitab.teach.unlearning import unlearn_correction
 
@@ -450,10 +452,12 @@ class Session:
                 ex = found[-1]
             else:
                 ex = self.project.example(correction)
-            report = unlearn_correction(self, ex, apply=apply)
+            report = unlearn_correction(self, ex, apply=apply, confirm=confirm)
             self.last_unlearn = report
             if report.applied and report.unlearned:
                 self._emit(ExamplesChanged(report.unlearned, ExampleStatus.UNLEARNED, report.summary()))
+            if report.applied and report.restored:
+                self._emit(ExamplesChanged(report.restored, ExampleStatus.ACTIVE, "restored after unlearning"))
             return report
 
     def restore(self, ids: Sequence[int] | None = None, *, hfa: str | None = None) -> list[int]:

@@ -37,13 +37,14 @@ from __future__ import annotations
 from collections import deque
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Any, Protocol
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 
 from hitab.errors import SessionError
+from hitab.learn.blame import Blame, distances
 from hitab.learn.trainer import LearnReport, column_kinds
-from hitab.learn.unlearn import Blame, Decision, Verdict, blame, distances, judge
+from hitab.learn.unlearn import Decision, Verdict, judge, restorable
 from hitab.model.behaviours import RAISING_FLAGS
 from hitab.model.examples import Example, ExampleKind, ExampleStatus
 from hitab.model.library import Library
@@ -52,9 +53,11 @@ from hitab.store.project import Project
 from hitab.teach.events import ChildEvent, EpisodeReset, SessionEvent, Ticking
 from hitab.teach.projectlib import classifier_of, relearn
 
+if TYPE_CHECKING:
+    from hitab.learn.classifiers import TransitionClassifier
+
 __all__ = ["Fault", "ProjectContext", "Trace", "TraceTick", "UnlearnReport", "UnlearningContext", "Why",
            "find_fault", "restore", "unlearn_correction", "why"]
-
 
 
 @dataclass
@@ -223,7 +226,7 @@ class _StateData:
     X: np.ndarray
     y: np.ndarray
     present: list[str]
-    trusted: np.ndarray
+    corrections: np.ndarray
     cols: list[str]
     kinds: list[str]
     periods: list[float | None]
@@ -237,16 +240,15 @@ def _state_data(session: Context, hfa: str, state: str, exclude: Sequence[int] =
     label = {s: i for i, s in enumerate(present)}
     X = np.array([e.vector(cols) for e in exs], dtype=float).reshape(len(exs), len(cols))
     y = np.array([label[e.to_state] for e in exs], dtype=np.int64)
-    trusted = np.array([e.kind is ExampleKind.CORRECTION for e in exs], dtype=bool)
-    return _StateData([e.id for e in exs if e.id is not None], exs, X, y, present, trusted, cols, kinds, periods)
+    corrections = np.array([e.kind is ExampleKind.CORRECTION for e in exs], dtype=bool)
+    return _StateData([e.id for e in exs if e.id is not None], exs, X, y, present, corrections, cols, kinds, periods)
 
 
-def _fit(session: Context, hfa: str, d: _StateData) -> Any:
+def _fit(session: Context, hfa: str, d: _StateData) -> TransitionClassifier:
     from hitab.learn.classifiers import make_classifier
 
-    name = session.classifier_for(hfa)
-    return make_classifier(name).fit(d.X, d.y, kinds=d.kinds, periods=d.periods, seed=session.seed), (
-        lambda: make_classifier(name))
+    return make_classifier(session.classifier_for(hfa)).fit(d.X, d.y, kinds=d.kinds, periods=d.periods,
+                                                            seed=session.seed)
 
 
 def _vector(features: dict[str, float], cols: Sequence[str]) -> np.ndarray:
@@ -258,7 +260,7 @@ def _choice(session: Context, hfa: str, state: str, features: dict[str, float], 
     d = _state_data(session, hfa, state, exclude)
     if not d.examples or all(e.to_state == state for e in d.examples):
         return state
-    clf, _ = _fit(session, hfa, d)
+    clf = _fit(session, hfa, d)
     return d.present[int(clf.predict(_vector(features, d.cols)[None])[0])]
 
 
@@ -318,7 +320,7 @@ def find_fault(session: Context, hfa: str, state: str, features: dict[str, float
 
 @dataclass(frozen=True)
 class UnlearnReport:
-    """What one unlearning did: the level at fault, the suspects, the decision, the examples taken out."""
+    """What one unlearning did: the level at fault, the suspects, the decision, the examples taken out and restored."""
 
     correction: int | None
     fault: Fault
@@ -328,19 +330,25 @@ class UnlearnReport:
     unlearned: tuple[int, ...]
     applied: bool
     learned: LearnReport | None = None
+    restored: tuple[int, ...] = ()
+    """Examples unlearned earlier that this correction's evidence brought back."""
 
     def summary(self) -> str:
         f = self.fault
         head = f"{f.kind} at {f.hfa}.{f.state} (wanted {f.wanted}): {self.decision.verdict.value}"
         if self.unlearned:
             head += f", {'unlearned' if self.applied else 'would unlearn'} {len(self.unlearned)} examples"
+        if self.restored:
+            head += f", {'restored' if self.applied else 'would restore'} {len(self.restored)} unlearned earlier"
         return head
 
     def to_json(self) -> dict[str, Any]:
         return {"correction": self.correction, "fault": self.fault.to_json(), "method": self.blame.method,
                 "region": self.blame.region, "verdict": self.decision.verdict.value,
-                "reasons": list(self.decision.reasons), "suspects": list(self.suspects),
-                "unlearned": list(self.unlearned), "applied": self.applied, "summary": self.summary()}
+                "why": self.decision.summary, "reasons": list(self.decision.reasons),
+                "suspects": list(self.suspects), "unlearned": list(self.unlearned),
+                "exceptions": [r["id"] for r in self.suspects if r.get("verdict") == "exception"],
+                "restored": list(self.restored), "applied": self.applied, "summary": self.summary()}
 
 
 def _suspect_rows(d: _StateData, found: Blame, decision: Decision | None, fault: Fault) -> list[dict[str, Any]]:
@@ -353,62 +361,94 @@ def _suspect_rows(d: _StateData, found: Blame, decision: Decision | None, fault:
                      "tick": e.tick, "episode": e.episode, "features": dict(e.features),
                      "distance": round(s.distance, 6), "weight": round(s.weight, 6), "why": s.why,
                      "depth": fault.depth, "level_kind": fault.kind,
-                     "noise": bool(f.noise) if f else False, "reasons": list(f.reasons) if f else []})
+                     "noise": bool(f.noise) if f else False, "verdict": f.verdict if f else "",
+                     "reasons": list(f.reasons) if f else []})
     return rows
 
 
-def _decide(session: Context, fault: Fault, exclude: Sequence[int]) -> tuple[_StateData, Blame, Decision]:
+def _decide(session: Context, fault: Fault, exclude: Sequence[int], confirm: Sequence[int] = ()
+            ) -> tuple[_StateData, Blame, Decision, TransitionClassifier | None, list[str]]:
     d = _state_data(session, fault.hfa, fault.state, exclude)
     x = _vector(fault.features, d.cols)
     if not d.examples:
         empty = Blame("none", -1, -1, (), (), "no examples from this state")
-        return d, empty, Decision(Verdict.UNDER_SAMPLED, (), (), (f"{fault.state} has no examples yet",), empty)
+        why = f"under-sampled: {fault.state} has no examples yet; the correction is its first"
+        return d, empty, Decision(Verdict.UNDER_SAMPLED, (), (), (why,), empty), None, [fault.wanted]
     names = [*d.present, fault.wanted] if fault.wanted not in d.present else list(d.present)
     wanted = names.index(fault.wanted)
-    if all(e.to_state == fault.state for e in d.examples) and fault.wanted != fault.state:
-        # A state whose examples all say stay has no learned function: it stays.
-        pass
-    clf, make = _fit(session, fault.hfa, d)
-    found = blame(clf, d.X, d.y, x, wanted, kinds=d.kinds, periods=d.periods, make=make, seed=session.seed,
-                  trusted=d.trusted, feature_names=d.cols, class_names=names)
-    decision = judge(found, d.X, d.y, x, wanted, kinds=d.kinds, periods=d.periods, trusted=d.trusted, make=make,
-                     seed=session.seed, class_names=names)
-    return d, found, decision
+    clf = _fit(session, fault.hfa, d)
+    found = clf.blame(d.X, d.y, x, wanted, kinds=d.kinds, periods=d.periods, seed=session.seed,
+                      feature_names=d.cols, class_names=names)
+    sure = [i for i, e in enumerate(d.examples) if e.id is not None and e.id in set(confirm)]
+    decision = judge(clf, found, d.X, d.y, x, wanted, kinds=d.kinds, periods=d.periods, seed=session.seed,
+                     corrections=d.corrections, confirmed=sure, class_names=names)
+    return d, found, decision, clf, names
 
 
-def _partners(session: Context, hfa: str, ids: Sequence[int]) -> list[int]:
+def _restorable(session: Context, fault: Fault, d: _StateData, decision: Decision, clf: TransitionClassifier,
+                names: list[str]) -> list[tuple[int, str]]:
+    """Examples of the state unlearned earlier that this correction's evidence brings back: (id, why)."""
+    gone = [e for e in session.project.examples(fault.hfa, state=fault.state, statuses=(ExampleStatus.UNLEARNED,))
+            if e.kind is not ExampleKind.DEFAULT and e.id is not None]
+    if not gone:
+        return []
+    keep = np.ones(len(d.examples), dtype=bool)
+    keep[list(decision.remove)] = False
+    label = {s: i for i, s in enumerate(names)}
+    RX = np.array([e.vector(d.cols) for e in gone], dtype=float).reshape(len(gone), len(d.cols))
+    Ry = np.array([label.get(e.to_state, -1) for e in gone], dtype=np.int64)
+    back = restorable(clf, d.X[keep], d.y[keep], RX, Ry, _vector(fault.features, d.cols), names.index(fault.wanted),
+                      kinds=d.kinds, periods=d.periods, seed=session.seed)
+    return [(int(gone[r].id or 0), why) for r, why in back]
+
+
+def _partners(session: Context, hfa: str, ids: Sequence[int],
+              statuses: tuple[ExampleStatus, ...] = (ExampleStatus.ACTIVE,)) -> list[int]:
     """The ids plus each one's default example (recorded with it, taken out with it, as undo does)."""
     want = set(ids)
     pairs = {e.pair for e in session.project.examples_by_id(list(ids)) if e.pair is not None}
     out = list(ids)
-    for e in session.project.examples(hfa):
+    for e in session.project.examples(hfa, statuses=statuses):
         if e.pair in pairs and e.id not in want and e.kind is ExampleKind.DEFAULT and e.id is not None:
             out.append(e.id)
     return out
 
 
-def unlearn_correction(session: Context, correction: Example, *, apply: bool = True) -> UnlearnReport:
-    """Blame the decision a recorded correction contradicts, judge it, and (``apply``) unlearn the mistakes."""
+def unlearn_correction(session: Context, correction: Example, *, apply: bool = True,
+                       confirm: Sequence[int] = ()) -> UnlearnReport:
+    """Blame the decision a recorded correction contradicts, judge it, and (``apply``) unlearn the mistakes.
+
+    ``confirm`` lists examples the person confirmed to take out (legitimate
+    exceptions kept by the evidence alone). Examples unlearned earlier that
+    this correction's evidence upholds again are restored.
+    """
     if correction.kind is not ExampleKind.CORRECTION:
         raise SessionError(f"example {correction.id} is a {correction.kind.value} example, not a correction")
     exclude = [correction.id] if correction.id is not None else []
     fault = find_fault(session, correction.hfa, correction.from_state, dict(correction.features),
                        correction.to_state, exclude)
-    d, found, decision = _decide(session, fault, exclude if fault.hfa == correction.hfa else [])
+    d, found, decision, clf, names = _decide(session, fault, exclude if fault.hfa == correction.hfa else [], confirm)
     rows = _suspect_rows(d, found, decision, fault)
     ids = [d.examples[i].id for i in decision.remove if d.examples[i].id is not None]
     out_ids = _partners(session, fault.hfa, [i for i in ids if i is not None]) if ids else []
+    back = _restorable(session, fault, d, decision, clf, names) if clf is not None else []
+    back_ids = _partners(session, fault.hfa, [i for i, _ in back], statuses=(ExampleStatus.UNLEARNED,)) if back else []
     learned = None
-    if apply and out_ids:
-        reasons = " | ".join(
-            f"#{d.examples[f.index].id}: " + "; ".join(f.reasons) for f in decision.findings if f.noise)
-        why = (f"unlearned after correction #{correction.id}: {decision.verdict.value} at {fault.hfa}.{fault.state} "
-               f"({fault.kind}); {'; '.join(decision.reasons)} | {reasons}")
-        session.project.set_status(out_ids, ExampleStatus.UNLEARNED, reason=why)
+    if apply and (out_ids or back_ids):
+        if out_ids:
+            reasons = " | ".join(
+                f"#{d.examples[f.index].id}: " + "; ".join(f.reasons) for f in decision.findings if f.noise)
+            why = (f"unlearned after correction #{correction.id}: {decision.verdict.value} at "
+                   f"{fault.hfa}.{fault.state} ({fault.kind}); {'; '.join(decision.reasons)} | {reasons}")
+            session.project.set_status(out_ids, ExampleStatus.UNLEARNED, reason=why)
+        if back_ids:
+            session.project.set_status(back_ids, ExampleStatus.ACTIVE,
+                                       reason=f"restored after correction #{correction.id}: {back[0][1]}")
         learned = session.learn(fault.hfa)
         if fault.hfa != correction.hfa:
             session.learn(correction.hfa)
-    return UnlearnReport(correction.id, fault, found, decision, tuple(rows), tuple(out_ids), apply, learned)
+    return UnlearnReport(correction.id, fault, found, decision, tuple(rows), tuple(out_ids), apply, learned,
+                         tuple(back_ids))
 
 
 @dataclass(frozen=True)
@@ -448,12 +488,12 @@ def why(session: Context, *, hfa: str, state: str, features: dict[str, float], s
                          "depth": 0, "level_kind": "own-transition", "noise": False, "reasons": []})
         return Why(hfa, state, state, dict(features), "stays", "every example of this state says stay",
                    tuple(rows), tuple(stack))
-    clf, make = _fit(session, hfa, d)
+    clf = _fit(session, hfa, d)
     x = _vector(features, d.cols)
     choice = d.present[int(clf.predict(x[None])[0])]
     nobody = len(d.present)  # a label no example has: every responsible example is listed
-    found = blame(clf, d.X, d.y, x, nobody, kinds=d.kinds, periods=d.periods, make=make, seed=session.seed,
-                  feature_names=d.cols, class_names=[*d.present, "(none)"])
+    found = clf.blame(d.X, d.y, x, nobody, kinds=d.kinds, periods=d.periods, seed=session.seed,
+                      feature_names=d.cols, class_names=[*d.present, "(none)"])
     fault = Fault("own-transition", hfa, state, dict(features), choice, 0, "")
     rows = _suspect_rows(d, found, None, fault)
     for r in rows:

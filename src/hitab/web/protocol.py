@@ -230,6 +230,8 @@ class Unlearn(_Message):
 
     cmd: Literal["unlearn"]
     correction: Annotated[int, Field(ge=1)] | None = None
+    confirm: Annotated[list[Annotated[int, Field(ge=1)]], Field(max_length=1000)] | None = None
+    """Examples the person confirms to take out: legitimate exceptions the evidence alone keeps."""
 
 
 class Restore(_Message):

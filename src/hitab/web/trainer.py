@@ -449,8 +449,8 @@ class Trainer:
                 # What unlearning would take out, shown beside the correction; the page's Unlearn applies it.
                 if recorded[0].id is not None:
                     out["suspects"] = views.finite(s.unlearn(recorded[0].id, apply=False).to_json())
-            case P.Unlearn(correction=correction):
-                rep = s.unlearn(correction)
+            case P.Unlearn(correction=correction, confirm=confirm):
+                rep = s.unlearn(correction, confirm=confirm or ())
                 out["text"] = rep.summary()
                 out["unlearn"] = views.finite(rep.to_json())
             case P.Restore(examples=examples):
