@@ -16,12 +16,13 @@ without the new correction), by what fixes the decision:
    examples all share one label: one correction never shows them wrong.
 2. **Mistake, exception or sound.** Each suspect within the budget is judged
    on held-out evidence (its label is never scored on a model that saw it).
-   It is a *mistake* when a refit without it contradicts its own label at its
-   own features, with the correction and without it (the other examples say
-   so, not the correction alone), and no same-label group backs it up: fewer
-   than ``group`` of its ``neighbours`` nearest examples (at most a third of
-   the others, at least 3) say its label, and no example with the very same
-   features does. The suspects that fix the
+   It is a *mistake* when no same-label group backs it up (fewer than
+   ``group`` of its ``neighbours`` nearest examples, at most a third of the
+   others and at least 3, say its label, and no example with the very same
+   features does) and a refit without it contradicts its own label at its own
+   features, with the correction and without it (the other examples say so,
+   not the correction alone); unbacked suspects of one label are left out
+   together, so that two wrong presses cannot vouch for each other. The suspects that fix the
    decision and are not mistakes, with the judged examples of their label
    that back them, are a *legitimate exception* (a rare but real
    transition): kept, and taken out only on a second correction nearby that
@@ -52,8 +53,8 @@ from hitab.learn.blame import Blame, Suspect, class_name, distances
 if TYPE_CHECKING:
     from hitab.learn.classifiers import TransitionClassifier
 
-__all__ = ["Blame", "Decision", "Finding", "Suspect", "Verdict", "blame", "distances", "judge", "restorable",
-           "unlearn"]
+__all__ = ["Blame", "Decision", "Finding", "Suspect", "Verdict", "blame", "budget_for", "distances", "judge",
+           "restorable", "unlearn"]
 
 BUDGET = 3
 """Default: at most this many examples (or ``SHARE`` of the region, whichever is more) may be blamed at once."""
@@ -61,6 +62,11 @@ SHARE = 1 / 3
 NEIGHBOURS = 7
 """A suspect's label is backed up by a group when at least ``GROUP`` of its ``NEIGHBOURS`` nearest examples say it."""
 GROUP = 2
+
+
+def budget_for(size: float, budget: int = BUDGET, share: float = SHARE) -> int:
+    """How many suspects may be blamed for one decision made by ``size`` examples: ``budget``, or ``share`` of them."""
+    return max(int(budget), math.floor(share * size + 1e-9))
 
 
 class Verdict(str, Enum):
@@ -223,7 +229,7 @@ def judge(
                "show them all wrong; the correction is added")
         return Decision(Verdict.UNDER_SAMPLED, (), tuple(Finding(s.index, False, (why,), "not judged") for s in suspects),
                         (why,), found)
-    limit = max(int(budget), math.floor(share * found.size + 1e-9))
+    limit = budget_for(found.size, budget, share)
     refits = _Refits(clf, np.vstack([X, x.reshape(1, -1)]), np.append(y, wanted), kinds, periods, seed)
     # 1. What fixes it: the nearest suspects first, until a refit without them gives the corrected answer.
     order = [s.index for s in suspects]
@@ -249,31 +255,37 @@ def judge(
     mistakes: list[int] = []
     nearest: dict[int, np.ndarray] = {}
     reach: dict[int, float] = {}
+    backing: dict[int, tuple[bool, int]] = {}
     for i in judged:
-        lab = int(y[i])
         d = np.sqrt(((E - E[i]) ** 2).sum(axis=1))
         d[i] = np.inf
         nearest[i] = np.argsort(d, kind="stable")[:kk]
         reach[i] = float(d[nearest[i][-1]])
-        twin = bool(np.any((d < 1e-9) & (y == lab)))
-        backing = int((y[nearest[i]] == lab).sum())
-        backed = twin or backing >= group
-        with_c = refits.says([i], X[i])
-        alone = refits.says([i, n], X[i])  # row n is the correction: the other examples alone
+        backing[i] = (bool(np.any((d < 1e-9) & (y == y[i]))), int((y[nearest[i]] == y[i]).sum()))
+    unbacked = [i for i in judged if not (backing[i][0] or backing[i][1] >= group)]
+    for i in judged:
+        lab = int(y[i])
+        twin, count = backing[i]
+        backed = i not in unbacked
+        # Unbacked suspects of one label leave together: two wrong presses cannot vouch for each other.
+        out_with = [j for j in unbacked if y[j] == lab] if not backed else [i]
+        with_c = refits.says(out_with, X[i])
+        alone = refits.says([*out_with, n], X[i])  # row n is the correction: the other examples alone
         contradicted = with_c != lab and alone != lab
+        together = f" (with the {len(out_with) - 1} other unbacked suspects of its label)" if len(out_with) > 1 else ""
         reasons = [f"distance {dist_x[i]:.3g} from the correction"]
         if contradicted:
-            reasons.append(f"a refit without it says {name(with_c)} at its features, not its {name(lab)} (and so "
-                           "do the other examples without the correction)")
+            reasons.append(f"a refit without it{together} says {name(with_c)} at its features, not its {name(lab)}, "
+                           "and so do the other examples without the correction")
         elif with_c != lab:
-            reasons.append(f"a refit without it says {name(with_c)} at its features only with the correction; "
-                           f"the other examples alone say {name(lab)}")
+            reasons.append(f"a refit without it{together} says {name(with_c)} at its features only with the "
+                           f"correction; the other examples alone say {name(lab)}")
         else:
-            reasons.append(f"a refit without it still says {name(lab)} at its features")
+            reasons.append(f"a refit without it{together} still says {name(lab)} at its features")
         if twin:
             reasons.append(f"an example with the very same features also says {name(lab)}: they back each other")
         else:
-            reasons.append(f"{backing} of its {kk} nearest examples say {name(lab)}"
+            reasons.append(f"{count} of its {kk} nearest examples say {name(lab)}"
                            + (": a group of its label backs it up" if backed else f" (a group needs {group})"))
         mistake = contradicted and not backed
         if mistake:
