@@ -26,7 +26,7 @@ def fitted(name: str, X: np.ndarray, y: np.ndarray, kinds: list[str], periods: l
 
 
 def flagged_line() -> tuple[np.ndarray, np.ndarray, np.ndarray, list[int]]:
-    """0 below 10, 1 from 10, the flag down; two presses of 1 by mistake at 4.2 and 4.4 with the flag up."""
+    """0 below 10, 1 from 10, a second reading at 0; two presses of 1 by mistake at 4.2 and 4.4 where it reads 1."""
     X = np.vstack([np.column_stack([LINE[:, 0], np.zeros(20)]), [[4.2, 1.0], [4.4, 1.0]]])
     y = np.append((LINE[:, 0] >= 10).astype(np.int64), [1, 1])
     return X, y, np.array([4.3, 1.0]), [20, 21]
@@ -43,8 +43,7 @@ def grid() -> tuple[np.ndarray, np.ndarray, np.ndarray, list[int]]:
 @pytest.mark.parametrize("name,data,params", [("c45", flagged_line, {}), ("knn", grid, {"n_neighbors": 3})])
 def test_flipped_labels_inside_a_clean_region_are_found_and_removed(name: str, data, params) -> None:
     X, y, x, flipped = data()
-    kinds, periods = (KB, PB) if X.shape[1] == 2 and set(np.unique(X[:, 1])) <= {0.0, 1.0} else (["continuous"] * 2,
-                                                                                                   [None] * 2)
+    kinds, periods = ["continuous"] * 2, [None] * 2
     clf = fitted(name, X, y, kinds, periods, **params)
     assert clf.predict(x[None]).tolist() == [1]  # the flipped examples cause the wrong decision
     d = unlearn(clf, X, y, x, 0, kinds=kinds, periods=periods, class_names=["clean", "other"])
@@ -57,6 +56,22 @@ def test_flipped_labels_inside_a_clean_region_are_found_and_removed(name: str, d
     keep = np.setdiff1d(np.arange(y.size), d.remove)
     X2, y2 = np.vstack([X[keep], x[None]]), np.append(y[keep], 0)
     assert fitted(name, X2, y2, kinds, periods, **params).predict(x[None]).tolist() == [0]
+
+
+def test_a_correction_in_another_situation_says_nothing_about_the_examples_there() -> None:
+    # The same two presses, the second feature a flag: the flag up is a situation of its own, shown twice.
+    X, y, x, flipped = flagged_line()
+    clf = fitted("c45", X, y, KB, PB)
+    d = unlearn(clf, X, y, x, 0, kinds=KB, periods=PB, feature_names=["position", "flag"])
+    assert d.remove == () and d.verdict is Verdict.EXCEPTION, d.reasons  # two against one correction: kept
+    # ... and with the flag down (shown only far away), a correction at 4.3 says nothing about them at all.
+    X2, y2 = np.array([[4.2, 1.0], [4.3, 1.0], [4.4, 1.0], [0.0, 0.0], [1.0, 0.0]]), np.array([1, 1, 1, 0, 0])
+    clf2 = fitted("knn", X2, y2, KB, PB, n_neighbors=3)
+    x2 = np.array([4.3, 0.0])
+    assert clf2.predict(x2[None]).tolist() == [1]
+    d2 = unlearn(clf2, X2, y2, x2, 0, kinds=KB, periods=PB, feature_names=["position", "flag"])
+    assert d2.remove == () and d2.verdict is Verdict.UNDER_SAMPLED and "never shown" in d2.summary
+    assert all(any("another situation (flag = 1 there, 0 here)" in r for r in f.reasons) for f in d2.findings)
 
 
 @pytest.mark.parametrize("name", ["c45", "knn"])

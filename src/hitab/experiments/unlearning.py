@@ -57,7 +57,8 @@ import numpy as np
 from hitab.experiments.registry import Experiment, Options, register
 from hitab.experiments.report import fmt, line_plot, markdown_table, mean_ci
 
-__all__ = ["CLASSIFIERS", "DATASETS", "EXPERIMENT", "METHODS", "NOISE", "SPARSITY", "configs", "report", "run"]
+__all__ = ["CLASSIFIERS", "DATASETS", "EXPERIMENT", "METHODS", "NOISE", "SPARSITY", "configs", "load_dataset", "report", "run",
+           "split"]
 
 SKLEARN_DATASETS = ("iris", "wine", "breast_cancer")
 WEKA_DATASETS = ("diabetes", "glass", "ionosphere")
@@ -148,7 +149,8 @@ def load_dataset(name: str) -> tuple[np.ndarray, np.ndarray]:
     raise ValueError(f"unknown data set {name!r}; expected one of {', '.join(DATASETS)}")
 
 
-def _split(X: np.ndarray, y: np.ndarray, sparsity: float, noise: float, seed: int) -> dict[str, Any]:
+def split(X: np.ndarray, y: np.ndarray, sparsity: float, noise: float, seed: int) -> dict[str, Any]:
+    """The seed's test quarter, clean pool and noisy training rows (``sparsity`` of the data, ``noise`` flipped)."""
     from sklearn.model_selection import train_test_split
 
     idx = np.arange(len(y))
@@ -224,12 +226,12 @@ def _enn_flags(X: np.ndarray, y: np.ndarray) -> np.ndarray:
     return ~keep
 
 
-def _stream(method: str, clf_name: str, X: np.ndarray, y: np.ndarray, split: dict[str, Any], seed: int) -> dict[str, Any]:
+def _stream(method: str, clf_name: str, X: np.ndarray, y: np.ndarray, parts: dict[str, Any], seed: int) -> dict[str, Any]:
     from hitab.learn.unlearn import unlearn
 
     make = _make(clf_name)
-    tr, test, pool = split["train"], split["test"], split["pool"]
-    Xr, yr = X[tr], split["noisy"].copy()
+    tr, test, pool = parts["train"], parts["test"], parts["pool"]
+    Xr, yr = X[tr], parts["noisy"].copy()
     n0 = len(tr)
     rows_X, rows_y = list(Xr), list(yr)
     trusted = [False] * n0
@@ -279,13 +281,13 @@ def _stream(method: str, clf_name: str, X: np.ndarray, y: np.ndarray, split: dic
         trusted.append(True)
         if method in ("cleanlab", "enn"):
             XA, yA = np.asarray(rows_X), np.asarray(rows_y)
-            flags = _cleanlab_flags(make, XA, yA, split["C"], seed) if method == "cleanlab" else _enn_flags(XA, yA)
+            flags = _cleanlab_flags(make, XA, yA, parts["C"], seed) if method == "cleanlab" else _enn_flags(XA, yA)
             removed = flags[:n0].copy()  # corrections are never removed
         done += 1
         model, _ = current()
         curve.append(float(np.mean(model.predict(X[test]) == y[test])))
     curve += [curve[-1]] * (CORRECTIONS + 1 - len(curve))
-    flipped = split["flipped"]
+    flipped = parts["flipped"]
     hit = int((removed & flipped).sum())
     precision = hit / int(removed.sum()) if removed.any() else None
     recall = hit / int(flipped.sum()) if flipped.any() else None
@@ -300,11 +302,11 @@ def _run_data(config: dict[str, Any]) -> dict[str, Any]:
     sparsity, noise = float(config["sparsity"]), float(config["noise"])
     if not 0 < sparsity <= 0.5 or not 0 <= noise < 1:
         raise ValueError(f"sparsity must be in (0, 0.5] and noise in [0, 1). Got {sparsity!r} and {noise!r}.")
-    split = _split(X, y, sparsity, noise, seed)
-    out: dict[str, Any] = {"train": len(split["train"]), "flipped": int(split["flipped"].sum()),
-                           "pool": len(split["pool"]), "test": len(split["test"])}
+    parts = split(X, y, sparsity, noise, seed)
+    out: dict[str, Any] = {"train": len(parts["train"]), "flipped": int(parts["flipped"].sum()),
+                           "pool": len(parts["pool"]), "test": len(parts["test"])}
     for method in METHODS:
-        out[method] = _stream(method, str(config["classifier"]), X, y, split, seed)
+        out[method] = _stream(method, str(config["classifier"]), X, y, parts, seed)
     return out
 
 

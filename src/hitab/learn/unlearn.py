@@ -21,15 +21,24 @@ without the new correction), by what fixes the decision:
    others and at least 3, say its label, and no example with the very same
    features does) and a refit without it contradicts its own label at its own
    features, with the correction and without it (the other examples say so,
-   not the correction alone); unbacked suspects of one label are left out
-   together, so that two wrong presses cannot vouch for each other. The suspects that fix the
+   not the correction alone), and at least ``group`` of its nearest examples
+   say otherwise (in a state of two or three examples, one is no evidence);
+   unbacked suspects of one label are left out together, so that two wrong
+   presses cannot vouch for each other. The suspects that fix the
    decision and are not mistakes, with the judged examples of their label
    that back them, are a *legitimate exception* (a rare but real
    transition): kept, and taken out only on a second correction nearby that
    says what this one says, or on the person's confirmation
    (``confirmed``). The others are sound.
+   A situation is the value of every boolean and categorical feature: a
+   suspect shown in another situation than the correction's is sound (the
+   correction says nothing about it: the state was too rarely shown to split
+   on that feature yet), and neighbours count within one situation.
 3. **Corrections can be wrong too.** Earlier corrections are examples like
-   any other here: a later correction can find one a mistake. And an earlier
+   any other here: a later correction can find one a mistake, and an earlier
+   correction in the very same situation (the same features) that says
+   otherwise gives way to the newest, unless an identical example backs
+   it. And an earlier
    removal is judged again when new evidence contradicts it
    (:func:`restorable`): a removed example that the new correction agrees
    with, and that a refit on the current examples now upholds, comes back.
@@ -196,6 +205,7 @@ def judge(
     share: float = SHARE,
     neighbours: int = NEIGHBOURS,
     group: int = GROUP,
+    feature_names: Sequence[str] | None = None,
     class_names: Sequence[str] | None = None,
 ) -> Decision:
     """Noise, a legitimate exception or under-sampling for the suspects of ``found``; which rows of ``X`` to take out.
@@ -249,31 +259,66 @@ def judge(
     dist_x = {s.index: s.distance for s in suspects}
     enc = Encoder(kinds, periods, scale=True).fit(np.vstack([X, x.reshape(1, -1)]))
     E = enc.transform(X)
+    ex = enc.transform(x.reshape(1, -1))[0]
+    # A situation is the value of every boolean and categorical feature: a correction in one says nothing
+    # about examples shown in another (a state too rarely shown to split on it yet).
+    discrete = [j for j, k in enumerate(kinds) if k in ("boolean", "categorical")]
+
+    def differs(a: np.ndarray, b: np.ndarray) -> list[int]:
+        return [j for j in discrete if not (np.isnan(a[j]) or np.isnan(b[j])) and a[j] != b[j]]
+
+    def same(i: int) -> np.ndarray:
+        if not discrete:
+            return np.ones(n, dtype=bool)
+        D = X[:, discrete]
+        return np.all((X[i, discrete] == D) | np.isnan(D) | np.isnan(X[i, discrete]), axis=1)
+
     # In a small state the nearest examples are a large part of it: no more than a third of the others look.
     kk = min(int(neighbours), max(3, (n - 1) // 3), n - 1)
     findings: dict[int, Finding] = {}
     mistakes: list[int] = []
     nearest: dict[int, np.ndarray] = {}
     reach: dict[int, float] = {}
-    backing: dict[int, tuple[bool, int]] = {}
+    backing: dict[int, tuple[bool, int, int, int]] = {}
+    elsewhere = {i: differs(X[i], x) for i in judged}
     for i in judged:
         d = np.sqrt(((E - E[i]) ** 2).sum(axis=1))
         d[i] = np.inf
-        nearest[i] = np.argsort(d, kind="stable")[:kk]
-        reach[i] = float(d[nearest[i][-1]])
-        backing[i] = (bool(np.any((d < 1e-9) & (y == y[i]))), int((y[nearest[i]] == y[i]).sum()))
+        d[~same(i)] = np.inf  # its neighbours are those shown in its own situation
+        look = np.argsort(d, kind="stable")[:kk]
+        look = look[np.isfinite(d[look])]
+        nearest[i] = look
+        # How far its own label reaches around it: its nearest fellow (none: its neighbourhood).
+        fellows = d[y == y[i]]
+        near = float(fellows.min()) if fellows.size else np.inf
+        reach[i] = near if np.isfinite(near) else (float(d[look[-1]]) if look.size else 0.0)
+        count = int((y[look] == y[i]).sum())
+        backing[i] = (bool(np.any((d < 1e-9) & (y == y[i]))), count, int(look.size) - count, int(look.size))
     unbacked = [i for i in judged if not (backing[i][0] or backing[i][1] >= group)]
+    newest = [int(e) for e in np.flatnonzero(earlier) if float(np.sqrt(((E[e] - ex) ** 2).sum())) < 1e-9]
     for i in judged:
         lab = int(y[i])
-        twin, count = backing[i]
+        twin, count, against, looked = backing[i]
+        reasons = [f"distance {dist_x[i]:.3g} from the correction"]
+        if elsewhere[i]:
+            shown = ", ".join(f"{feature_names[j] if feature_names is not None else f'x{j}'} = {X[i, j]:g} there, {x[j]:g} here"
+                              for j in elsewhere[i])
+            reasons.append(f"shown in another situation ({shown}): this correction says nothing against it")
+            findings[i] = Finding(i, False, tuple(reasons), "sound")
+            continue
+        if i in newest and not twin:
+            reasons.append(f"an earlier correction in the very same situation, and the newest says "
+                           f"{name(wanted)}: the newest correction stands, this one was a mistake")
+            mistakes.append(i)
+            findings[i] = Finding(i, True, tuple(reasons), "mistake")
+            continue
         backed = i not in unbacked
         # Unbacked suspects of one label leave together: two wrong presses cannot vouch for each other.
-        out_with = [j for j in unbacked if y[j] == lab] if not backed else [i]
+        out_with = [j for j in unbacked if y[j] == lab and not elsewhere[j]] if not backed else [i]
         with_c = refits.says(out_with, X[i])
         alone = refits.says([*out_with, n], X[i])  # row n is the correction: the other examples alone
         contradicted = with_c != lab and alone != lab
         together = f" (with the {len(out_with) - 1} other unbacked suspects of its label)" if len(out_with) > 1 else ""
-        reasons = [f"distance {dist_x[i]:.3g} from the correction"]
         if contradicted:
             reasons.append(f"a refit without it{together} says {name(with_c)} at its features, not its {name(lab)}, "
                            "and so do the other examples without the correction")
@@ -285,23 +330,29 @@ def judge(
         if twin:
             reasons.append(f"an example with the very same features also says {name(lab)}: they back each other")
         else:
-            reasons.append(f"{count} of its {kk} nearest examples say {name(lab)}"
+            reasons.append(f"{count} of its {looked} nearest examples say {name(lab)}"
                            + (": a group of its label backs it up" if backed else f" (a group needs {group})"))
-        mistake = contradicted and not backed
+        mistake = contradicted and not backed and against >= group
         if mistake:
             reasons.append("nothing backs its label here: a mistake")
             mistakes.append(i)
+        elif contradicted and not backed:
+            reasons.append(f"only {against} other example{'s' if against != 1 else ''} near it say otherwise (too "
+                           f"little evidence; it takes {group}): kept")
         findings[i] = Finding(i, mistake, tuple(reasons), "mistake" if mistake else "sound")
     # The legitimate exception: the examples that give this decision, upheld by the evidence, and those of
-    # their label that back them.
-    # Only where the correction lies within their own neighbourhood: farther, the region between them and
-    # the correction was never shown (under-sampled), and nothing there speaks against them.
-    group_of = [i for i in fix if i not in mistakes and dist_x[i] <= reach[i] + 1e-12]
+    # their label that back them; only where the correction lies among them (no farther from one than its
+    # nearest fellow of its label): farther, it speaks for a situation they never covered (under-sampled).
+    def among(i: int) -> bool:
+        return not elsewhere.get(i, differs(X[i], x)) and float(np.sqrt(((E[i] - ex) ** 2).sum())) <= reach[i] + 1e-12
+
+    group_of = [i for i in fix if i in findings and i not in mistakes and among(i)]
     for member in list(group_of):
         group_of += [int(j) for j in nearest[member] if int(j) in findings and int(j) not in mistakes
-                     and y[int(j)] == y[member] and int(j) not in group_of]
+                     and y[int(j)] == y[member] and int(j) not in group_of and not elsewhere[int(j)]]
     second = [int(e) for e in np.flatnonzero(earlier & (y == wanted)) if e not in group_of and any(
-        float(np.sqrt(((E[e] - E[i]) ** 2).sum())) <= reach[i] + 1e-12 for i in group_of)]
+        not differs(X[e], X[i]) and float(np.sqrt(((E[e] - E[i]) ** 2).sum())) <= reach[i] + 1e-12
+        for i in group_of)]
     exceptions: list[int] = []
     remove = list(mistakes)
     for i in group_of:
@@ -336,9 +387,9 @@ def judge(
         head = (f"a legitimate exception: the {len(exceptions)} example{'s' if len(exceptions) > 1 else ''} behind "
                 "this decision are upheld by the evidence; kept until a second correction here or your confirmation")
         return Decision(Verdict.EXCEPTION, (), tuple(out), (head, fix_text), found, tuple(fix), tuple(exceptions))
-    if any(i not in mistakes and dist_x[i] > reach[i] + 1e-12 for i in fix):
-        head = ("under-sampled: the correction lies beyond the neighbourhood of the examples behind this decision; "
-                "the region between was never shown, the correction is added")
+    if any(i in findings and i not in mistakes and not among(i) for i in fix):
+        head = ("under-sampled: the correction is not among the examples behind this decision (it is farther from "
+                "them than they are from each other); that situation was never shown, the correction is added")
     else:
         head = "under-sampled: every suspect judged is backed by the examples around it; the correction is added"
     return Decision(Verdict.UNDER_SAMPLED, (), tuple(out), (head, fix_text), found, tuple(fix))
@@ -404,4 +455,4 @@ def unlearn(
     found = clf.blame(X, y, x, wanted, kinds=kinds, periods=periods, seed=seed, feature_names=feature_names,
                       class_names=class_names)
     return judge(clf, found, X, y, x, wanted, kinds=kinds, periods=periods, seed=seed, corrections=corrections,
-                 confirmed=confirmed, class_names=class_names, **judge_options)
+                 confirmed=confirmed, feature_names=feature_names, class_names=class_names, **judge_options)

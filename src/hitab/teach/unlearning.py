@@ -381,7 +381,7 @@ def _decide(session: Context, fault: Fault, exclude: Sequence[int], confirm: Seq
                       feature_names=d.cols, class_names=names)
     sure = [i for i, e in enumerate(d.examples) if e.id is not None and e.id in set(confirm)]
     decision = judge(clf, found, d.X, d.y, x, wanted, kinds=d.kinds, periods=d.periods, seed=session.seed,
-                     corrections=d.corrections, confirmed=sure, class_names=names)
+                     corrections=d.corrections, confirmed=sure, feature_names=d.cols, class_names=names)
     return d, found, decision, clf, names
 
 
