@@ -60,7 +60,7 @@ def test_flipped_labels_inside_a_clean_region_are_found_and_removed(name: str, d
 
 def test_a_correction_in_another_situation_says_nothing_about_the_examples_there() -> None:
     # The same two presses, the second feature a flag: the flag up is a situation of its own, shown twice.
-    X, y, x, flipped = flagged_line()
+    X, y, x, _ = flagged_line()
     clf = fitted("c45", X, y, KB, PB)
     d = unlearn(clf, X, y, x, 0, kinds=KB, periods=PB, feature_names=["position", "flag"])
     assert d.remove == () and d.verdict is Verdict.EXCEPTION, d.reasons  # two against one correction: kept

@@ -52,6 +52,7 @@ from hitab.model.runtime import Event, FlagRaised, Runtime, StateChanged
 from hitab.store.project import Project
 from hitab.teach.events import ChildEvent, EpisodeReset, SessionEvent, Ticking
 from hitab.teach.projectlib import classifier_of, relearn
+from hitab.team.command import is_wrapper
 
 if TYPE_CHECKING:
     from hitab.learn.classifiers import TransitionClassifier
@@ -118,12 +119,21 @@ class Trace:
             cur.flags.append((e.level, e.hfa, e.flag.name.lower()))
 
     def child_event(self, runtime: Runtime, e: Event) -> None:
-        """A child's top level entering a flag state (its features read now: the world has not moved)."""
-        if not self.ticks or not isinstance(e, StateChanged) or e.level != 0 or e.new not in RAISING_FLAGS:
+        """A child's own behaviour entering a flag state (its features read now: the world has not moved).
+
+        A child under its coordinator's command runs the commanded behaviour
+        beneath a held wrapper (:mod:`hitab.team.command`): its own behaviour is
+        then the level below the wrapper.
+        """
+        if not self.ticks or not isinstance(e, StateChanged) or not runtime.library.is_hfa(e.hfa):
             return
-        h = runtime.library.hfa(e.hfa) if runtime.library.is_hfa(e.hfa) else None
-        flag = h.state(e.new).behaviour if h is not None else e.new
-        self.ticks[-1].children.append((e.agent, e.hfa, e.old, flag, runtime.features(e.agent, 0)))
+        stack = runtime.stack(e.agent)
+        top = 1 if stack and is_wrapper(stack[0][0]) else 0
+        h = runtime.library.hfa(e.hfa)
+        if e.level != top or e.new not in h.state_names or h.state(e.new).behaviour not in RAISING_FLAGS:
+            return
+        flag = h.state(e.new).behaviour
+        self.ticks[-1].children.append((e.agent, e.hfa, e.old, flag, runtime.features(e.agent, top)))
 
     def to_json(self) -> list[dict[str, Any]]:
         return [t.to_json() for t in self.ticks]

@@ -1,0 +1,70 @@
+"""Unlearning across levels of a team: a coordinator's wrong decision traced to the child whose flag fed it."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from teamlib import line_library
+
+import hitab.model as m
+import hitab.team as t
+from hitab.learn.unlearn import Verdict
+from hitab.model.examples import Example, ExampleKind, ExampleStatus
+from hitab.store.project import Project
+from hitab.teach import Session
+
+D = "distance_to(b)"
+
+
+def add(s: Session, hfa: str, frm: str, to: str, features: dict[str, float]) -> list[Example]:
+    rows = [Example(hfa=hfa, from_state=frm, to_state=to, features=features)]
+    if frm != to:
+        rows.append(Example(hfa=hfa, from_state=to, to_state=to, features=features, kind=ExampleKind.DEFAULT))
+    return s.project.add_examples(rows)
+
+
+def test_a_coordinators_wrong_recall_is_traced_to_the_child_that_raised_done_too_early(tmp_path: Path) -> None:
+    lib = line_library()
+    lib.add_feature(t.any_done("any_done"))
+    s = Session(Project.open(tmp_path / "team.hitab"), m.LineWorld(2, start=[1.0, 0.0]), basics=lib)
+    # The children's reach(b): going on far from b, done at b; "done" pressed twice too early, at 2.4 and 2.6.
+    s.new_hfa("reach", [("go", "goto", {"T": "b"}), "done"], [m.FeatureUse("distance_to", {"T": "b"})])
+    for d in (3.0, 4.0, 5.0, 6.0):
+        add(s, "reach", "go", "go", {D: d})
+    for d in (0.0, 0.0):
+        add(s, "reach", "go", "done", {D: d})
+    early = [e.id for d in (2.4, 2.6) for e in add(s, "reach", "go", "done", {D: d})]
+    add(s, "reach", "start", "go", {D: 5.0})
+    s.learn("reach")
+    # The coordinator: its children work (reach b) until one of them is done, then all are recalled home.
+    team = t.Team(s.agents_runtime, [[0, 0]])
+    s.attach_team(team)
+    s.select(1, 0)
+    s.new_hfa("boss2", [("work", "reach"), ("recall", "fetch", {"T": "home"})], ["any_done"])
+    add(s, "boss2", "start", "work", {"any_done": 0.0})
+    for _ in range(2):
+        add(s, "boss2", "work", "recall", {"any_done": 1.0})
+        add(s, "boss2", "work", "work", {"any_done": 0.0})
+    boss_before = {e.id for e in s.project.examples("boss2")}
+    s.testing()
+    seen = []
+    for _ in range(20):
+        seen.append(f"{s.state()} {s.next_state()} {team.stack(0, 0)} x={s.world.pos.tolist()}")
+        if s.state() == "work" and s.next_state() == "recall":
+            break
+        s.step()
+    assert s.state() == "work" and s.next_state() == "recall", "\n".join(seen)
+    assert 8.0 - s.world.pos.max() > 1.5, "\n".join(seen)  # child 0 said done a good way from b
+    s.correct("work", unlearn=True)  # the demonstrator: keep working, nobody has reached b
+    r = s.last_unlearn
+    assert r is not None
+    assert r.fault.kind == "child-flag" and r.fault.hfa == "reach" and r.fault.state == "go"
+    assert r.fault.wanted == "go" and r.fault.agent == 0 and r.fault.depth == -1
+    assert "fed by child 0" in r.fault.why and "any_done" in r.fault.why
+    assert r.decision.verdict is Verdict.NOISE, r.decision.reasons
+    assert set(r.unlearned) == {i for i in early if i is not None}  # both presses with their defaults
+    assert all(s.project.example(i).status is ExampleStatus.UNLEARNED for i in r.unlearned)
+    assert all(row["level_kind"] == "child-flag" and row["depth"] == -1 for row in r.suspects)
+    assert boss_before <= {e.id for e in s.project.examples("boss2")}  # the coordinator's examples untouched
+    children = [c for tick in s.trace.to_json() for c in tick["children"]]
+    assert children and children[-1][:2] == [0, "reach"]
