@@ -40,6 +40,7 @@ unlearned.
 from __future__ import annotations
 
 import tempfile
+import warnings
 from pathlib import Path
 from typing import Any
 
@@ -54,8 +55,11 @@ DATASETS = ("iris", "wine", "breast_cancer", "diabetes", "glass", "ionosphere")
 SPARSITY = (0.1, 0.25)
 NOISE = (0.0, 0.1)
 CLASSIFIERS = ("c45", "oc1", "knn")
-SEEDS = 5
-QUERIES = 10
+SEEDS = 3
+"""Seeds of the per-decision part (0, 1, 2): with OC1 it fills the 30 minutes of two processes."""
+QUERIES = 8
+OC1_SPARSITY = (0.1,)
+"""OC1 refits take seconds at 25% of the larger data sets: it is judged on the sparse training sets only."""
 LOO_UP_TO = 60
 SCENARIOS = ("servo", "harvest", "patrol")
 ERRORS = ("wrong-keys", "novice")
@@ -71,8 +75,11 @@ TARGETS = {"precision": 0.9, "recall": 0.6, "none_removed": 0.05, "corrections_r
 RULE = """\
 Registered in docs/experiments/PROTOCOLS.md before any run; the judge's thresholds (budget 3 or a third of the
 region, a group of 2 among the 7 nearest) were chosen on development seed 99, which no run of the grid uses.
+Grid: iris, wine, breast cancer, diabetes, glass, ionosphere x training sets of 10% and 25% of the data (OC1:
+10% only) x 0% and 10% of the labels flipped x C4.5, OC1, k-NN x seeds 0, 1, 2; in the loop servo, harvest,
+patrol x wrong-keys, novice x with and without unlearning x seeds 0-4.
 Per decision: every method sees the same noisy training rows, the same pool order and the same queries (the
-first 10 pool points the classifier, fitted on the noisy rows, decides wrongly), each judged alone. hitab is
+first 8 pool points the classifier, fitted on the noisy rows, decides wrongly), each judged alone. hitab is
 `clf.blame` then `hitab.learn.unlearn.judge` with their defaults. The cleaners are restricted to the query's
 candidates (the blame's suspects, nearest first, as many as hitab's budget for the query) and remove those they
 flag, at most that budget: cleanlab's `find_label_issues(labels, pred_probs, return_indices_ranked_by=
@@ -95,7 +102,7 @@ episodes; corrections are every correction example recorded (any status); ticks 
 def configs(options: Options) -> list[dict[str, Any]]:
     """Per decision: data sets × sparsity × noise × classifiers × seeds; in the loop: scenarios × errors × arms × seeds."""
     if options.quick:
-        seeds = options.seeds_or(1)
+        seeds = options.seeds_or(1)  # seed 0
         decision = [{"part": "decision", "dataset": d, "sparsity": 0.25, "noise": 0.1, "classifier": c, "seed": k,
                      "queries": 6}
                     for k in range(seeds) for d in ("iris", "wine") for c in ("c45", "knn")]
@@ -105,11 +112,13 @@ def configs(options: Options) -> list[dict[str, Any]]:
     seeds = options.seeds_or(SEEDS)
     decision = [{"part": "decision", "dataset": d, "sparsity": s, "noise": z, "classifier": c, "seed": k,
                  "queries": QUERIES}
-                for k in range(seeds) for z in (0.1, 0.0) for d in DATASETS for s in SPARSITY for c in CLASSIFIERS]
+                for k in range(seeds) for z in (0.1, 0.0) for d in DATASETS for s in SPARSITY for c in CLASSIFIERS
+                if c != "oc1" or s in OC1_SPARSITY]
     errors = ("novice",) if options.novice else ERRORS
     loop = [{"part": "loop", "scenario": sc, "errors": e, "unlearn": u, "episodes": LOOP_EPISODES, "seed": k}
-            for k in range(max(seeds, LOOP_SEEDS)) for e in errors for sc in SCENARIOS for u in (False, True)]
-    return loop + decision
+            for k in range(options.seeds_or(LOOP_SEEDS)) for e in errors for sc in SCENARIOS for u in (False, True)]
+    # The per-decision part first: it does not depend on how teaching works, the loop does.
+    return decision + loop
 
 
 def run(config: dict[str, Any]) -> dict[str, Any]:
@@ -169,7 +178,9 @@ def _cleanlab_ranked(probs: np.ndarray, y: np.ndarray) -> list[int]:
     sub = sub / sub.sum(axis=1, keepdims=True)
     labels = np.array([remap[int(v)] for v in y])
     try:
-        got = find_label_issues(labels, sub, return_indices_ranked_by="self_confidence", n_jobs=1)
+        with warnings.catch_warnings():  # "may not flag all label issues in class k": small classes, as expected
+            warnings.simplefilter("ignore", UserWarning)
+            got = find_label_issues(labels, sub, return_indices_ranked_by="self_confidence", n_jobs=1)
     except (ValueError, ZeroDivisionError):
         return []
     return [int(i) for i in np.asarray(got)]
