@@ -14,16 +14,9 @@ SRC = Path(hitab.__file__).parent
 ROOTS = {"World", "TransitionClassifier", "OwnTree"}
 """The interfaces of worlds and classifiers: every class below them is a concrete world or classifier."""
 
-SWITCHES_ON_THEIR_WAY_OUT = {
-    # learn/unlearn.blame picks its method by the classifier's class; blame is moving into the classifiers
-    # themselves (each says which examples are behind its decision). When it has, this entry goes.
-    ("hitab.learn.unlearn", "blame"),
-}
+SWITCHES_ON_THEIR_WAY_OUT: set[tuple[str, str]] = set()
 
-PRIVATE_READS_ON_THEIR_WAY_OUT = {
-    # blame's C4.5 method reduces angles with C4.5's own helper; it goes with blame into the classifiers.
-    ("hitab.learn.unlearn", "_reduce"),
-}
+PRIVATE_READS_ON_THEIR_WAY_OUT: set[tuple[str, str]] = set()
 """Private names still read across modules by code that is being reshaped; each entry goes with its read."""
 
 
@@ -133,7 +126,7 @@ def test_no_switch_on_a_concrete_world_or_classifier_outside_its_own_module() ->
 
 
 def test_every_switch_on_its_way_out_is_still_there() -> None:
-    # When blame moves into the classifiers, this fails: take its entry out of SWITCHES_ON_THEIR_WAY_OUT.
+    # When a listed switch goes, this fails: take its entry out of SWITCHES_ON_THEIR_WAY_OUT.
     modules = _modules()
     for mod, fn in SWITCHES_ON_THEIR_WAY_OUT:
         calls = [n for f, n in _functions(modules[mod].tree) if f == fn and isinstance(n, ast.Call)
