@@ -29,6 +29,7 @@ same episodes.
 
 from __future__ import annotations
 
+import copy
 import importlib
 import os
 from collections.abc import Callable, Mapping, Sequence
@@ -250,6 +251,41 @@ class EnvWorld(World):
                       [f.feature() for f in self.observed.values()], basics=self.name)
         return lib
 
+    # ------------------------------------------------------------------ snapshots
+
+    _make: Callable[[], Any]
+    """Makes one more env like the world's (a snapshot's envs are made by it)."""
+    _seed: int | None = None
+    _log: list[np.ndarray]
+
+    def snapshot(self, *, fresh: bool = False) -> World:
+        """A copy by replay: envs made alike, reset with the episode's seed and given every action since.
+
+        Environments cannot always be copied (wrappers, native state), but a
+        seeded env given the same actions goes through the same states.
+        """
+        try:
+            made = [self._make() for _ in self.envs]
+        except Exception as e:  # any env maker's failure is this world's
+            raise WorldError(f"{self.name} cannot be snapshotted: making its env again failed: {e}") from e
+        out = copy.deepcopy(self, {id(old): new for old, new in zip(self.envs, made, strict=True)})
+        log = list(self._log)
+        out.reset(self._seed)
+        for a in log:
+            out.apply(a)
+        if fresh:
+            out.clear_records()
+        return out
+
+    returns: np.ndarray
+
+    def clear_records(self) -> None:
+        self.returns[:] = 0.0
+
+    def _logged(self, seed: int | None) -> None:
+        self._seed = seed
+        self._log = []
+
     # ------------------------------------------------------------------ reading and acting
 
     obs: np.ndarray
@@ -390,14 +426,16 @@ class GymWorld(EnvWorld):
         kwargs = _env_kwargs("GymWorld", copies, render, env_kwargs)
         if isinstance(env, str):
             env_id = env
+            self._make = lambda: gymnasium.make(env_id, **kwargs)
             try:
-                self.envs = [gymnasium.make(env_id, **kwargs) for _ in range(copies)]
+                self.envs = [self._make() for _ in range(copies)]
             except gymnasium.error.Error as e:
                 raise WorldError(f"gymnasium cannot make {env_id!r}: {e}") from None
             known = KNOWN.get(env_id)
         else:
             env_id = str(name or getattr(env, "__name__", "env"))
-            self.envs = [env(**kwargs) for _ in range(copies)]
+            self._make = lambda: env(**kwargs)
+            self.envs = [self._make() for _ in range(copies)]
             known = None
         self.copies = copies
         self.n_agents = copies
@@ -423,6 +461,7 @@ class GymWorld(EnvWorld):
         return None if spec is None or spec.max_episode_steps is None else int(spec.max_episode_steps)
 
     def reset(self, seed: int | None = None) -> None:
+        self._logged(seed)
         seeds = self._copy_seeds(seed)
         rows = []
         for env, s in zip(self.envs, seeds, strict=True):
@@ -436,6 +475,7 @@ class GymWorld(EnvWorld):
 
     def apply(self, actions: np.ndarray) -> None:
         actions = self._check_actions(actions)
+        self._log.append(actions.copy())
         for i, env in enumerate(self.envs):
             if self.terminated[i] or self.truncated[i]:
                 continue
@@ -481,7 +521,8 @@ class ParallelWorld(EnvWorld):
             label = env
         else:
             maker, label = env, str(name or getattr(env, "__name__", "env"))
-        self.envs = [maker(**kwargs) for _ in range(copies)]
+        self._make = lambda: maker(**kwargs)
+        self.envs = [self._make() for _ in range(copies)]
         first = self.envs[0]
         self.agent_names = list(first.possible_agents)
         m = len(self.agent_names)
@@ -509,6 +550,7 @@ class ParallelWorld(EnvWorld):
         return np.asarray(self.left.reshape(self.copies, self.per_copy).all(axis=1))
 
     def reset(self, seed: int | None = None) -> None:
+        self._logged(seed)
         seeds = self._copy_seeds(seed)
         self.obs = np.zeros((self.n_agents, self.obs_size))
         for c, (env, s) in enumerate(zip(self.envs, seeds, strict=True)):
@@ -522,6 +564,7 @@ class ParallelWorld(EnvWorld):
 
     def apply(self, actions: np.ndarray) -> None:
         actions = self._check_actions(actions)
+        self._log.append(actions.copy())
         self.rewards[:] = 0.0
         for c, env in enumerate(self.envs):
             live = list(env.agents)

@@ -34,7 +34,7 @@ from hitab.model.library import Library
 from hitab.model.params import Binding, Param
 from hitab.model.world import World
 
-__all__ = ["Event", "FlagRaised", "Runtime", "StateChanged"]
+__all__ = ["Entered", "Event", "FlagRaised", "Runtime", "StateChanged"]
 
 _START, _DONE, _FAILED, _BASIC, _CHILD = 0, 1, 2, 3, 4
 # A flag behaviour's kind is the flag it raises: start raises none.
@@ -65,7 +65,24 @@ class FlagRaised:
     flag: Flag
 
 
-Event = StateChanged | FlagRaised
+@dataclass(frozen=True, slots=True)
+class Entered:
+    """An agent's HFA ``parent`` at ``level`` started its sub-HFA ``hfa`` (now at ``level + 1``) at ``tick``.
+
+    ``bindings`` are the targets the sub-HFA's parameters are bound to there,
+    as the parent binds them. It is sent before the world moves in that
+    tick, so what the sub-HFA sees as it starts can still be read.
+    """
+
+    tick: int
+    agent: int
+    level: int
+    parent: str
+    hfa: str
+    bindings: tuple[tuple[str, str], ...]
+
+
+Event = StateChanged | FlagRaised | Entered
 
 
 class NodeView(Protocol):
@@ -356,20 +373,29 @@ class Runtime:
         """Stop (or let again) the top level of ``agents`` from transitioning by itself."""
         self.held[_as_agents(agents, self.n)] = on
 
-    def switch(self, agents: Iterable[int] | np.ndarray, state: str) -> None:
-        """Move the top level of ``agents`` to ``state`` now, as a transition would (steps 2-3)."""
+    def switch(self, agents: Iterable[int] | np.ndarray, state: str, *, level: int = 0) -> None:
+        """Move ``agents``' HFA at ``level`` (0: the top) to ``state`` now, as a transition would (steps 2-3).
+
+        Below the top, the levels above are left as they are: the HFA switched
+        goes on as the state of its parent it runs in.
+        """
         agents = _as_agents(agents, self.n)
-        for nid, sub in _groups(self.node[0, agents], agents):
+        if not 0 <= level < self._levels:
+            raise DefinitionError(f"there is no level {level}; the agents run {self._levels} levels")
+        for nid, sub in _groups(self.node[level, agents], agents):
             if nid < 0:
-                raise DefinitionError(f"agents {sub.tolist()} run nothing; assign them a behaviour first")
+                raise DefinitionError(f"agents {sub.tolist()} run nothing at level {level}"
+                                      + ("; assign them a behaviour first" if level == 0 else ""))
             node = self._nodes[nid]
+            if node.hfa is None and level:  # pragma: no cover - only a root can be a basic behaviour
+                raise DefinitionError(f"{node.name!r} at level {level} is not an HFA")
             if state not in node.state_names:
                 raise DefinitionError(f"no state {state!r}; states are {node.state_names}", hfa=node.name)
             new = np.full(len(sub), node.state_names.index(state), dtype=np.int64)
-            old = self.state[0, sub]
+            old = self.state[level, sub]
             moving = old != new
             if moving.any():
-                self._change(0, node, sub[moving], old[moving], new[moving])
+                self._change(level, node, sub[moving], old[moving], new[moving])
 
     def subscribe(self, listener: Callable[[Event], None], agents: Iterable[int] | None = None) -> Callable[[], None]:
         """Call ``listener`` with every state change and flag (of ``agents`` only, if given)."""
@@ -608,6 +634,10 @@ class Runtime:
             self._forget(child.id, agents)
             self.state[level + 1, agents] = 0
             self.raised[level + 1, agents] = 0
+            if self._listeners:
+                t = self.world.tick
+                for a in agents:
+                    self._emit(Entered(t, int(a), level, node.name, child.name, child.env))
 
     def _stop_state(self, level: int, node: _Node, s: int, agents: np.ndarray) -> None:
         kind = node.kinds[s]

@@ -3,6 +3,7 @@ tiny reference world."""
 
 from __future__ import annotations
 
+import copy
 import itertools
 import math
 import re
@@ -78,6 +79,40 @@ class World(ABC):
         if target not in self.targets():
             raise WorldError(f"unknown target {target!r}; this world has {list(self.targets())}")
 
+    def snapshot(self, *, fresh: bool = False) -> World:
+        """An independent copy of the world as it is now: the same actions from here give the same ticks.
+
+        With ``fresh`` the copy begins a new episode from this moment
+        (``clear_records``): everything stays where it is, but what the
+        episode so far achieved is forgotten, so a success judged on the copy
+        is judged on what happens from here. A teaching session keeps one
+        where a behaviour was entered, to check the behaviour there again.
+        The default deep-copies the world; a world holding what cannot be
+        copied (a connection to a real robot) raises ``WorldError``.
+        """
+        try:
+            out = copy.deepcopy(self)
+        except Exception as e:  # whatever the world holds: say which world cannot be copied
+            raise WorldError(f"{type(self).__name__} cannot be snapshotted: {e}") from e
+        if fresh:
+            out.clear_records()
+        return out
+
+    def clear_records(self) -> None:
+        """Forget what the episode achieved so far (the counts a success is judged on); positions stay.
+
+        The default has nothing to forget.
+        """
+        return None
+
+    def trouble(self, agents: np.ndarray) -> np.ndarray:
+        """Per agent of ``agents``: whether it is in trouble now, as a watching person would stop it at once.
+
+        A collision in the last tick, a forbidden zone entered: what ends an
+        episode badly however the agent's choice is timed. The default: never.
+        """
+        return np.zeros(len(np.asarray(agents)), dtype=bool)
+
     # ------------------------------------------------------------------ drawing (hitab.model.scene)
 
     def scene(self) -> Scene:
@@ -105,7 +140,8 @@ def world_api_test(world: World, *, seed: int = 0, behaviours: Sequence[Behaviou
     per tick, so computing a feature for a batch agrees with computing it
     for all agents. It resets twice with one seed and compares what every feature reads for
     every target, applies idle and random actions, checks shapes, dtypes and
-    tick counting, that unknown features and targets give ``WorldError``, and
+    tick counting, that a snapshot goes on exactly as the world does without
+    moving it, that unknown features and targets give ``WorldError``, and
     that each of ``behaviours`` (basic behaviours written for this world)
     returns actions of the right shape for a batch, and that its scene fits
     its poses and stays the same within an episode.
@@ -165,6 +201,32 @@ def world_api_test(world: World, *, seed: int = 0, behaviours: Sequence[Behaviou
         world.apply(m)
     for k, v in reading().items():
         assert np.array_equal(after_first[k], v, equal_nan=True), f"feature {k}: same seed and actions, different trajectory"
+    # A snapshot goes on exactly as the world would, and stepping one does not move the other.
+    snap = world.snapshot()
+    assert snap is not world, "snapshot must return a copy, not the world itself"
+    before = reading()
+    more = [rng.uniform(-1, 1, size=(world.n_agents, world.action_size)) for _ in range(3)]
+    for m in more:
+        snap.apply(m)
+    assert world.tick == snap.tick - len(more), "stepping a snapshot moved the world it was taken from"
+    for k, v in reading().items():
+        assert np.array_equal(before[k], v, equal_nan=True), f"feature {k}: stepping a snapshot changed the world"
+    for m in more:
+        world.apply(m)
+    snapped = {}
+    for name in world.feature_names():
+        params = world.feature_parameters(name)
+        for combo in itertools.product(targets, repeat=len(params)):
+            args = dict(zip(params, combo, strict=True))
+            snapped[(name, combo)] = np.asarray(snap.compute(name, all_agents, args), dtype=float)
+    for k, v in reading().items():
+        assert np.array_equal(snapped[k], v, equal_nan=True), f"feature {k}: a snapshot and its world went apart"
+    fresh = world.snapshot(fresh=True)
+    assert fresh.tick == world.tick, "a fresh snapshot starts its episode where the world is, at the same tick"
+    trouble = np.asarray(world.trouble(all_agents))
+    assert trouble.shape == (world.n_agents,) and trouble.dtype == bool, (
+        f"trouble must give one bool per agent, got shape {trouble.shape} and dtype {trouble.dtype}"
+    )
     world.apply(world.idle_actions())
     idle = world.idle_actions()
     assert idle.shape == (world.n_agents, world.action_size), f"idle_actions has shape {idle.shape}"

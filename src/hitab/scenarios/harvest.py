@@ -65,6 +65,10 @@ class HarvestArena(Arena):
         self.command = np.zeros(self.n_agents, dtype=np.int64)
         """Set by ``load`` (+1) and ``unload`` (-1) during a tick, carried out by ``apply``."""
 
+    def clear_records(self) -> None:
+        super().clear_records()
+        self.deposited[:] = 0
+
     def compute(self, feature: str, agents: np.ndarray, args: Any) -> np.ndarray:
         agents = np.asarray(agents, dtype=np.int64)
         if feature == "stored":

@@ -218,6 +218,17 @@ class Arena(ArenaStepping, ArenaSensing, ArenaDrawing):
         # anything else that moves what the sensors read), so it is the token itself.
         return self._cache
 
+    def clear_records(self) -> None:
+        # What scenarios judge success on starts again; what robots carry and where things are stay.
+        for name in ("captures", "delivered", "violations", "bumps"):
+            getattr(self, name)[:] = 0
+        self.first_delivery[:] = -1
+
+    def trouble(self, agents: np.ndarray) -> np.ndarray:
+        """A robot is in trouble when it hit something in the last tick or is within the boss's reach."""
+        agents = np.asarray(agents, dtype=np.int64)
+        return (self.bumped | self.in_reach())[agents]
+
     def compute(self, feature: str, agents: np.ndarray, args: Mapping[str, str]) -> np.ndarray:
         params = self.feature_parameters(feature)
         agents = np.asarray(agents, dtype=np.int64)

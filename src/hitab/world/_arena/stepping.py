@@ -50,12 +50,16 @@ class ArenaStepping(ArenaMotion):
         self._cache = {}
         # Violations: robots within the reach of a present object, after everyone moved.
         if self._reaching:
-            inside = np.zeros(self.n_agents, dtype=bool)
-            for k in self._reaching:
-                ox, oy, here = self._obj(k)
-                dx, dy = ox - self.x, oy - self.y
-                inside |= here & (dx * dx + dy * dy <= self.obj_reach[k] ** 2)
-            self.violations += inside
+            self.violations += self.in_reach()
+
+    def in_reach(self) -> np.ndarray:
+        """Per robot: whether it is within the reach of a present object (the boss) now."""
+        inside = np.zeros(self.n_agents, dtype=bool)
+        for k in self._reaching:
+            ox, oy, here = self._obj(k)
+            dx, dy = ox - self.x, oy - self.y
+            inside |= here & (dx * dx + dy * dy <= self.obj_reach[k] ** 2)
+        return inside
 
     def _collide(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         r = self.radius
