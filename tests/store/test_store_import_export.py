@@ -30,8 +30,8 @@ def recorded(project: Project) -> list[Example]:
     )
     out += project.add_examples(
         [
-            Example("flee", "start", "run", f2, kind=ExampleKind.CORRECTION),
-            Example("flee", "run", "run", f2, kind=ExampleKind.DEFAULT),
+            Example("flee", "start", "run", f2, kind=ExampleKind.CORRECTION, lesson="patrol"),
+            Example("flee", "run", "run", f2, kind=ExampleKind.DEFAULT, lesson="patrol"),
         ]
     )
     project.set_status([out[2].id, out[3].id], ExampleStatus.UNDONE)  # type: ignore[list-item]
@@ -52,7 +52,8 @@ def same(a: Example, b: Example) -> bool:
         a.episode,
         a.created,
         a.status,
-    ) == (b.hfa, b.from_state, b.to_state, b.kind, b.agent, b.tick, b.episode, b.created, b.status)
+    ) == (b.hfa, b.from_state, b.to_state, b.kind, b.agent, b.tick, b.episode, b.created, b.status) and (
+        a.lesson == b.lesson)
 
 
 @pytest.mark.parametrize("fmt", ["csv", "jsonl"])
@@ -86,7 +87,7 @@ def test_export_one_hfa_and_statuses(tmp_path: Path) -> None:
         assert (tmp_path / "f.jsonl").read_text() == ""
         header = (tmp_path / "s.csv").read_text().splitlines()[0]
         assert header == (
-            "id,hfa,from_state,to_state,kind,agent,tick,episode,pair,created,status,"
+            "id,hfa,from_state,to_state,kind,agent,tick,episode,pair,created,status,lesson,"
             "feature:distance_to(ball),feature:angle,feature:tick"
         )
         with pytest.raises(ValueError, match="'csv' or 'jsonl'"):

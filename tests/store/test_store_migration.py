@@ -248,3 +248,42 @@ def test_migrated_version_3_and_new_files_have_the_same_schema(tmp_path: Path) -
             db.close()
 
     assert structure(old) == structure(new)
+
+
+def test_examples_of_a_version_4_file_have_no_lesson_and_new_ones_keep_theirs(tmp_path: Path) -> None:
+    """Version 5 records which lesson a correction in a sub-HFA came from; older examples are their own HFA's."""
+    p = tmp_path / "v4.hitab"
+    make_v1(p)
+    db = sqlite3.connect(p, isolation_level=None)
+    db.execute("BEGIN IMMEDIATE")
+    for version in (2, 3, 4):  # the file as hitab wrote version 4, before lessons were recorded
+        step = _schema.MIGRATIONS[version]
+        assert not callable(step)
+        for statement in step:
+            db.execute(statement)
+    db.execute("INSERT INTO migrations (version, applied) VALUES (1, 0), (2, 0), (3, 0), (4, 0)")
+    db.execute("PRAGMA user_version = 4")
+    db.execute("COMMIT")
+    assert "lesson" not in [r[1] for r in db.execute("PRAGMA table_info(examples)")]
+    db.close()
+    with Project.open(p) as project:
+        assert project.schema_version == SCHEMA_VERSION >= 5
+        old = project.examples(statuses=None)
+        assert len(old) == 6 and {e.lesson for e in old} == {None} and {e.taught_in for e in old} == {"h"}
+        # A correction of sub-HFA "g" made while "h" was tested: stored in g, from h's lesson.
+        pair = project.add_examples([
+            Example("g", "start", "go", {"x": 1.0}, ExampleKind.CORRECTION, lesson="h"),
+            Example("g", "go", "go", {"x": 1.0}, ExampleKind.DEFAULT, lesson="h"),
+        ])
+        mine = project.add_examples([Example("g", "start", "go", {"x": 2.0}, lesson="g")])
+        assert [e.lesson for e in project.examples("g")] == ["h", "h", None]  # its own lesson is stored as none
+        assert mine[0].lesson is None and mine[0].taught_in == "g"
+        # Undo in h's lesson takes back the pair that went to g; in g's own lesson, g's own example.
+        assert [e.id for e in project.last_pair("h", lesson=True)] == [e.id for e in pair]
+        assert [e.id for e in project.last_pair("h")] == [3, 4]
+        assert [e.id for e in project.last_pair("g", lesson=True)] == [mine[0].id]
+    db = sqlite3.connect(p)
+    with pytest.raises(sqlite3.DatabaseError, match="immutable"):
+        db.execute("UPDATE examples SET lesson = 'other' WHERE id = 1")
+    assert db.execute("SELECT version FROM migrations ORDER BY version").fetchall()[-1] == (SCHEMA_VERSION,)
+    db.close()

@@ -68,6 +68,14 @@ class Example:
     """Unix time at which the example was made."""
     status: ExampleStatus = ExampleStatus.ACTIVE
     id: int | None = field(default=None, compare=False)
+    lesson: str | None = None
+    """The HFA under test when this example was recorded, when it is another one: a correction made in a
+    sub-HFA at fault while its parent was tested (None: recorded while teaching ``hfa`` itself)."""
+
+    @property
+    def taught_in(self) -> str:
+        """The lesson this example was recorded in: ``lesson``, or ``hfa`` itself."""
+        return self.lesson or self.hfa
 
     def vector(self, names: Sequence[str]) -> list[float]:
         """The feature values in the order ``names``, NaN where this example lacks one."""

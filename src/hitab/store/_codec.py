@@ -47,8 +47,9 @@ CSV_COLUMNS: tuple[str, ...] = (
     "pair",
     "created",
     "status",
+    "lesson",
 )
-"""The provenance columns of an example file, in the order they are written."""
+"""The provenance columns of an example file, in the order they are written (``lesson`` may be empty)."""
 
 FEATURE_PREFIX = "feature:"
 """CSV columns holding feature values are named ``feature:<column name>``.
@@ -177,6 +178,7 @@ def check_example(ex: object) -> Example:
     created = _number("created", ex.created)
     if not math.isfinite(created):
         raise RowError("created", f"expected a finite Unix time, got {created!r}")
+    lesson = None if ex.lesson is None or ex.lesson == ex.hfa else _name("lesson", ex.lesson)
     return Example(
         hfa=ex.hfa,
         from_state=ex.from_state,
@@ -190,6 +192,7 @@ def check_example(ex: object) -> Example:
         created=created,
         status=status,
         id=ex.id,
+        lesson=lesson,
     )
 
 
@@ -197,25 +200,24 @@ def check_example(ex: object) -> Example:
 
 
 def jsonl_record(ex: Example) -> str:
-    """One example as one line of JSON (without the newline)."""
-    return json.dumps(
-        {
-            "id": ex.id,
-            "hfa": ex.hfa,
-            "from_state": ex.from_state,
-            "to_state": ex.to_state,
-            "kind": ex.kind.value,
-            "agent": ex.agent,
-            "tick": ex.tick,
-            "episode": ex.episode,
-            "pair": ex.pair,
-            "created": ex.created,
-            "status": ex.status.value,
-            "features": {n: _to_json_value(x) for n, x in ex.features.items()},
-        },
-        allow_nan=False,
-        ensure_ascii=False,
-    )
+    """One example as one line of JSON (without the newline); ``lesson`` only when it has one."""
+    record: dict[str, Any] = {
+        "id": ex.id,
+        "hfa": ex.hfa,
+        "from_state": ex.from_state,
+        "to_state": ex.to_state,
+        "kind": ex.kind.value,
+        "agent": ex.agent,
+        "tick": ex.tick,
+        "episode": ex.episode,
+        "pair": ex.pair,
+        "created": ex.created,
+        "status": ex.status.value,
+    }
+    if ex.lesson is not None:
+        record["lesson"] = ex.lesson
+    record["features"] = {n: _to_json_value(x) for n, x in ex.features.items()}
+    return json.dumps(record, allow_nan=False, ensure_ascii=False)
 
 
 def parse_jsonl_record(obj: object) -> Example:
@@ -249,6 +251,8 @@ def parse_jsonl_record(obj: object) -> Example:
         values["pair"] = _int("pair", values["pair"])
     if "created" in values:
         values["created"] = _number("created", values["created"])
+    if values.get("lesson") is not None:
+        values["lesson"] = _name("lesson", values["lesson"])
     try:
         values["kind"] = ExampleKind(values.get("kind", ExampleKind.DEMONSTRATION))
     except ValueError:
@@ -287,6 +291,7 @@ def csv_row(ex: Example, feature_names: Sequence[str]) -> list[str]:
         "" if ex.pair is None else str(ex.pair),
         _csv_float(ex.created),
         ex.status.value,
+        ex.lesson or "",
     ]
     cells += [_csv_float(ex.features[n]) if n in ex.features else "" for n in feature_names]
     return cells
@@ -352,6 +357,8 @@ def parse_csv_row(header: Sequence[str], cells: Sequence[str]) -> Example:
                 values[col] = ExampleStatus(text or ExampleStatus.ACTIVE)
             except ValueError:
                 raise RowError(col, f"expected one of {_STATUSES}, got {text!r}") from None
+        elif col == "lesson":
+            values[col] = None if text == "" else _name(col, text)
         else:
             values[col] = _name(col, text)
     return check_example(Example(features=features, **values))

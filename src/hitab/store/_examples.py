@@ -18,7 +18,7 @@ from hitab.store._files import damaged
 __all__ = ["ExampleTables", "StatusChange", "active_digest"]
 
 _EXAMPLE_COLUMNS = (
-    "id, hfa, from_state, to_state, features, kind, agent, tick, episode, pair, created, status"
+    "id, hfa, from_state, to_state, features, kind, agent, tick, episode, pair, created, status, lesson"
 )
 # SQLite builds before 3.32 allow 999 bound parameters per statement.
 _CHUNK = 500
@@ -86,7 +86,7 @@ class ExampleTables:
             created = ex.created or now
             cur = db.execute(
                 "INSERT INTO examples (hfa, from_state, to_state, features, kind, agent, tick, "
-                "episode, pair, created, status, seq) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                "episode, pair, created, status, seq, lesson) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
                 (
                     ex.hfa,
                     ex.from_state,
@@ -100,6 +100,7 @@ class ExampleTables:
                     created,
                     ex.status.value,
                     seq,
+                    ex.lesson,
                 ),
             )
             out.append(replace(ex, created=created, id=cur.lastrowid))
@@ -119,6 +120,7 @@ class ExampleTables:
             pair,
             created,
             status,
+            lesson,
         ) = row
         try:
             return Example(
@@ -134,6 +136,7 @@ class ExampleTables:
                 created=created,
                 status=ExampleStatus(status),
                 id=id_,
+                lesson=lesson,
             )
         except (ValueError, AttributeError, _codec.RowError) as e:
             raise damaged(self._file.path, f"example {id_} cannot be read: {e}") from e
@@ -259,25 +262,31 @@ class ExampleTables:
             ).fetchall()
         return [StatusChange(e, ExampleStatus(o), ExampleStatus(n), c, r) for e, o, n, c, r in rows]
 
-    def last_pair(self, hfa: str, *, status: ExampleStatus = ExampleStatus.ACTIVE) -> list[Example]:
+    def last_pair(self, hfa: str, *, status: ExampleStatus = ExampleStatus.ACTIVE,
+                  lesson: bool = False) -> list[Example]:
         """For undo and redo: the examples of the pair of ``hfa`` that most recently got ``status``.
 
         "Most recently" counts both recording and status changes, so undoing
         pairs and redoing them works as a stack: after undoing B then A,
         ``last_pair(hfa, status=UNDONE)`` is A. Empty if no example has that status.
+        With ``lesson``, the pair is the last recorded in ``hfa``'s lesson,
+        whichever HFA it went to: ``hfa``'s own, or one of a sub-HFA at fault
+        corrected while ``hfa`` was tested.
         """
         status = ExampleStatus(status)
+        mine = "((hfa = ? AND lesson IS NULL) OR lesson = ?)" if lesson else "hfa = ?"
+        who = (hfa, hfa) if lesson else (hfa,)
         with self._file.read("find the last pair") as db:
             row = db.execute(
-                "SELECT pair FROM examples WHERE hfa = ? AND status = ? ORDER BY seq DESC, id DESC LIMIT 1",
-                (hfa, status.value),
+                f"SELECT pair FROM examples WHERE {mine} AND status = ? ORDER BY seq DESC, id DESC LIMIT 1",
+                (*who, status.value),
             ).fetchone()
             if row is None:
                 return []
             rows = db.execute(
-                f"SELECT {_EXAMPLE_COLUMNS} FROM examples WHERE pair = ? AND hfa = ? AND status = ? "
+                f"SELECT {_EXAMPLE_COLUMNS} FROM examples WHERE pair = ? AND {mine} AND status = ? "
                 "ORDER BY id",
-                (row[0], hfa, status.value),
+                (row[0], *who, status.value),
             ).fetchall()
         return [self._row(r) for r in rows]
 

@@ -170,9 +170,23 @@ _V4: Sequence[str] = (
     "DELETE FROM meta WHERE substr(key, 1, 11) = 'classifier:' AND length(key) > 11",
 )
 
+_V5: Sequence[str] = (
+    # Version 5: which lesson an example was recorded in, when it is not its
+    # own HFA's: a correction made in a sub-HFA at fault while its parent was
+    # tested. NULL for every example before (each was recorded in its own
+    # HFA's lesson). It is as immutable as the rest of the example.
+    "ALTER TABLE examples ADD COLUMN lesson TEXT",
+    "CREATE INDEX examples_by_lesson ON examples (lesson, status, seq)",
+    "DROP TRIGGER examples_immutable",
+    """CREATE TRIGGER examples_immutable
+       BEFORE UPDATE OF id, hfa, from_state, to_state, features, kind, agent, tick,
+                        episode, pair, created, lesson ON examples
+       BEGIN SELECT RAISE(ABORT, 'hitab examples are immutable: only their status changes'); END""",
+)
+
 Migration = Sequence[str] | Callable[[sqlite3.Connection], None]
 
-MIGRATIONS: dict[int, Migration] = {1: _V1, 2: _V2, 3: _V3, 4: _V4}
+MIGRATIONS: dict[int, Migration] = {1: _V1, 2: _V2, 3: _V3, 4: _V4, 5: _V5}
 """``MIGRATIONS[n]`` turns a version ``n - 1`` file into a version ``n`` file."""
 
 SCHEMA_VERSION = max(MIGRATIONS)
