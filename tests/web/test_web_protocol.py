@@ -406,3 +406,28 @@ def test_a_correction_shows_its_suspects_then_unlearn_restore_and_why(
     assert why["hfa"] == "approach_ball" and why["state"] in ("search", "approach", "start")
     assert isinstance(why["examples"], list) and why["stack"]
     page.alive()
+
+
+def test_a_correction_at_the_level_at_fault_over_the_socket(page: Page, client: tuple[TestClient, Trainer]) -> None:
+    _, trainer = client
+    page.ok("pause")
+    page.ok("new_hfa", **APPROACH)
+    page.ok("choose", state="search")
+    page.ok("save")
+    page.ok("new_hfa", name="fetch", states=[{"name": "go", "behaviour": "approach_ball"},
+                                              {"name": "halt", "behaviour": "stop"}],
+            features=[{"feature": "done"}])
+    page.ok("choose", state="go")
+    page.ok("toggle")
+    page.ok("step", n=2)
+    assert trainer.session.runtime.stack(trainer.session.agent)[:2] == [("fetch", "go"), ("approach_ball", "search")]
+    r = page.ok("propose", state="halt")
+    assert r["proposal"]["level"] == 0 and r["proposal"]["hfa"] == "fetch" and r["text"].startswith("correct fetch")
+    assert page.ok("correct", state="approach", level=1)["text"] == (
+        "recorded search → approach in approach_ball (correction)")
+    assert trainer.session.project.examples("fetch", kinds=None)[-1].kind.value != "correction"
+    assert page.ok("undo")["text"] == "undid search → approach in approach_ball (correction)"
+    assert page.error("correct", state="approach", level=-1) == (
+        "correct: field 'level' expected a number greater than or equal to 0, got -1")
+    assert "nothing runs at level 3" in page.error("correct", state="approach", level=3)
+    page.alive()

@@ -9,7 +9,8 @@ alone, and a script may listen too::
 
 Besides its own events, a session forwards the trained agent's runtime
 events (:class:`~hitab.model.runtime.StateChanged`,
-:class:`~hitab.model.runtime.FlagRaised`) as they are, and, while a
+:class:`~hitab.model.runtime.FlagRaised`,
+:class:`~hitab.model.runtime.Entered`) as they are, and, while a
 coordinator is trained, those of the level below it wrapped in
 :class:`ChildEvent`.
 """
@@ -46,7 +47,9 @@ class ExamplesRecorded:
 
     def describe(self) -> str:
         e = self.examples[0]
-        return f"recorded {e.from_state} → {e.to_state}" + (" (correction)" if e.kind is ExampleKind.CORRECTION else "")
+        where = f" in {e.hfa}" if e.lesson is not None else ""  # recorded in a sub-HFA at fault
+        return f"recorded {e.from_state} → {e.to_state}{where}" + (
+            " (correction)" if e.kind is ExampleKind.CORRECTION else "")
 
 
 @dataclass(frozen=True)

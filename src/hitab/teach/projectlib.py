@@ -189,6 +189,7 @@ def save_with_parameters(project: Project, library: Library, old: HFA, name: str
             hfa=name, from_state=e.from_state, to_state=e.to_state,
             features={rename.get(k, k): v for k, v in e.features.items()},
             kind=e.kind, agent=e.agent, tick=e.tick, episode=e.episode, pair=e.pair, created=e.created,
+            lesson=e.lesson,
         )
         for e in mine
     ]

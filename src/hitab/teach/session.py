@@ -13,6 +13,11 @@ parameters, ready to be a state of the next HFA.
 What happens is told to listeners (``subscribe``, with the events of
 ``hitab.teach.events``): the episode recorder and the trace that finds the
 level at fault listen like any other observer.
+
+A correction can go to the level at fault (``correct(state, level=L)``;
+``propose_level`` says which level and why: ``hitab.teach.levels``), undo and
+redo follow the lesson across levels, and every start of a sub-HFA is kept as
+an entry, to check it where its parents enter it (``hitab.teach.entries``).
 """
 
 from __future__ import annotations
@@ -33,10 +38,11 @@ from hitab.model.hfa import HFA, State
 from hitab.model.jsonfmt import hfa_to_json
 from hitab.model.library import Library
 from hitab.model.params import Param, Target
+from hitab.model.runtime import Entered, Runtime
 from hitab.model.runtime import Event as RuntimeEvent
-from hitab.model.runtime import Runtime
 from hitab.model.world import World
 from hitab.store.project import EpisodeRecord, Project
+from hitab.teach.entries import Entry, EntryBook
 from hitab.teach.events import (
     ChildEvent,
     EpisodeEnding,
@@ -49,6 +55,7 @@ from hitab.teach.events import (
     SessionEvent,
     Ticking,
 )
+from hitab.teach.levels import LevelProposal, propose_level, record_at
 from hitab.teach.projectlib import (
     classifier_of,
     load_project_library,
@@ -152,6 +159,9 @@ class Session:
         self.trace = Trace()
         """The trained agent's last ticks (states at each level, features, flags), for finding the level at fault."""
         self.subscribe(self.trace.observe)
+        self.entry_book = EntryBook()
+        """Where the trained agent's HFAs started their sub-HFAs (``entries``)."""
+        self.subscribe(self._keep_entry)
 
     # ------------------------------------------------------------------ events
 
@@ -179,6 +189,11 @@ class Session:
                 self._emit(ChildEvent(runtime, event))
 
         return forward
+
+    def _keep_entry(self, event: SessionEvent) -> None:
+        """Keep where the trained agent's HFAs start their sub-HFAs (a coordinator's entries are not kept)."""
+        if isinstance(event, Entered) and self.level == 0:
+            self.entry_book.record(event, self.runtime, lesson=self.hfa, episode=self.episode)
 
     def _episode_ends(self) -> None:
         """Tell listeners, before anything changes, that what the trained agent was doing ends."""
@@ -416,21 +431,76 @@ class Session:
     def _flag_columns(self, h: HFA) -> list[str]:
         return [fu.column(()) for fu in h.features if self.library.feature(fu.feature).builtin]
 
-    def correct(self, state: str, *, unlearn: bool = False) -> list[Example]:
+    def correct(self, state: str, *, level: int = 0, at_start: bool = False, unlearn: bool = False) -> list[Example]:
         """While testing: switch to training at this tick and record ``state`` as a correction.
+
+        ``level``: where it goes in the trained agent's stack (0: the trained
+        HFA; 1: the sub-HFA its state runs; ...; ``propose_level`` says which is
+        at fault). Below the top, ``state`` is a state of that sub-HFA: it is
+        recorded there with the features it sees and the lesson it came from,
+        the sub-HFA is relearned and saved, and its users run it at once. With
+        ``at_start`` it corrects how that HFA started (``hitab.teach.levels``).
 
         With ``unlearn=True`` the examples behind the wrong decision are then
         found and, if they are mistakes, unlearned (:meth:`unlearn`); the
         report is in ``last_unlearn``.
         """
         with self._lock:
-            self._need_hfa()
-            self._correcting = True
-            self._set_mode(Mode.TRAINING)
-            recorded = self.choose(state)
+            t = self._need_hfa()
+            if isinstance(level, bool) or not isinstance(level, int) or level < 0:
+                raise SessionError(f"a correction's level must be a depth >= 0 in the agent's stack; got {level!r}")
+            if level == 0 and not at_start:
+                self._correcting = True
+                self._set_mode(Mode.TRAINING)
+                recorded = self.choose(state)
+            else:
+                stack = self.runtime.stack(self.agent)
+                recorded, live = record_at(self, t.hfa, state, level, at_start=at_start)
+                self._redo.clear()
+                # A sub-HFA corrected while the demonstrator drives the top level leaves its presses demonstrations.
+                if level == 0 or self.mode is Mode.TESTING:
+                    self._correcting = True
+                self._set_mode(Mode.TRAINING)
+                if level:
+                    self.learn(recorded[0].hfa)
+                if live and level < len(stack) and self.runtime.behaviour_of(self.agent, level) == recorded[0].hfa:
+                    self.runtime.switch([self.agent], state, level=level)
+                self._emit(ExamplesRecorded(tuple(recorded)))
             if unlearn:
                 self.unlearn(recorded[0].id)
             return recorded
+
+    def propose_level(self, state: str) -> LevelProposal:
+        """Which level of the trained agent's stack a correction to ``state`` belongs to, and why.
+
+        ``state`` is the key pressed for the trained HFA. When its decision
+        turns on a flag that a sub-HFA raised too early or never raised, the
+        proposal is that sub-HFA (or one further down, by the same rule), with
+        the state to record there; otherwise the trained HFA itself. Nothing
+        is recorded: ``correct(proposal.state, level=proposal.level)`` accepts it.
+        """
+        with self._lock:
+            self._need_hfa()
+            return propose_level(self, state)
+
+    def entries(self, hfa: str) -> list[Entry]:
+        """Where the trained agent's HFAs started sub-HFA ``hfa`` lately, oldest first (``hitab.teach.entries``)."""
+        with self._lock:
+            return self.entry_book.of(hfa)
+
+    def use_entry(self, entry: Entry) -> None:
+        """Start an episode where a parent entered the trained HFA: the world as it was then, bound as it was bound.
+
+        The trained HFA must be ``entry.hfa``; it starts from ``start`` with
+        its parameters bound to the entry's targets. Success is judged on what
+        happens from then on (the world's records start again).
+        """
+        with self._lock:
+            t = self._need_hfa()
+            if entry.hfa != t.hfa:
+                raise SessionError(f"the entry is of {entry.hfa!r}; the trained HFA is {t.hfa!r}")
+            t.bindings = dict(entry.bindings)
+            self.use_world(entry.world.snapshot(), seed=None)
 
     def unlearn(self, correction: int | None = None, *, apply: bool = True, confirm: Sequence[int] = ()) -> UnlearnReport:
         """Find the examples (and the level) behind the decision a correction contradicts; unlearn the mistakes.
@@ -480,17 +550,24 @@ class Session:
                        stack=self.runtime.stack(self.agent))
 
     def undo(self) -> list[Example]:
-        """Take back the last example pair of the trained HFA (the agent goes back where it was)."""
+        """Take back the last example pair recorded in this lesson (the agent goes back where it was).
+
+        The pair may be the trained HFA's own or a correction recorded in a
+        sub-HFA at fault while it was tested; that sub-HFA is then relearned
+        at once.
+        """
         with self._lock:
             t = self._need_hfa()
-            pair = self.project.last_pair(t.hfa, status=ExampleStatus.ACTIVE)
+            pair = self.project.last_pair(t.hfa, status=ExampleStatus.ACTIVE, lesson=True)
             if not pair:
                 raise SessionError(f"nothing to undo: {t.hfa!r} has no active examples")
             ids = [e.id for e in pair if e.id is not None]
             self.project.set_status(ids, ExampleStatus.UNDONE, reason="undo")
             self._redo.append(ids)
             main = next((e for e in pair if e.kind is not ExampleKind.DEFAULT), pair[0])
-            if self.mode is Mode.TRAINING and self.state() == main.to_state and main.from_state != main.to_state:
+            if main.hfa != t.hfa:
+                self.learn(main.hfa)
+            elif self.mode is Mode.TRAINING and self.state() == main.to_state and main.from_state != main.to_state:
                 self.runtime.switch([self.agent], main.from_state)
             self._emit(ExamplesChanged(tuple(ids), ExampleStatus.UNDONE, "undo"))
             return [e.with_status(ExampleStatus.UNDONE) for e in pair]
@@ -508,7 +585,10 @@ class Session:
                 self.project.set_status(back, ExampleStatus.ACTIVE, reason="redo")
             rows = self.project.examples_by_id(ids)
             main = next((e for e in rows if e.kind is not ExampleKind.DEFAULT), rows[0])
-            if (self.mode is Mode.TRAINING and main.id in back and self.state() == main.from_state
+            if main.hfa != self._need_hfa().hfa:
+                if back:
+                    self.learn(main.hfa)
+            elif (self.mode is Mode.TRAINING and main.id in back and self.state() == main.from_state
                     and main.from_state != main.to_state):
                 self.runtime.switch([self.agent], main.to_state)
             if back:

@@ -135,7 +135,19 @@ class Choose(_Message):
 
 
 class Correct(_Message):
+    """While testing: correct the trained agent, at ``level`` of its stack (0: the HFA trained; 1: the sub-HFA its
+    state runs; ...), where ``state`` is a state of the HFA at that level; ``at_start``: correct how it started."""
+
     cmd: Literal["correct"]
+    state: Name
+    level: Annotated[int, Field(ge=0, le=32)] = 0
+    at_start: bool = False
+
+
+class Propose(_Message):
+    """Which level a correction to ``state`` (a state of the trained HFA) belongs to, and why; nothing is recorded."""
+
+    cmd: Literal["propose"]
     state: Name
 
 
@@ -242,14 +254,15 @@ class Restore(_Message):
 
 
 _MODELS: tuple[type[_Message], ...] = (
-    Hello, Ping, TakeControl, Release, Choose, Correct, SetMode, Toggle, Undo, Redo, Pause, Resume,
+    Hello, Ping, TakeControl, Release, Choose, Correct, Propose, SetMode, Toggle, Undo, Redo, Pause, Resume,
     Step, Speed, Reset, Select, NewHFA, Train, Save, DeleteExample, SetClassifier, Unlearn, Restore,
 )
 _BY_CMD: dict[str, type[_Message]] = {get_args(m.model_fields["cmd"].annotation)[0]: m for m in _MODELS}
 
 Command = Annotated[
-    Hello | Ping | TakeControl | Release | Choose | Correct | SetMode | Toggle | Undo | Redo | Pause | Resume
-    | Step | Speed | Reset | Select | NewHFA | Train | Save | DeleteExample | SetClassifier | Unlearn | Restore,
+    Hello | Ping | TakeControl | Release | Choose | Correct | Propose | SetMode | Toggle | Undo | Redo | Pause
+    | Resume | Step | Speed | Reset | Select | NewHFA | Train | Save | DeleteExample | SetClassifier | Unlearn
+    | Restore,
     Field(discriminator="cmd"),
 ]
 _ADAPTER: TypeAdapter[Command] = TypeAdapter(Command)

@@ -443,12 +443,17 @@ class Trainer:
         match cmd:
             case P.Choose(state=state):
                 out["text"] = _pair_text(s.choose(state))
-            case P.Correct(state=state):
-                recorded = s.correct(state)
+            case P.Correct(state=state, level=level, at_start=at_start):
+                recorded = s.correct(state, level=level, at_start=at_start)
                 out["text"] = _pair_text(recorded)
                 # What unlearning would take out, shown beside the correction; the page's Unlearn applies it.
                 if recorded[0].id is not None:
                     out["suspects"] = views.finite(s.unlearn(recorded[0].id, apply=False).to_json())
+            case P.Propose(state=state):
+                proposal = s.propose_level(state)
+                out["text"] = (f"correct {proposal.hfa} at level {proposal.level}: {proposal.state} ({proposal.why})"
+                               if proposal.level else f"correct {proposal.hfa} itself: {proposal.why}")
+                out["proposal"] = proposal.to_json()
             case P.Unlearn(correction=correction, confirm=confirm):
                 rep = s.unlearn(correction, confirm=confirm or ())
                 out["text"] = rep.summary()
@@ -608,6 +613,8 @@ def _pair_text(rows: list[Any], verb: str = "recorded") -> str:
         return verb
     main = next((e for e in rows if e.kind is not ExampleKind.DEFAULT), rows[0])
     text = f"{main.from_state} → {main.to_state}"
+    if main.lesson is not None:  # recorded in a sub-HFA at fault
+        text += f" in {main.hfa}"
     if main.kind is ExampleKind.CORRECTION:
         text += " (correction)"
     if main.status is not ExampleStatus.ACTIVE and verb:
