@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import re
 from pathlib import Path
 
 import numpy as np
@@ -17,7 +18,7 @@ from hitab.scenarios.base import evaluate, oracle_library
 from hitab.scenarios.envs import SpreadScenario, mountain_car, spread_world
 from hitab.store import Project
 from hitab.teach import Session
-from hitab.teach.demonstrator import Demonstrator
+from hitab.teach.demonstrator import CLASSIC, Demonstrator
 
 
 def _behaviours(world: GymWorld | ParallelWorld) -> list:
@@ -67,7 +68,13 @@ def test_mountain_car_taught_by_the_demonstrator(tmp_path: Path) -> None:
     (res,) = Demonstrator(sc, seed=0).teach(s)
     assert res.learned and res.examples <= 40, res
     ev = evaluate(sc, s.library, lesson="climb", episodes=100, first_seed=1_000_000)
-    assert ev.rate >= 0.9, ev
+    assert ev.rate >= 0.8, ev  # good enough: three check episodes in a row succeeded
+    # The first experiments' protocol (every disagreement corrected, three rounds without any) gets further.
+    s2 = Session(Project.open(tmp_path / "car2.hitab"), sc.make_world(0), basics=sc.library())
+    (classic,) = Demonstrator(sc, seed=0, **CLASSIC).teach(s2)
+    assert classic.learned and classic.examples <= 40
+    assert evaluate(sc, s2.library, lesson="climb", episodes=100, first_seed=1_000_000).rate >= 0.9
+    s2.close()
     s.close()
     # The project reopens on the env's basics by name, in a fresh registry lookup.
     with Project.open(tmp_path / "car.hitab") as p:
@@ -94,11 +101,13 @@ def test_cli_demo_and_run_on_an_environment(tmp_path: Path, capsys: pytest.Captu
 
     proj, gif = str(tmp_path / "car.hitab"), str(tmp_path / "car.gif")
     assert main(["demo", "gymnasium:MountainCar-v0", "--project", proj, "--quiet", "--episodes", "20"]) == 0
-    assert "success rate: 1.00 over 20 fresh episodes of climb" in capsys.readouterr().out
+    rate = re.search(r"success rate: (\d\.\d\d) over 20 fresh episodes of climb", capsys.readouterr().out)
+    assert rate is not None and float(rate.group(1)) >= 0.8
     assert main(["run", proj, "climb", "--scenario", "gymnasium:MountainCar-v0", "--episodes", "10",
                  "--render", gif, "--every", "20", "--quiet"]) == 0
     out = capsys.readouterr().out
-    assert "climb on gymnasium:MountainCar-v0: 10/10 episodes succeeded" in out and "drawn by the environment" in out
+    ran = re.search(r"climb on gymnasium:MountainCar-v0: (\d+)/10 episodes succeeded", out)
+    assert ran is not None and int(ran.group(1)) >= 7 and "drawn by the environment" in out
     from PIL import Image
 
     with Image.open(gif) as im:

@@ -14,7 +14,7 @@ from hitab.scenarios import scenario
 from hitab.scenarios.base import evaluate
 from hitab.store import Project
 from hitab.teach import Session
-from hitab.teach.demonstrator import Demonstrator
+from hitab.teach.demonstrator import CLASSIC, Demonstrator
 
 
 @pytest.fixture(scope="module")
@@ -24,7 +24,7 @@ def taught(tmp_path_factory: pytest.TempPathFactory) -> Path:
     sc = scenario("gymnasium:MountainCar-v0")
     s = Session(Project.open(path), sc.make_world(0), basics=sc.library())
     s.record_episodes()
-    Demonstrator(sc, seed=0).teach(s)
+    Demonstrator(sc, seed=0, **CLASSIC).teach(s)  # taught to the end: every disagreement corrected
     s.close()
     return path
 

@@ -13,7 +13,7 @@ from PIL import Image
 from hitab.cli import main
 from hitab.scenarios import scenario
 from hitab.teach.demo import format_report, run_demo
-from hitab.teach.demonstrator import Demonstrator
+from hitab.teach.demonstrator import CLASSIC, Demonstrator
 
 
 def test_demo_servo_json_through_the_cli(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
@@ -100,7 +100,8 @@ def test_demonstrator_settings_are_checked() -> None:
 
 @pytest.mark.slow
 def test_patrol_demo_reaches_095_and_the_evade_lesson_takes_few_examples(tmp_path: Path) -> None:
-    r = run_demo("patrol", seed=0, episodes=100, project=tmp_path / "patrol.hitab")
+    # The first experiments' protocol teaches until no correction is needed; good enough stops sooner.
+    r = run_demo("patrol", seed=0, episodes=100, project=tmp_path / "patrol.hitab", **CLASSIC)
     assert r["success_rate"] >= 0.95, r
     per = r["per_hfa"]
     assert list(per) == ["capture", "return_home", "evade", "patrol"]

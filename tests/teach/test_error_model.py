@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -13,12 +14,13 @@ from hitab.teach.demonstrator import NOVICE, Demonstrator, ErrorModel, LessonRes
 from hitab.teach.session import Session
 
 
-def _teach(tmp: Path, name: str, errors: ErrorModel, seed: int) -> tuple[LessonResult, list[tuple[str, str, int, str]]]:
+def _teach(tmp: Path, name: str, errors: ErrorModel, seed: int,
+           **protocol: Any) -> tuple[LessonResult, list[tuple[str, str, int, str]]]:
     """The servo scenario's first lesson taught under ``errors``; its result and every example recorded."""
     sc = scenario("servo")
     lesson = sc.curriculum[0]
     with Session(Project.open(tmp / f"{name}.hitab"), sc.make_world(seed), basics=sc.library(), seed=seed) as s:
-        result = Demonstrator(sc, seed=seed, errors=errors, rounds=6).teach_lesson(s, lesson)
+        result = Demonstrator(sc, seed=seed, errors=errors, rounds=6, **protocol).teach_lesson(s, lesson)
         exs = [(e.from_state, e.to_state, e.tick, e.kind.value) for e in s.project.examples(lesson.name)]
     return result, exs
 
@@ -48,7 +50,7 @@ def test_presses_come_late_and_wrong_keys_lead_elsewhere(tmp_path: Path) -> None
 
 
 def test_missed_corrections_are_counted_and_the_agent_is_left_alone(tmp_path: Path) -> None:
-    r, exs = _teach(tmp_path, "missed", ErrorModel(missed=1.0), 3)
+    r, exs = _teach(tmp_path, "missed", ErrorModel(missed=1.0), 3, patience=0)  # every disagreement noticed
     assert r.corrections == 0 and r.missed > 0
     assert all(k != ExampleKind.CORRECTION.value for *_, k in exs)
 

@@ -18,7 +18,7 @@ from hitab.scenarios.forage import ForageArena, ForageScenario
 from hitab.scenarios.patrol_swarm import PatrolSwarmScenario
 from hitab.store.project import Project
 from hitab.teach import Session
-from hitab.teach.demonstrator import Demonstrator
+from hitab.teach.demonstrator import CLASSIC, Demonstrator
 
 
 def test_the_team_scenarios_are_registered() -> None:
@@ -145,7 +145,9 @@ def test_a_scripted_demonstrator_teaches_a_coordinator(tmp_path: Path) -> None:
     s = Session(Project.open(tmp_path / "p.hitab"), sc.make_world(0), basics=lib)
     s.team_factory = lambda sess: t.Team(sess.agents_runtime, [[0, 0, 0]])
     s.attach_team(s.team_factory(s))
-    result = Demonstrator(sc, seed=1).teach_lesson(s, lesson)
+    # Taught by the first experiments' protocol, every disagreement corrected, it agrees with its policy at
+    # every tick; the good-enough protocol is held to the task's success instead (tests/teach/test_teaching.py).
+    result = Demonstrator(sc, seed=1, **CLASSIC).teach_lesson(s, lesson)
     assert result.learned and result.examples >= 3
     # the saved coordinator HFA runs on its own and does what the policy does
     world = sc.make_world(99)

@@ -36,6 +36,8 @@ def cmd_swarm_demo(args: argparse.Namespace) -> int:
 
     if args.monolithic or args.curriculum != "basic":
         raise HitabError("swarm-forage has one curriculum and no flat form; it is compared with the hand-coded swarm")
+    if args.errors != "none" or args.total_budget is not None:
+        raise HitabError("--errors and --total-budget apply to the other scenarios; swarm-forage is taught without them")
 
     def progress(msg: str) -> None:
         if not (args.json or args.quiet):
@@ -72,9 +74,12 @@ def cmd_demo(args: argparse.Namespace) -> int:
             bar.update(1)
 
     try:
+        from hitab.teach.demonstrator import ErrorModel
+
         report = run_demo(
             args.scenario, seed=args.seed, monolithic=args.monolithic, episodes=args.episodes or 100,
             project=args.project, progress=progress, curriculum=args.curriculum,
+            errors=ErrorModel.named(args.errors), total_budget=args.total_budget,
         )
     finally:
         if bar is not None:
@@ -187,6 +192,11 @@ def add_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> No
                    help="basic (default: from hand-written behaviours such as goto) or atomic (from forward, "
                         "turn_left, turn_right, stop, load/unload: goto and the rest are taught)")
     d.add_argument("--episodes", type=positive_int, help="fresh evaluation episodes (default 100; swarm-forage: 1 field)")
+    d.add_argument("--errors", choices=["none", "novice"], default="none",
+                   help="how the scripted demonstrator errs: never (default) or as a new user (late presses, "
+                        "wrong keys, missed mistakes)")
+    d.add_argument("--total-budget", type=positive_int, metavar="B",
+                   help="examples over all lessons together, shared between lessons (default: none)")
     d.add_argument("--hierarchy", choices=["L1", "L2", "L3", "L4"],
                    help="swarm-forage: the published configuration (default L4: 3,125 foragers, 4 levels)")
     d.add_argument("--ticks", type=positive_int, help="swarm-forage: ticks per field (default: the hierarchy's)")

@@ -264,11 +264,12 @@ def _run_demo(config: dict[str, Any]) -> dict[str, Any]:
     from hitab.scenarios import scenario as get_scenario
     from hitab.store.project import Project
     from hitab.teach.demo import run_demo
+    from hitab.teach.demonstrator import CLASSIC
 
     sc_name, seed = str(config["scenario"]), int(config["seed"])
     with tempfile.TemporaryDirectory(prefix="hitab-classifiers-") as tmp:
         path = Path(tmp) / "demo.hitab"
-        demo = run_demo(sc_name, seed=seed, episodes=10, project=path, history=HISTORY)
+        demo = run_demo(sc_name, seed=seed, episodes=10, project=path, history=HISTORY, **CLASSIC)
         project = Project.open(path)
         examples = project.examples()
         sc = get_scenario(sc_name)
@@ -320,9 +321,11 @@ def _cv_demo(X: np.ndarray, y: np.ndarray, kinds: list[str], periods: list[Any],
 # ------------------------------------------------------------------------------------------------- loop
 def _run_loop(config: dict[str, Any]) -> dict[str, Any]:
     from hitab.teach.demo import run_demo
+    from hitab.teach.demonstrator import CLASSIC
 
     t0 = time.process_time()
-    r = run_demo(str(config["scenario"]), seed=int(config["seed"]), episodes=50, classifier=str(config["classifier"]))
+    r = run_demo(str(config["scenario"]), seed=int(config["seed"]), episodes=50, classifier=str(config["classifier"]),
+                 **CLASSIC)
     return {"success_rate": r["success_rate"], "examples": r["examples"], "cpu_seconds": time.process_time() - t0,
             "per_hfa": {k: {"examples": v.get("examples"), "learned": v.get("learned")} for k, v in r["per_hfa"].items()}}
 

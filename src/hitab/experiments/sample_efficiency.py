@@ -47,6 +47,9 @@ SEEDS = 20
 EPISODES = 100
 ROUNDS = 40
 """Test-and-correct rounds a lesson at most, for every method (a lesson also ends after 3 clean rounds)."""
+LESSON_FIELDS = ("examples", "demonstrations", "corrections", "default_examples", "rounds", "episodes", "learned",
+                 "mistakes", "missed", "ticks", "presses", "seconds")
+"""What a run records of each lesson: the fields of the protocol it was registered with (``CLASSIC``)."""
 HELD_OUT = 50_000_000
 """Evaluation worlds are seeded from here on: far from every teaching episode's seed."""
 TARGET = 0.9
@@ -159,7 +162,7 @@ def run(config: dict[str, Any]) -> dict[str, Any]:
     """Teach one (scenario, teacher, seed) up to the largest budget; judge every budget of the grid."""
     from hitab.scenarios import scenario
     from hitab.store.project import Project
-    from hitab.teach.demonstrator import Demonstrator, ErrorModel, Tally
+    from hitab.teach.demonstrator import CLASSIC, Demonstrator, ErrorModel, Tally
     from hitab.teach.session import Session
 
     t0 = time.process_time()
@@ -194,7 +197,7 @@ def run(config: dict[str, Any]) -> dict[str, Any]:
                 }
 
         teacher_ = Demonstrator(sc, seed=seed, budget=budgets[-1], total_budget=budgets[-1], rounds=ROUNDS,
-                                errors=errors, monolithic=flat, on_example=mark)
+                                errors=errors, monolithic=flat, on_example=mark, **CLASSIC)
         results = teacher_.teach(session)
         used = teacher_.tally.examples
         examples = {les.name: session.project.examples(les.name) for les in lessons if les.name in session.library}
@@ -233,7 +236,7 @@ def run(config: dict[str, Any]) -> dict[str, Any]:
     return {
         "examples_used": used,
         "learned": all(r.learned for r in results) and len(results) == len(lessons),
-        "per_lesson": {r.hfa: r.as_dict() for r in results},
+        "per_lesson": {r.hfa: {k: v for k, v in r.as_dict().items() if k in LESSON_FIELDS} for r in results},
         "points": points,
         "evaluations": len(judged),
         "cpu_seconds": round(time.process_time() - t0, 2),

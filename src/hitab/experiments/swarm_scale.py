@@ -49,6 +49,7 @@ def run(config: dict[str, Any]) -> dict[str, Any]:
     import tempfile
 
     from hitab.scenarios.swarm_baseline import run_baseline
+    from hitab.teach.demonstrator import CLASSIC
     from hitab.teach.swarm_demo import teach_swarm
 
     h = str(config["hierarchy"])
@@ -56,7 +57,7 @@ def run(config: dict[str, Any]) -> dict[str, Any]:
         raise ValueError(f"unknown hierarchy {h!r}; expected one of {', '.join(HIERARCHY_NAMES)}")
     seed = int(config["seed"])
     with tempfile.TemporaryDirectory(prefix="hitab-swarm-scale-") as tmp:
-        session, counts, sc = teach_swarm(h, seed=seed, project=Path(tmp) / "swarm.hitab")
+        session, counts, sc = teach_swarm(h, seed=seed, project=Path(tmp) / "swarm.hitab", **CLASSIC)
         ticks = int(config.get("ticks") or sc.max_ticks)
         field = 1_000_000 + seed
         learned = sc.run(session.library, field, ticks=ticks, every=EVERY)

@@ -79,6 +79,7 @@ def run_demo(
             "episodes": len(result.successes),
             "examples": sum(r.examples for r in lessons),
             "per_hfa": {r.hfa: r.as_dict() for r in lessons},
+            "protocol": teacher.protocol(),
             "seconds": {"teaching": round(taught, 2), "evaluation": round(time.perf_counter() - t0 - taught, 2)},
         }
         # A team's lessons train different levels: what each level cost, together.
@@ -101,12 +102,13 @@ def format_report(r: dict[str, Any]) -> str:
     """The demo's report as a few readable lines."""
     cur = "" if r.get("curriculum", "basic") == "basic" else f", {r['curriculum']} curriculum"
     lines = [f"{r['scenario']} ({'monolithic' if r['monolithic'] else 'hierarchical'}{cur}, seed {r['seed']})"]
-    width = max(len(n) for n in r["per_hfa"]) if r["per_hfa"] else 4
-    lines.append(f"  {'HFA':<{width}}  examples  (demonstrated + corrections)  rounds  learned")
+    width = max([len(n) for n in r["per_hfa"]] + [3])
+    lines.append(f"  {'HFA':<{width}}  examples  demonstrated  corrections  in context  rounds  checks passed  stopped")
     for name, h in r["per_hfa"].items():
+        stopped = h.get("stopped") or ("good-enough" if h["learned"] else "-")
         lines.append(
-            f"  {name:<{width}}  {h['examples']:>8}  ({h['demonstrations']:>3} + {h['corrections']:>3})"
-            f"                 {h['rounds']:>6}  {'yes' if h['learned'] else 'no'}"
+            f"  {name:<{width}}  {h['examples']:>8}  {h['demonstrations']:>12}  {h['corrections']:>11}"
+            f"  {h.get('corrections_in_context', 0):>10}  {h['rounds']:>6}  {h.get('checks_passed', 0):>13}  {stopped}"
         )
     lines.append(f"  total examples: {r['examples']}")
     lines.append(

@@ -1,11 +1,14 @@
 """Scripted demonstrators: teach a scenario's curriculum through ``Session`` exactly as a person would.
 
-A demonstrator knows the task's correct policy. In training mode it chooses
-a state whenever its policy says the behaviour should change; then it
-switches to testing, watches, and corrects the agent whenever the agent's
-state differs from its own choice; it stops when the agent needs no
-correction for ``clean_episodes`` episodes in a row or when its budget of
-examples is spent.
+A demonstrator knows the task's correct policy: every lesson's, so it can
+judge each level of the agent's stack on that level's own features. It
+teaches the lessons bottom-up. In training mode it chooses a state whenever
+its policy says the behaviour should change; then it switches to testing and
+watches check episodes, correcting the agent as a person would, until the
+lesson is good enough or its share of the budget or its rounds are spent.
+The rules it follows are written in :class:`Demonstrator`'s docstring (and
+in ``docs/teaching.md``); they were written before any experiment was run
+with them. ``CLASSIC`` is the protocol of the experiments committed first.
 
 An ``ErrorModel`` makes it err as people do, for experiments on noise and
 unlearning: presses come a few ticks late (a delay drawn per press), a
@@ -19,17 +22,22 @@ new user.
 from __future__ import annotations
 
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
+from enum import Enum
+from types import MappingProxyType
 from typing import Any
 
 import numpy as np
 
 from hitab.model.examples import ExampleKind
-from hitab.scenarios.base import Lesson, PolicyView, Scenario
+from hitab.model.runtime import Runtime
+from hitab.scenarios.base import Lesson, Scenario
+from hitab.teach.judge import Follow, Judge, Seen
+from hitab.teach.levels import started_here
 from hitab.teach.session import Mode, Session
 
-__all__ = ["NOVICE", "Demonstrator", "ErrorModel", "LessonResult", "Tally"]
+__all__ = ["CLASSIC", "NOVICE", "Demonstrator", "ErrorModel", "LessonResult", "Stop", "Tally"]
 
 
 @dataclass(frozen=True)
@@ -93,6 +101,25 @@ class Tally:
     """Keys pressed: state keys (wrong ones included) and the switches to testing."""
 
 
+class Stop(str, Enum):
+    """Why a lesson ended."""
+
+    GOOD_ENOUGH = "good-enough"
+    """Its stopping rule held: ``checks`` check episodes in a row succeeded (or, classic: needed no correction)."""
+    OUT_OF_BUDGET = "out-of-budget"
+    """It spent what it could spend; it is used as it is."""
+    OUT_OF_ROUNDS = "out-of-rounds"
+    """Its test-and-correct rounds ran out first; it is used as it is."""
+
+
+CLASSIC: Mapping[str, Any] = MappingProxyType(
+    {"patience": 0, "at_fault": False, "stopping": "clean-rounds", "linger": 20, "share": False}
+)
+"""The protocol of the first committed experiments (see ``Demonstrator``): pass ``**CLASSIC`` to a ``Demonstrator``."""
+
+_STOPPING = ("good-enough", "clean-rounds")
+
+
 @dataclass
 class LessonResult:
     """What teaching one HFA took."""
@@ -109,6 +136,21 @@ class LessonResult:
     ticks: int = 0
     presses: int = 0
     seconds: float = 0.0
+    stopped: Stop | None = None
+    """Why its lesson ended."""
+    checks_passed: int = 0
+    """Check episodes that succeeded (its own lesson's and its checks again)."""
+    corrections_in_context: int = 0
+    """Corrections recorded in this HFA while a parent was tested (counted in ``corrections`` too)."""
+    allowance: int = 0
+    """The examples its lesson could spend (``budget``, or the share rule)."""
+    spent: int = 0
+    """The examples recorded while its lesson was taught, in any HFA (corrections at fault included)."""
+    dropped: int = 0
+    """Corrections on their way to a sub-behaviour that had stopped when they landed."""
+    rechecks: list[dict[str, Any]] = field(default_factory=list)
+    """Each time it was checked again where a parent enters it: after which lesson, how it ended."""
+    _start: int = field(default=0, repr=False)
 
     @property
     def examples(self) -> int:
@@ -121,28 +163,145 @@ class LessonResult:
             "default_examples": self.defaults, "rounds": self.rounds, "episodes": self.episodes,
             "learned": self.learned, "mistakes": self.mistakes, "missed": self.missed, "ticks": self.ticks,
             "presses": self.presses, "seconds": round(self.seconds, 3),
+            "stopped": None if self.stopped is None else self.stopped.value, "checks_passed": self.checks_passed,
+            "corrections_in_context": self.corrections_in_context, "allowance": self.allowance, "spent": self.spent,
+            "dropped": self.dropped, "rechecks": [dict(r) for r in self.rechecks],
         }
 
 
 @dataclass
-class Demonstrator:
-    """Teaches ``scenario``'s curriculum through a ``Session``.
+class _Press:
+    at: int
+    """The tick it lands."""
+    seen: Seen
 
-    ``budget`` caps the examples (transitions and corrections) per HFA and
-    ``total_budget`` (None: no cap) over every lesson together: once it is
-    spent, teaching stops and the lessons not reached stay untaught;
-    ``rounds`` caps test-and-correct rounds; ``train_episodes`` are
-    demonstrated before the first test; ``mistakes`` is the probability that
-    a choice is deliberately wrong (the same as ``errors.wrong_key``; give one
-    or the other); ``errors`` is the ``ErrorModel``; ``clean_episodes`` is how many testing
-    episodes in a row must pass without a correction to finish a lesson;
-    ``linger`` is how many ticks it keeps watching (and correcting) after a
-    testing episode's task is over, since what the agent does next matters too (a
-    robot that stays evading after the boss has left would not be noticed
-    if the episode ended the moment the boss was gone). ``on_example`` is
-    called with the running ``Tally`` after every example recorded. With
-    ``unlearn`` every correction also unlearns the examples it finds to be
-    mistakes (``Session.correct(..., unlearn=True)``).
+
+@dataclass(frozen=True)
+class _Start:
+    """A check episode as it began: enough to run it again, the behaviour left alone."""
+
+    world: Any
+    """A snapshot of the world at its first tick."""
+    library: Any
+    """The behaviours as they were then."""
+    seed: int
+    """The runtime's seed."""
+    bindings: dict[str, str]
+
+
+@dataclass
+class _Watch:
+    """What the demonstrator keeps in mind while it watches an episode."""
+
+    prev: Seen | None = None
+    """The disagreement seen at the last tick."""
+    streak: int = 0
+    """Ticks in a row it has lasted (at the same level)."""
+    let_go: tuple[int, str, str, str, str] | None = None
+    """A mistake the demonstrator did not notice: not noticed again until something changes."""
+    fix: _Press | None = None
+    """A correction on its way."""
+    follow: Follow = field(default_factory=Follow)
+    """Where its policy would have each level of the stack."""
+
+
+@dataclass
+class _Episode:
+    """What one testing episode came to."""
+
+    corrected: bool = False
+    failed: bool = False
+    """A correction of a failure was on its way or made (the verdict of an episode that cannot be run again)."""
+    wrong: bool = False
+    """Before any correction, the agent did what must be stopped at once."""
+    succeeded: bool = False
+    """The verdict (rule 3)."""
+    below: set[str] = field(default_factory=set)
+    """Sub-behaviours a correction landed in."""
+
+    @property
+    def passed(self) -> bool:
+        return self.succeeded
+
+
+@dataclass
+class Demonstrator:
+    """Teaches ``scenario``'s curriculum through a ``Session``, by five rules (the defaults in brackets).
+
+    1. **Correct a visible mistake, not a one-tick difference** (``patience``
+       [3]). A disagreement between what the agent is about to do and the
+       policy is corrected once it has lasted ``patience`` ticks and is still
+       there (0: at once, the rule of the first experiments). The policy is
+       followed along: it is asked from the state it would have each level
+       in by now, so an agent that moved into a wrong state from which the
+       policy would simply stay is still seen to be wrong. A disagreement is
+       corrected at once when it would end the episode badly: the agent is
+       about to raise ``done``/``failed`` wrongly, the world reports it in
+       trouble (``World.trouble``: a collision, the boss within reach), or a
+       sub-behaviour going wrong is about to be given up by its parent (the
+       target lost).
+    2. **Correct at the level at fault** (``at_fault`` [True]). The stack is
+       judged from the top down: the first level whose decision differs from
+       its own lesson's policy, all levels above it agreeing to stay, is at
+       fault, and the correction is recorded there
+       (``Session.correct(state, level=L)``); a sub-behaviour whose first
+       move after it was entered was wrong is corrected in its start
+       transition (``at_start=True``). False: only the HFA taught is judged.
+    3. **Stop when good enough** (``stopping="good-enough"``, ``checks``
+       [3]). A check episode succeeds when the behaviour, left alone,
+       succeeds in it: the lesson's own success test (the scenario's for the
+       whole task; a lesson's is mostly "it raised ``done``") holds at its
+       end, no level raised a flag its policy did not want, and the world
+       never reported the agent in trouble. Corrections are still made
+       during the episode, and teach; when there were any, the episode is
+       run again from its first tick with the behaviour as it was then,
+       without the demonstrator, and that run is judged — so correcting a
+       harmless difference (a turn begun a little late) does not fail it,
+       and a correction the behaviour could not have done without does. (A
+       team's lesson, which cannot be run again alone, fails a check on a
+       correction of a failure: a flag taken away or raised for it, or one
+       made at once.) A lesson ends after ``checks`` successes in a row, the
+       last without any correction (the behaviour saved must be one that
+       succeeded as it is). An episode ends as soon as its goal is reached —
+       the lesson's HFA raised ``done``, the lesson's success test holds, or
+       the whole task is over — once no correction is on its way
+       (``linger`` [0]: no ticks are watched after the goal).
+    4. **Check a behaviour where it is used** (``recheck`` [True]). Check
+       episodes start from the situations where parents entered the
+       behaviour (``Session.entries``) when there are any, else from the
+       lesson's own world. Bottom-up, a behaviour is taught before any
+       parent runs it, so its first checks are in its own world; when a
+       correction lands in it while a parent is taught, it is checked again
+       from the entries that parent recorded, until it succeeds in
+       ``checks`` of those in a row (or its rounds or the budget run out),
+       and the parent's lesson goes on (its count of successes starting
+       again).
+    5. **No lesson eats the budget** (``total_budget`` B [None: no cap],
+       ``share`` [True]). Before each lesson, the examples left are split
+       evenly over the lessons not yet taught, itself included; the lesson
+       may spend that, never more than twice the even share of the whole
+       budget (``2 B / lessons``) and never more than ``budget`` [400].
+       Whatever is recorded while it is taught counts (corrections landing in
+       a sub-behaviour and its checks again included). A lesson that runs
+       out is used as it is and the next one starts, so the top lesson is
+       always reached. ``LessonResult.stopped`` says why each ended. Without
+       ``share``, ``budget`` caps each lesson and teaching stops once B is
+       spent (the lessons not reached stay untaught).
+
+    ``rounds`` [30] caps a lesson's test-and-correct rounds (and each time it
+    is checked again); ``train_episodes`` [2] are demonstrated before the
+    first test; ``mistakes`` is the probability that a choice is
+    deliberately wrong (the same as ``errors.wrong_key``; give one or the
+    other); ``errors`` is the ``ErrorModel``. ``stopping="clean-rounds"``
+    ends a lesson after ``checks`` testing rounds in a row needing no
+    correction at all. ``on_example`` is called with the running ``Tally``
+    after every example recorded. With ``unlearn`` every correction also
+    unlearns the examples it finds to be mistakes (``Session.correct(...,
+    unlearn=True)``). ``CLASSIC`` holds the settings of the first experiments
+    (``Demonstrator(sc, **CLASSIC)``): corrections at once and at the trained
+    level only, a lesson ending after ``checks`` rounds in a row without any
+    correction, 20 ticks watched after the goal, a ``budget`` per lesson,
+    and a ``total_budget`` that ends all teaching once spent.
     """
 
     scenario: Scenario
@@ -150,8 +309,8 @@ class Demonstrator:
     budget: int = 400
     rounds: int = 30
     train_episodes: int = 2
-    clean_episodes: int = 3
-    linger: int = 20
+    checks: int = 3
+    linger: int = 0
     mistakes: float = 0.0
     monolithic: bool = False
     progress: Callable[[str], None] | None = None
@@ -159,14 +318,22 @@ class Demonstrator:
     total_budget: int | None = None
     on_example: Callable[[Tally], None] | None = None
     unlearn: bool = False
+    patience: int = 3
+    at_fault: bool = True
+    stopping: str = "good-enough"
+    share: bool = True
+    recheck: bool = True
 
     def __post_init__(self) -> None:
-        for name in ("budget", "rounds", "clean_episodes"):
+        for name in ("budget", "rounds", "checks"):
             if getattr(self, name) < 1:
                 raise ValueError(f"the Demonstrator's {name!r} must be at least 1. Got {getattr(self, name)!r}.")
-        for name in ("train_episodes", "linger"):
+        for name in ("train_episodes", "linger", "patience"):
             if getattr(self, name) < 0:
                 raise ValueError(f"the Demonstrator's {name!r} must be >= 0. Got {getattr(self, name)!r}.")
+        if self.stopping not in _STOPPING:
+            raise ValueError(f"the Demonstrator's stopping rule must be one of {list(_STOPPING)}. "
+                             f"Got {self.stopping!r}.")
         if not 0.0 <= self.mistakes <= 1.0:
             raise ValueError(f"the Demonstrator's mistake rate must be in [0, 1]. Got {self.mistakes!r}.")
         if not isinstance(self.errors, ErrorModel):
@@ -179,10 +346,22 @@ class Demonstrator:
             raise ValueError(f"the Demonstrator's 'total_budget' must be at least 1. Got {self.total_budget!r}.")
         self.tally = Tally()
         self.rng = np.random.default_rng(self.seed)
+        self._entry_rng = np.random.default_rng([self.seed, 1])  # which entry a check starts from
         self._episode_seed = self.seed * 100_003
+        self._results: dict[str, LessonResult] = {}
+        self._lesson_of = {les.name: les for les in self.lessons()}
+        self._judge = Judge(self._lesson_of, self.patience, self.at_fault)
+        """How it judges what the agent is about to do (rules 1 and 2)."""
 
     def lessons(self) -> Sequence[Lesson]:
         return (self.scenario.monolithic,) if self.monolithic else tuple(self.scenario.curriculum)
+
+    def protocol(self) -> dict[str, Any]:
+        """The settings that make up its teaching protocol, as data (for reports)."""
+        return {"patience": self.patience, "at_fault": self.at_fault, "stopping": self.stopping,
+                "checks": self.checks, "linger": self.linger, "share": self.share, "recheck": self.recheck,
+                "budget": self.budget, "total_budget": self.total_budget, "rounds": self.rounds,
+                "train_episodes": self.train_episodes, "errors": self.errors.as_dict()}
 
     def _next_seed(self) -> int:
         self._episode_seed += 1
@@ -191,51 +370,47 @@ class Demonstrator:
     def teach(self, session: Session) -> list[LessonResult]:
         """Teach every lesson bottom-up; each trained HFA is saved to the library.
 
-        With a ``total_budget``, the lessons not reached before it is spent are
-        not started (they are absent from the result and the library).
+        Without ``share``, once ``total_budget`` is spent the lessons not
+        reached are not started (they are absent from the result and the
+        library). Afterwards every HFA's counts include the corrections that
+        landed in it while a parent was tested.
         """
         out = []
         for lesson in self.lessons():
             if self.total_budget is not None and self.tally.examples >= self.total_budget:
                 break
             out.append(self.teach_lesson(session, lesson))
+        for r in out:
+            self._recount(session, r)
         return out
 
-    def _view(self, session: Session, lesson: Lesson) -> PolicyView:
-        rt = session.runtime
-        a = session.agent
-        return PolicyView(
-            hfa=lesson.hfa.name, state=session.state(), features=rt.features(a), world=session.world, agent=a,
-            tick=rt.tick,
-        )
+    # ------------------------------------------------------------------ the budget
 
-    def _want(self, session: Session, lesson: Lesson) -> str:
-        return str(lesson.policy(self._view(session, lesson)))
+    def allowance(self, lesson: Lesson) -> int:
+        """What ``lesson`` may spend if it starts now: ``budget``, and with a shared ``total_budget`` rule 5.
 
-    def _press(self, session: Session, lesson: Lesson, want: str, result: LessonResult) -> str:
-        """The key actually pressed when the demonstrator means ``want`` (a wrong one now and then)."""
-        result.presses += 1
-        self.tally.presses += 1
-        if self.errors.wrong_key and want != session.state() and self.rng.random() < self.errors.wrong_key:
-            others = [s for s in lesson.hfa.state_names if s not in (want, session.state(), "start")]
-            if others:
-                result.mistakes += 1
-                return str(self.rng.choice(others))
-        return want
+        ``min(budget, left // lessons not yet taught, 2 * total_budget // lessons)``, at least 1 while any is left.
+        """
+        cap = self.budget
+        if self.share and self.total_budget is not None:
+            names = [les.name for les in self.lessons()]
+            n = len(names)
+            k = n - names.index(lesson.name) if lesson.name in names else 1  # not yet taught, this one included
+            left = self.total_budget - self.tally.examples
+            if left <= 0:
+                return 0
+            cap = max(1, min(cap, left // k, 2 * self.total_budget // n))
+        return cap
 
-    def _delay(self) -> int:
-        lo, hi = self.errors.delay
-        return lo if lo == hi else int(self.rng.integers(lo, hi + 1))
+    def _spent(self, result: LessonResult) -> bool:
+        if not self.share and self.total_budget is not None and self.tally.examples >= self.total_budget:
+            return True
+        return self.tally.examples - result._start >= result.allowance
 
     def _recorded(self, result: LessonResult, n: int = 1) -> None:
         self.tally.examples += n
         if self.on_example is not None:
             self.on_example(self.tally)
-
-    def _spent(self, result: LessonResult) -> bool:
-        if self.total_budget is not None and self.tally.examples >= self.total_budget:
-            return True
-        return result.demonstrations + result.corrections >= self.budget
 
     def _count(self, session: Session, name: str, result: LessonResult) -> None:
         exs = session.project.examples(name)
@@ -243,10 +418,22 @@ class Demonstrator:
         result.corrections = sum(e.kind is ExampleKind.CORRECTION for e in exs)
         result.defaults = sum(e.kind is ExampleKind.DEFAULT for e in exs)
 
+    def _recount(self, session: Session, result: LessonResult) -> None:
+        """Count the corrections that landed in ``result``'s HFA from other lessons (after its own ended)."""
+        exs = session.project.examples(result.hfa)
+        inctx = [e for e in exs if e.lesson is not None and e.lesson != e.hfa]
+        if inctx:
+            self._count(session, result.hfa, result)
+        result.corrections_in_context = sum(e.kind is ExampleKind.CORRECTION for e in inctx)
+
+    # ------------------------------------------------------------------ a lesson
+
     def teach_lesson(self, session: Session, lesson: Lesson) -> LessonResult:
         t0 = time.perf_counter()
         h = lesson.hfa
-        result = LessonResult(h.name)
+        result = self._results[h.name] = LessonResult(h.name)
+        result.allowance = self.allowance(lesson)
+        result._start = self.tally.examples
         # A lesson for coordinators says which level of the team it trains (0: the world's agents).
         level = lesson.level
         if level or session.level:
@@ -257,86 +444,258 @@ class Demonstrator:
             session.train(h.name, lesson.bindings)
         else:
             session.new_hfa(h.name, h.states, h.features, parameters=h.parameters, bindings=lesson.bindings, doc=h.doc)
-        spent = lambda: result.demonstrations + result.corrections  # noqa: E731
+        below: set[str] = set()
         for episode in range(self.train_episodes):
             if self._spent(result):
                 break
             if episode:
                 self._new_episode(session, lesson)
-            session.training()
-            result.episodes += 1
-            pending: tuple[int, str] | None = None  # a press on its way: the tick it lands, the key meant
-            for _ in range(lesson.episode_ticks):
-                want = self._want(session, lesson)
-                if pending is None and want != session.state():
-                    pending = (session.runtime.tick + self._delay(), want)
-                if pending is not None and session.runtime.tick >= pending[0]:
-                    key, pending = pending[1], None
-                    if key != session.state():  # the key of the state it is in changes nothing
-                        recorded = session.choose(self._press(session, lesson, key, result))
-                        if recorded[0].kind is ExampleKind.DEMONSTRATION:
-                            result.demonstrations += 1
-                            self._recorded(result)
-                        if self._spent(result):
-                            break
-                session.step()
-                self._watched(result)
-                if self._finished(session, lesson):
-                    break
-        clean_run = 0
-        while result.rounds < self.rounds and not self._spent(result):
-            result.rounds += 1
-            self._new_episode(session, lesson)
-            self._test(session, result)
-            result.episodes += 1
-            corrected = False
-            over = -1  # ticks watched since the task was over
-            fix: tuple[int, str] | None = None  # a correction on its way: the tick it lands, the key meant
-            let_go: tuple[str, str, str] | None = None  # a mistake the demonstrator did not notice
-            for _ in range(lesson.episode_ticks):
-                # Watch what the agent is about to do and correct it before it goes wrong,
-                # so the correction carries the features the agent decided on.
-                want = self._want(session, lesson)
-                nxt = session.next_state()
-                if fix is None:
-                    if want == nxt:
-                        let_go = None
-                    else:
-                        seen = (session.state(), nxt, want)
-                        if seen != let_go:
-                            let_go = None
-                            if self.errors.missed and self.rng.random() < self.errors.missed:
-                                let_go = seen
-                                result.missed += 1
-                            else:
-                                fix = (session.runtime.tick + self._delay(), want)
-                if fix is not None and session.runtime.tick >= fix[0]:
-                    key, fix = fix[1], None
-                    session.correct(self._press(session, lesson, key, result), unlearn=self.unlearn)
-                    result.corrections += 1
-                    self._recorded(result)
-                    corrected = True
-                    self._test(session, result)
-                    if self._spent(result):
-                        break
-                session.step()
-                self._watched(result)
-                over = over + 1 if over >= 0 or self._finished(session, lesson) else -1
-                if over >= self.linger:
-                    break
-            clean_run = 0 if corrected else clean_run + 1
-            if self.progress:
-                self.progress(f"{h.name}: round {result.rounds}, {spent()} examples, {'clean' if not corrected else 'corrected'}")
-            if clean_run >= self.clean_episodes:
-                result.learned = True
-                break
+            below |= self._demonstrate(session, lesson, result)
+        self._check_below(session, below, lesson, result)
+        result.stopped = self._rounds(session, lesson, result, result, entries=bool(session.entries(h.name)))
+        result.learned = result.stopped is Stop.GOOD_ENOUGH
         if session.mode is not Mode.TESTING:
             session.testing()
         session.save()
         session.stop_training()
         self._count(session, h.name, result)
-        result.seconds = time.perf_counter() - t0
+        result.spent = self.tally.examples - result._start
+        result.seconds += time.perf_counter() - t0
         return result
+
+    def _demonstrate(self, session: Session, lesson: Lesson, result: LessonResult) -> set[str]:
+        """One training episode: press a state's key whenever the policy says the behaviour should change.
+
+        With ``at_fault`` the levels below, which run their own learned
+        transitions, are watched and corrected too; returns the sub-behaviours
+        a correction landed in.
+        """
+        session.training()
+        result.episodes += 1
+        ep = _Episode()
+        watch = _Watch()
+        pending: tuple[int, str] | None = None  # a press on its way: the tick it lands, the key meant
+        for _ in range(lesson.episode_ticks):
+            want = self._judge.want(session, lesson)
+            if pending is None and want != session.state():
+                pending = (session.runtime.tick + self._delay(), want)
+            if self.at_fault:
+                # The top level is the demonstrator's; about to be moved, it stops what runs below it.
+                seen = self._judge.below(session, watch.follow, leaving=pending is not None)
+                fix = self._notice(watch, seen, session, result, ep)
+                if fix is not None and self._correct(session, lesson, fix.seen, result, ep, testing=False):
+                    watch.fix = None
+                    if self._spent(result):
+                        break
+            if pending is not None and session.runtime.tick >= pending[0]:
+                key, pending = pending[1], None
+                if key != session.state():  # the key of the state it is in changes nothing
+                    recorded = session.choose(self._press(session, lesson.hfa.state_names, session.state(), key,
+                                                          result))
+                    if recorded[0].kind is ExampleKind.DEMONSTRATION:
+                        result.demonstrations += 1
+                        self._recorded(result)
+                    if self._spent(result):
+                        break
+            session.step()
+            self._judge.advance(session, watch.follow)
+            self._watched(result)
+            if self._finished(session, lesson):
+                break
+        return ep.below
+
+    def _notice(self, watch: _Watch, seen: Seen | None, session: Session, result: LessonResult,
+                ep: _Episode) -> _Press | None:
+        """Follow one more tick of disagreement (rules 1 and 3); the correction due to land now, if any.
+
+        A disagreement is noticed once it has lasted ``patience`` ticks (at
+        once when urgent), unless the error model lets it go; its correction
+        then lands after the press's delay.
+        """
+        watch.streak = 0 if seen is None else watch.streak + 1 if (
+            watch.prev is not None and watch.prev.key == seen.key) else 1
+        watch.prev = seen
+        if watch.fix is None:
+            if seen is None:
+                watch.let_go = None
+            elif (seen.urgent or watch.streak > self.patience) and seen.seen != watch.let_go:
+                watch.let_go = None
+                if self.errors.missed and self.rng.random() < self.errors.missed:
+                    watch.let_go = seen.seen
+                    result.missed += 1
+                else:
+                    watch.fix = _Press(session.runtime.tick + self._delay(), seen)
+                    ep.failed |= seen.failure
+        if watch.fix is not None and session.runtime.tick >= watch.fix.at:
+            return watch.fix
+        return None
+
+    def _rounds(self, session: Session, lesson: Lesson, result: LessonResult, phase: LessonResult, *,
+                entries: bool) -> Stop:
+        """Test-and-correct rounds of ``lesson`` until its stopping rule holds; ``phase``: whose budget is spent.
+
+        ``entries``: the check episodes start from where parents entered it.
+        """
+        in_row = 0
+        rounds = 0
+        while rounds < self.rounds and not self._spent(phase):
+            rounds += 1
+            result.rounds += 1
+            seed = self._entry_episode(session, lesson) if entries else self._new_episode(session, lesson)
+            start = self._start(session, seed) if self.stopping == "good-enough" else None
+            self._test(session, result)
+            result.episodes += 1
+            ep = self._check(session, lesson, result, phase, start)
+            in_row = in_row + 1 if ep.passed else 0
+            result.checks_passed += int(ep.passed)
+            if self.progress:
+                verdict = ("clean" if not ep.corrected else "corrected") if self.stopping == "clean-rounds" else (
+                    "succeeded" if ep.passed else "failed")
+                self.progress(f"{lesson.name}: round {result.rounds}, {self.tally.examples - phase._start} examples, "
+                              f"{verdict}")
+            # The behaviour saved must be one that succeeded as it is: corrections change it.
+            if in_row >= self.checks and not ep.corrected:
+                return Stop.GOOD_ENOUGH
+            if self._check_below(session, ep.below, lesson, phase):
+                in_row = 0
+        return Stop.OUT_OF_BUDGET if self._spent(phase) else Stop.OUT_OF_ROUNDS
+
+    def _check_below(self, session: Session, below: set[str], lesson: Lesson, phase: LessonResult) -> bool:
+        """Check again, where ``lesson`` enters them, the sub-behaviours corrected in it (rule 4); any checked?"""
+        if not (self.recheck and below):
+            return False
+        for name in sorted(below):
+            if not self._spent(phase):
+                self._check_again(session, self._lesson_of[name], lesson, phase)
+        return True
+
+    def _check_again(self, session: Session, child: Lesson, parent: Lesson, phase: LessonResult) -> None:
+        """Check ``child`` from the entries ``parent`` recorded, then go back to ``parent``'s lesson (rule 4)."""
+        if not session.entries(child.name) or child.level != session.level:
+            return
+        t0 = time.perf_counter()
+        res = self._results.get(child.name) or LessonResult(child.name)
+        self._results[child.name] = res
+        rounds, passed = res.rounds, res.checks_passed
+        session.stop_training()
+        session.train(child.name, child.bindings)
+        stop = self._rounds(session, child, res, phase, entries=True)
+        if session.mode is not Mode.TESTING:
+            session.testing()
+        session.save()
+        session.stop_training()
+        session.train(parent.name, parent.bindings)
+        res.rechecks.append({"after": parent.name, "stopped": stop.value, "rounds": res.rounds - rounds,
+                             "checks_passed": res.checks_passed - passed})
+        res.seconds += time.perf_counter() - t0
+
+    # ------------------------------------------------------------------ a check episode
+
+    def _check(self, session: Session, lesson: Lesson, result: LessonResult, phase: LessonResult,
+               start: _Start | None) -> _Episode:
+        """One testing episode: watch, correct by the rules, and judge it (rule 3)."""
+        ep = _Episode()
+        over = -1  # ticks watched since the goal was reached
+        watch = _Watch()
+        for _ in range(lesson.episode_ticks):
+            if self.stopping == "good-enough" and not ep.corrected and not ep.wrong:
+                ep.wrong = self._judge.went_wrong(session.runtime, session.world, session.agent, lesson, session.library)
+            # Watch what the agent is about to do and correct it before it goes wrong,
+            # so the correction carries the features the agent decided on.
+            fix = self._notice(watch, self._judge.disagreement(session, lesson, watch.follow), session, result, ep)
+            if fix is not None:
+                watch.fix = None
+                if self._correct(session, lesson, fix.seen, result, ep) and self._spent(phase):
+                    break
+            session.step()
+            self._judge.advance(session, watch.follow)
+            self._watched(result)
+            over = over + 1 if over >= 0 or self._finished(session, lesson) else -1
+            # Without lingering, a correction already on its way lands before the episode ends.
+            if over >= self.linger and (watch.fix is None or self.linger):
+                break
+        judged = session.agent if session.level == 0 else 0
+        if self.stopping == "clean-rounds":
+            ep.succeeded = not ep.corrected
+        elif not ep.corrected:
+            ep.succeeded = not ep.wrong and self._succeeded(session.world, session.agents_runtime, judged, lesson)
+        elif start is not None:
+            ep.succeeded = self._alone(start, lesson, session.agent)
+        else:
+            ep.succeeded = not ep.failed and self._succeeded(session.world, session.agents_runtime, judged, lesson)
+        return ep
+
+    def _start(self, session: Session, seed: int) -> _Start | None:
+        """The episode as it begins, to run it again without the demonstrator (None: it cannot be).
+
+        A lesson of a team, or one whose other agents a team drives, is not run again.
+        """
+        if session.level != 0 or session.team is not None or session.team_factory is not None:
+            return None
+        return _Start(session.world.snapshot(), session.library.copy(), seed, session.bindings)
+
+    def _alone(self, start: _Start, lesson: Lesson, agent: int) -> bool:
+        """Whether the behaviour, as it was when the episode began and left alone, succeeds in it (rule 3)."""
+        world = start.world.snapshot()
+        rt = Runtime(start.library, world, behaviour="idle", seed=start.seed)
+        rt.assign([agent], lesson.name, start.bindings)
+        for _ in range(lesson.episode_ticks):
+            if self._judge.went_wrong(rt, world, agent, lesson, start.library):
+                return False
+            rt.step()
+            if self._finished_in(world, rt, agent, lesson):
+                break
+        return self._succeeded(world, rt, agent, lesson)
+
+    def _correct(self, session: Session, lesson: Lesson, seen: Seen, result: LessonResult, ep: _Episode, *,
+                 testing: bool = True) -> bool:
+        """Press the key meant for ``seen`` at its level; False if that level's behaviour has stopped meanwhile.
+
+        ``testing``: the agent was being tested, and goes on being tested after it.
+        """
+        rt, a = session.runtime, session.agent
+        if seen.level == 0 and not seen.at_start:  # the trained HFA, as it is: the rule of the first experiments
+            key = self._press(session, lesson.hfa.state_names, session.state(), seen.want, result)
+            session.correct(key, unlearn=self.unlearn)
+        else:
+            if rt.behaviour_of(a, seen.level) != seen.hfa:
+                result.dropped += 1
+                return False
+            current = rt.state_of(a, seen.level)
+            assert current is not None
+            # How it started can be corrected only while it has not moved since; else where it is now.
+            at_start = seen.at_start and started_here(session, seen.level) is not None
+            states = session.library.hfa(seen.hfa).state_names
+            key = self._press(session, states, "start" if at_start else current, seen.want, result)
+            if seen.level == 0 and not at_start:
+                session.correct(key, unlearn=self.unlearn)
+            else:
+                session.correct(key, level=seen.level, at_start=at_start, unlearn=self.unlearn)
+            if seen.level:
+                ep.below.add(seen.hfa)
+        result.corrections += 1
+        self._recorded(result)
+        ep.corrected = True
+        if testing:
+            self._test(session, result)
+        return True
+
+    # ------------------------------------------------------------------ watching and pressing
+
+    def _press(self, session: Session, states: Sequence[str], current: str, want: str, result: LessonResult) -> str:
+        """The key actually pressed when the demonstrator means ``want`` (a wrong one now and then)."""
+        result.presses += 1
+        self.tally.presses += 1
+        if self.errors.wrong_key and want != current and self.rng.random() < self.errors.wrong_key:
+            others = [s for s in states if s not in (want, current, "start")]
+            if others:
+                result.mistakes += 1
+                return str(self.rng.choice(others))
+        return want
+
+    def _delay(self) -> int:
+        lo, hi = self.errors.delay
+        return lo if lo == hi else int(self.rng.integers(lo, hi + 1))
 
     def _test(self, session: Session, result: LessonResult) -> None:
         """Press T: learn what changed and let the agent run on its own."""
@@ -348,17 +707,34 @@ class Demonstrator:
         result.ticks += 1
         self.tally.ticks += 1
 
-    def _new_episode(self, session: Session, lesson: Lesson) -> None:
+    def _new_episode(self, session: Session, lesson: Lesson) -> int:
+        """An episode in the lesson's own world; the seed it was made and run with."""
         seed = self._next_seed()
         make = lesson.make_world or self.scenario.make_world
         session.use_world(make(seed), seed=seed)
+        return seed
+
+    def _entry_episode(self, session: Session, lesson: Lesson) -> int:
+        """A check episode from one of the places parents entered the lesson's HFA, drawn at random; its seed."""
+        entries = session.entries(lesson.name)
+        session.use_entry(entries[int(self._entry_rng.integers(len(entries)))])
+        return session.seed
+
+    def _whole(self, lesson: Lesson) -> bool:
+        return lesson is self.scenario.monolithic or bool(
+            self.scenario.curriculum and lesson is self.scenario.curriculum[-1])
 
     def _finished(self, session: Session, lesson: Lesson) -> bool:
         """Whether this episode of the lesson is over: the whole task is, or the lesson succeeded."""
-        whole = lesson is self.scenario.monolithic or (
-            self.scenario.curriculum and lesson is self.scenario.curriculum[-1]
-        )
-        if whole:
-            return bool(self.scenario.step_done(session.world))
+        return self._finished_in(session.world, session.agents_runtime, session.agent, lesson)
+
+    def _finished_in(self, world: Any, runtime: Runtime, agent: int, lesson: Lesson) -> bool:
+        if self._whole(lesson):
+            return bool(self.scenario.step_done(world))
         ok = lesson.success
-        return bool(ok is not None and ok(session.world, session.agents_runtime, session.agent))
+        return bool(ok is not None and ok(world, runtime, agent))
+
+    def _succeeded(self, world: Any, runtime: Runtime, agent: int, lesson: Lesson) -> bool:
+        """The lesson's success test at the end of an episode (the scenario's for the whole task; none: yes)."""
+        ok = getattr(self.scenario, "success", None) if self._whole(lesson) else lesson.success
+        return True if ok is None else bool(ok(world, runtime, agent))

@@ -28,8 +28,12 @@ __all__ = ["format_swarm_report", "plot_swarm", "render_swarm_gif", "run_swarm_d
 
 
 def teach_swarm(hierarchy: str, *, seed: int = 0, project: str | Path | None = None,
-                progress: Callable[[str], None] | None = None) -> tuple[Session, dict[str, Any], Any]:
-    """Teach hierarchy ``hierarchy``'s curriculum; the session (its library holds the learned swarm) and the counts."""
+                progress: Callable[[str], None] | None = None,
+                **demonstrator: Any) -> tuple[Session, dict[str, Any], Any]:
+    """Teach hierarchy ``hierarchy``'s curriculum; the session (its library holds the learned swarm) and the counts.
+
+    ``demonstrator`` are settings of the ``Demonstrator`` (``**CLASSIC`` for the first experiments' protocol).
+    """
     from hitab.scenarios.swarm_forage import SwarmForageScenario
 
     sc = SwarmForageScenario(hierarchy)
@@ -39,7 +43,7 @@ def teach_swarm(hierarchy: str, *, seed: int = 0, project: str | Path | None = N
     session = Session(Project.open(project), sc.make_world(seed), basics=sc.library(), seed=seed)
     sc.prepare_session(session)
     t0 = time.perf_counter()
-    teacher = Demonstrator(sc, seed=seed, progress=progress)
+    teacher = Demonstrator(sc, seed=seed, progress=progress, **demonstrator)
     results = teacher.teach(session)
     level = {les.name: les.level for les in sc.curriculum}
     per_level: dict[str, int] = {}
