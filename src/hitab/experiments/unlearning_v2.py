@@ -271,13 +271,14 @@ def _run_loop(config: dict[str, Any]) -> dict[str, Any]:
     from hitab.model.examples import ExampleKind, ExampleStatus
     from hitab.store.project import Project
     from hitab.teach.demo import run_demo
+    from hitab.teach.demonstrator import CLASSIC
 
     seed = int(config["seed"])
     errors = _errors(str(config.get("errors", "wrong-keys")))
     with tempfile.TemporaryDirectory(prefix="hitab-unlearning-v2-") as tmp:
         path = Path(tmp) / "loop.hitab"
         rep = run_demo(str(config["scenario"]), seed=seed, episodes=int(config.get("episodes", LOOP_EPISODES)),
-                       project=path, errors=errors, unlearn=bool(config["unlearn"]))
+                       project=path, errors=errors, unlearn=bool(config["unlearn"]), **CLASSIC)
         with Project.open(path) as p:
             unlearned = p.count(None, statuses=(ExampleStatus.UNLEARNED,))
             corrections = len(p.examples(None, statuses=None, kinds=(ExampleKind.CORRECTION,)))
