@@ -24,7 +24,7 @@ __all__ = ["Experiment", "Options", "get", "names", "register"]
 
 _NAME = re.compile(r"^[a-z][a-z0-9]*(-[a-z0-9]+)*$")
 # Modules of this package that are the machinery, not experiments.
-_MACHINERY = frozenset({"registry", "runner", "records", "report"})
+_MACHINERY = frozenset({"registry", "runner", "records", "report", "measure"})
 
 
 @dataclass(frozen=True)
