@@ -102,3 +102,38 @@ def test_hitab_demo_teaches_an_atomic_curriculum_through_the_cli(capsys: pytest.
     r = json.loads(capsys.readouterr().out)
     assert r["curriculum"] == "atomic" and list(r["per_hfa"]) == ["goto", "approach_ball", "servo"]
     assert r["success_rate"] >= 0.9 and all(h["learned"] for h in r["per_hfa"].values())
+
+
+def _first_stop_distance(settle: bool, seed: int) -> float:
+    """Drive servo's flat HFA by its demonstrator's wants; the ball's distance when it first wants ``stop``."""
+    from hitab.model.runtime import Runtime
+    from hitab.scenarios import scenario
+    from hitab.scenarios.base import PolicyView
+    from hitab.scenarios.flat import flat_lesson
+
+    sc = scenario("servo", "atomic")
+    les = flat_lesson(sc, settle=settle)
+    lib = sc.library()
+    lib.add(les.hfa)
+    w = sc.make_world(seed)
+    rt = Runtime(lib, w, behaviour=les.name, seed=seed)
+    for _ in range(600):
+        state = rt.state_of(0)
+        assert state is not None
+        want = les.policy(PolicyView(hfa=les.name, state=state, features={}, world=w, agent=0, tick=w.tick))
+        if want == "stop":
+            return float(w.sight("ball").true_distance[0])
+        if want != state:
+            rt.switch([0], want)
+        rt.step()
+    raise AssertionError("the flat demonstrator never wanted stop")
+
+
+def test_settled_flat_labels_are_a_function_of_the_world() -> None:
+    # goto raises done within 0.4 m; unsettled, the flag climbs goto -> approach_ball -> servo a tick a level
+    # while the flat agent drives on, so "stop" is wanted two ticks (5 cm) late; settled, at the first tick within.
+    speed = 0.025  # metres a tick: the humanoid's 0.25 m/s at 10 ticks a second
+    for seed in range(3):
+        settled, lagging = _first_stop_distance(True, seed), _first_stop_distance(False, seed)
+        assert 0.4 - speed <= settled <= 0.4
+        assert lagging < 0.4 - 1.5 * speed

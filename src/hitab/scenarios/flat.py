@@ -15,7 +15,13 @@ its demonstrator:
   lesson's HFA run by its own policy) in the shadow of the flat agent, on the
   same world, and at every tick wants the atomic behaviour the oracle's
   leaf runs; when the oracle runs none (a level resting in ``start`` for a
-  tick after a flag), it wants no change.
+  tick after a flag), it wants no change. With ``settle`` (the rule of the
+  ``-v2`` experiments) the oracle's flags are settled before a tick is
+  labelled: a flag climbs one level a tick in a running hierarchy, so the
+  oracle's leaf lags the world by a tick per level as flags rise (its stop
+  falls short of the arrival distance); settled, each level that a raised
+  flag makes move moves at once, and the label is a function of what the
+  flat agent sees.
 
 The flat lesson trains in the task's own world with the same protocol and
 error model as the hierarchy (the ``Demonstrator`` is the same).
@@ -27,7 +33,7 @@ from collections.abc import Mapping
 from typing import Any
 
 from hitab.errors import DefinitionError
-from hitab.model.behaviours import FLAG_BEHAVIOURS
+from hitab.model.behaviours import FLAG_BEHAVIOURS, Flag
 from hitab.model.features import FeatureUse
 from hitab.model.hfa import HFA, State
 from hitab.model.library import Library
@@ -126,10 +132,14 @@ class OraclePolicy:
     It keeps one shadow ``Runtime`` of the oracle library per world, stepped
     without moving the world (``Runtime.step(apply=False)``) once per tick,
     before the world moves, so it sees what the flat agent sees. It needs the
-    world: it cannot stand in for a learned transition function.
+    world: it cannot stand in for a learned transition function. ``settle``:
+    after that step, while a level's flag is raised and deciding again moves
+    some level, the shadow decides again on the same world (at most once a
+    level), so the leaf wanted is where the flags lead at this tick.
     """
 
-    def __init__(self, library: Library, task: str, bindings: Mapping[str, str], leaves: Mapping[tuple[str, tuple[tuple[str, str], ...]], str]) -> None:
+    def __init__(self, library: Library, task: str, bindings: Mapping[str, str], leaves: Mapping[tuple[str, tuple[tuple[str, str], ...]], str], *, settle: bool = False) -> None:
+        self.settle = settle
         self.library = library
         self.task = task
         self.bindings = dict(bindings)
@@ -158,9 +168,22 @@ class OraclePolicy:
             self._tick = -1
         if tick != self._tick:
             self._rt.step(apply=False)
+            if self.settle:
+                self._settle(agent)
             self._tick = tick
             self._want = self._leaf(agent)
         return self._want
+
+    def _settle(self, agent: int) -> None:
+        assert self._rt is not None
+        rt = self._rt
+        for _ in range(len(rt.stack(agent))):
+            stack = rt.stack(agent)
+            if all(rt.flag(agent, level) is Flag.NONE for level in range(len(stack))):
+                return
+            rt.step(apply=False)
+            if rt.stack(agent) == stack:
+                return
 
     def _leaf(self, agent: int) -> str | None:
         assert self._rt is not None
@@ -177,10 +200,13 @@ class OraclePolicy:
         return self.leaves.get((beh, tuple(sorted(bind.items()))))
 
 
-def flat_lesson(scenario: Scenario) -> Lesson:
-    """The scenario's task as one flat HFA with its oracle-following demonstrator (see ``FLAT_RULE``)."""
+def flat_lesson(scenario: Scenario, *, settle: bool = False) -> Lesson:
+    """The scenario's task as one flat HFA with its oracle-following demonstrator (see ``FLAT_RULE``).
+
+    ``settle``: the demonstrator settles the oracle's flags before it labels a tick (``OraclePolicy``).
+    """
     task = scenario.task
     lib = oracle_library(scenario, monolithic=False)
     flat, leaves = flat_hfa(lib, task.name, task.bindings)
-    policy: Any = OraclePolicy(lib, task.name, task.bindings, leaves)
+    policy: Any = OraclePolicy(lib, task.name, task.bindings, leaves, settle=settle)
     return Lesson(hfa=flat, policy=policy, episode_ticks=task.episode_ticks)
