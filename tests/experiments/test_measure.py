@@ -29,7 +29,7 @@ def test_the_grid_steps_by_root_two_from_4_to_2048() -> None:
     ratios = np.asarray(GRID[1:]) / np.asarray(GRID[:-1])
     assert np.all(np.abs(ratios - math.sqrt(2)) < 0.09)  # rounding to whole examples only
     assert all(GRID[2 * k] == 4 * 2**k for k in range(10))  # every power of two is on it
-    assert NEVER == 2896 and NEVER > GRID[-1]
+    assert NEVER == 2896 and GRID[-1] < NEVER
     with pytest.raises(ExperimentError, match="powers of two"):
         grid(4, 1000)
 

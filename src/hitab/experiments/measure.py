@@ -80,12 +80,12 @@ def grid(lo: int = 4, hi: int = 2048) -> tuple[int, ...]:
     if lo < 1 or hi < lo or 2 ** round(math.log2(lo)) != lo or 2 ** round(math.log2(hi)) != hi:
         raise ExperimentError(f"grid() needs two powers of two 1 <= lo <= hi. Got lo={lo!r}, hi={hi!r} instead.")
     steps = 2 * round(math.log2(hi / lo))
-    return tuple(int(math.floor(lo * 2 ** (k / 2) + 0.5)) for k in range(steps + 1))
+    return tuple(math.floor(lo * 2 ** (k / 2) + 0.5) for k in range(steps + 1))
 
 
 GRID = grid(4, 2048)
 """The budgets every ``-v2`` experiment is judged at: 4, 6, 8, 11, 16, 23, 32, 45, ..., 1448, 2048."""
-NEVER = int(math.floor(GRID[-1] * math.sqrt(2) + 0.5))
+NEVER = math.floor(GRID[-1] * math.sqrt(2) + 0.5)
 """A seed that never stays at ``LEVEL`` within the grid counts as the next step above it (2,896)."""
 
 
