@@ -342,7 +342,7 @@ def _arc(
 
 @njit(cache=True)
 def evaluate_node(
-    X: np.ndarray,
+    XT: np.ndarray,
     y: np.ndarray,
     codes: np.ndarray,
     kinds: np.ndarray,
@@ -350,18 +350,26 @@ def evaluate_node(
     n_values: np.ndarray,
     idx: np.ndarray,
     w: np.ndarray,
+    order: np.ndarray,
+    n_known: np.ndarray,
     n_classes: int,
     min_leaf: float,
     total: float,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Every column's best test at the node holding cases ``idx`` with weights ``w``.
 
+    ``XT`` is the data column by column. ``order[j, :n_known[j]]`` are the
+    node's cases (positions in ``idx``) whose value in numeric or toroidal
+    column ``j`` is known, sorted by that value, equal values in position
+    order: what a stable sort of the node's known values gives, kept from
+    the parent instead of sorted again (see ``split_orders``).
+
     Returns per column: gain (MDL-corrected for thresholds and arcs), gain
     ratio, status (1 admissible, 0 not), the
     threshold midpoint, and for arcs the two gap indices and the two cut
     midpoints.
     """
-    m = X.shape[1]
+    m = XT.shape[0]
     n = idx.size
     G = np.full(m, -np.inf)
     R = np.zeros(m)
@@ -372,49 +380,37 @@ def evaluate_node(
     cls = np.empty(n, dtype=np.int64)
     for i in range(n):
         cls[i] = y[idx[i]]
-    vals = np.empty(n)
+    sv = np.empty(n)
+    sc = np.empty(n, dtype=np.int64)
+    sw = np.empty(n)
+    col = np.empty(n, dtype=np.int64)
     for j in range(m):
         kd = kinds[j]
         if kd == CAT:
             if n_values[j] <= 0:
                 continue
-            col = np.empty(n, dtype=np.int64)
             for i in range(n):
                 col[i] = codes[idx[i], j]
             ok, g, r = _categorical(col, cls, w, n_values[j], n_classes, min_leaf, total)
             if ok:
                 G[j], R[j], status[j] = g, r, 1
             continue
-        nk = 0
-        for i in range(n):
-            x = X[idx[i], j]
-            vals[i] = x
-            if not math.isnan(x):
-                nk += 1
+        nk = n_known[j]
         if nk < 2:
             continue
-        kv = np.empty(nk)
-        kpos = np.empty(nk, dtype=np.int64)
-        t = 0
-        for i in range(n):
-            if not math.isnan(vals[i]):
-                kv[t] = vals[i]
-                kpos[t] = i
-                t += 1
-        order = np.argsort(kv, kind="mergesort")
-        sv = kv[order]
-        sc = np.empty(nk, dtype=np.int64)
-        sw = np.empty(nk)
+        xj = XT[j]
+        oj = order[j]
         for t in range(nk):
-            p = kpos[order[t]]
+            p = oj[t]
+            sv[t] = xj[idx[p]]
             sc[t] = cls[p]
             sw[t] = w[p]
         if kd == CONT:
-            ok, g, r, mid = _continuous(sv, sc, sw, n_classes, min_leaf, total)
+            ok, g, r, mid = _continuous(sv[:nk], sc[:nk], sw[:nk], n_classes, min_leaf, total)
             if ok:
                 G[j], R[j], status[j], thr[j] = g, r, 1, mid
         else:
-            st, g, r, gi, gj, m0, m1 = _arc(sv, sc, sw, periods[j], n_classes, min_leaf, total)
+            st, g, r, gi, gj, m0, m1 = _arc(sv[:nk], sc[:nk], sw[:nk], periods[j], n_classes, min_leaf, total)
             status[j] = st
             if st == 1:
                 G[j], R[j] = g, r
@@ -468,12 +464,36 @@ def route(
     nb: int,
     n_classes: int,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Send the cases ``idx`` (weights ``w``) down a split's ``nb`` branches (``route_cases`` without the branches)."""
+    dist, out_idx, out_w, off, _b = route_cases(
+        X, codes, y, idx, w, kind, feature, threshold, lo, width, period, nb, n_classes
+    )
+    return dist, out_idx, out_w, off
+
+
+@njit(cache=True)
+def route_cases(
+    X: np.ndarray,
+    codes: np.ndarray,
+    y: np.ndarray,
+    idx: np.ndarray,
+    w: np.ndarray,
+    kind: int,
+    feature: int,
+    threshold: float,
+    lo: float,
+    width: float,
+    period: float,
+    nb: int,
+    n_classes: int,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Send the cases ``idx`` (weights ``w``) down a split's ``nb`` branches.
 
     Returns the branch distribution (unknown-valued cases spread over the
-    branches by their known shares) and each branch's cases and weights,
-    concatenated with offsets: a case whose tested value is unknown goes down
-    every branch whose share is above 1e-6, weighted by that share.
+    branches by their known shares), each branch's cases and weights,
+    concatenated with offsets, and the branch of each case (-1 unknown): a
+    case whose tested value is unknown goes down every branch whose share is
+    above 1e-6, weighted by that share, after the branch's known cases.
     """
     n = idx.size
     C = n_classes
@@ -529,12 +549,156 @@ def route(
                         out_idx[fill[k]] = idx[i]
                         out_w[fill[k]] = w[i] * probs[k]
                         fill[k] += 1
-    return dist, out_idx, out_w, off
+    return dist, out_idx, out_w, off, b
+
+
+@njit(cache=True)
+def sorted_orders(XT: np.ndarray, kinds: np.ndarray, sorted_vals: np.ndarray, n_sorted: np.ndarray) -> np.ndarray:
+    """Each numeric and toroidal column's known rows in value order, equal values in row order.
+
+    What a stable argsort of the column gives, made from its sorted known
+    values ``sorted_vals[j, :n_sorted[j]]``: each row's value is ranked among
+    the distinct values (values that compare equal, such as -0.0 and 0.0,
+    share a rank) and the rows are counted into place by rank, in row order.
+    """
+    m, n = XT.shape
+    out = np.zeros((m, n), dtype=np.int64)
+    distinct = np.empty(n)
+    start = np.empty(n + 1, dtype=np.int64)
+    rank = np.empty(n, dtype=np.int64)
+    for j in range(m):
+        nk = n_sorted[j]
+        if kinds[j] == CAT or nk == 0:
+            continue
+        u = sorted_vals[j]
+        d = 0
+        for t in range(nk):
+            if d == 0 or u[t] != distinct[d - 1]:
+                distinct[d] = u[t]
+                d += 1
+        for r in range(d + 1):
+            start[r] = 0
+        xj = XT[j]
+        for i in range(n):
+            x = xj[i]
+            if math.isnan(x):
+                rank[i] = -1
+                continue
+            lo_i, hi_i = 0, d - 1
+            while lo_i < hi_i:  # the distinct value equal to x
+                mid = (lo_i + hi_i) // 2
+                if distinct[mid] < x:
+                    lo_i = mid + 1
+                else:
+                    hi_i = mid
+            rank[i] = lo_i
+            start[lo_i + 1] += 1
+        for r in range(d):
+            start[r + 1] += start[r]
+        oj = out[j]
+        for i in range(n):
+            r = rank[i]
+            if r >= 0:
+                oj[start[r]] = i
+                start[r] += 1
+    return out
+
+
+@njit(cache=True)
+def split_orders(
+    XT: np.ndarray, kinds: np.ndarray, idx: np.ndarray, order: np.ndarray, n_known: np.ndarray,
+    b: np.ndarray, off: np.ndarray,
+) -> tuple[List, np.ndarray]:
+    """Each branch's sorted orders (see ``evaluate_node``), partitioned from the node's in one pass per column.
+
+    Branch ``k``'s cases, as ``route_cases`` lists them, are the node's cases
+    of branch ``k`` in order, then (if the branch takes them) the cases whose
+    tested value is unknown, in order. Filtering the node's sorted order keeps
+    the values sorted; among equal values the branch's own cases must come
+    before the unknown ones, as their positions in the branch do, so each run
+    of equal values is emitted in two passes.
+    """
+    m = XT.shape[0]
+    n = idx.size
+    nb = off.size - 1
+    sizes = np.zeros(nb, dtype=np.int64)
+    pos = np.empty(n, dtype=np.int64)  # position in its branch (known), or rank among the unknown
+    n_miss = 0
+    for i in range(n):
+        k = b[i]
+        if k >= 0:
+            pos[i] = sizes[k]
+            sizes[k] += 1
+        else:
+            pos[i] = n_miss
+            n_miss += 1
+    takes = np.zeros(nb, dtype=np.bool_)
+    for k in range(nb):
+        takes[k] = off[k + 1] - off[k] > sizes[k]
+    out = np.empty((m, off[nb]), dtype=np.int64)  # branch k's orders in columns off[k] ..
+    counts = np.zeros((nb, m), dtype=np.int64)
+    fill = np.empty(nb, dtype=np.int64)
+    for j in range(m):
+        if kinds[j] == CAT:
+            continue
+        nk = n_known[j]
+        oj = order[j]
+        outj = out[j]
+        for k in range(nb):
+            fill[k] = off[k]
+        if n_miss == 0 and nb == 2:
+            # The common case, without a store and reload of the fill counters per case.
+            f0, f1 = off[0], off[1]
+            for t in range(nk):
+                p = oj[t]
+                k = b[p]
+                outj[f1 if k else f0] = pos[p]
+                f0 += 1 - k
+                f1 += k
+            counts[0, j], counts[1, j] = f0 - off[0], f1 - off[1]
+            continue
+        if n_miss == 0:
+            for t in range(nk):
+                p = oj[t]
+                k = b[p]
+                outj[fill[k]] = pos[p]
+                fill[k] += 1
+            for k in range(nb):
+                counts[k, j] = fill[k] - off[k]
+            continue
+        xj = XT[j]
+        s = 0
+        while s < nk:
+            v0 = xj[idx[oj[s]]]
+            e = s + 1
+            while e < nk and xj[idx[oj[e]]] == v0:
+                e += 1
+            for t in range(s, e):
+                p = oj[t]
+                k = b[p]
+                if k >= 0:
+                    outj[fill[k]] = pos[p]
+                    fill[k] += 1
+            for t in range(s, e):
+                p = oj[t]
+                if b[p] < 0:
+                    for k in range(nb):
+                        if takes[k]:
+                            outj[fill[k]] = sizes[k] + pos[p]
+                            fill[k] += 1
+            s = e
+        for k in range(nb):
+            counts[k, j] = fill[k] - off[k]
+    orders = List()
+    for k in range(nb):
+        orders.append(np.ascontiguousarray(out[:, off[k] : off[k + 1]]))
+    return orders, counts
 
 
 @njit(cache=True)
 def grow_node(
     X: np.ndarray,
+    XT: np.ndarray,
     y: np.ndarray,
     codes: np.ndarray,
     kinds: np.ndarray,
@@ -545,13 +709,15 @@ def grow_node(
     n_sorted: np.ndarray,
     idx: np.ndarray,
     w: np.ndarray,
+    order: np.ndarray,
+    n_known: np.ndarray,
     n_classes: int,
     min_leaf: float,
-) -> tuple[np.ndarray, int, int, float, float, float, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+) -> tuple[np.ndarray, int, int, float, float, float, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Decide one node: its class counts and, if J48 would split it, the test and each branch's cases.
 
     Returns (counts, kind, feature, threshold, lo, hi, dist, child_idx,
-    child_w, child_off); kind is LEAF when the node stays a leaf (too few
+    child_w, child_off, branch of each case); kind is LEAF when the node stays a leaf (too few
     cases, one class, or no admissible test). A threshold is moved to the
     largest training value not above the midpoint; an arc's bounds are the
     first training values after its cuts, branch 0 the shorter arc.
@@ -570,10 +736,13 @@ def grow_node(
     none_i = np.empty(0, dtype=np.int64)
     none_w = np.empty(0)
     none_off = np.zeros(1, dtype=np.int64)
-    leaf = (counts.reshape(1, C).copy(), LEAF, -1, 0.0, 0.0, 0.0, counts.reshape(1, C).copy(), none_i, none_w, none_off)
+    leaf = (counts.reshape(1, C).copy(), LEAF, -1, 0.0, 0.0, 0.0, counts.reshape(1, C).copy(), none_i, none_w, none_off,
+            none_i)
     if total - 2 * min_leaf < -SMALL or abs(total - counts[top]) < SMALL:
         return leaf
-    G, R, status, thr, _gaps, mids = evaluate_node(X, y, codes, kinds, periods, n_values, idx, w, C, min_leaf, total)
+    G, R, status, thr, _gaps, mids = evaluate_node(
+        XT, y, codes, kinds, periods, n_values, idx, w, order, n_known, C, min_leaf, total
+    )
     j = select_split(G, R, status == 1, in_average)
     if j < 0:
         return leaf
@@ -596,8 +765,8 @@ def grow_node(
         if width > period - width:
             lo, hi = hi, lo
             width = (hi - lo) % period
-    dist, ci, cw, off = route(X, codes, y, idx, w, kind, j, threshold, lo, width, period, nb, C)
-    return counts.reshape(1, C).copy(), kind, j, threshold, lo, hi, dist, ci, cw, off
+    dist, ci, cw, off, b = route_cases(X, codes, y, idx, w, kind, j, threshold, lo, width, period, nb, C)
+    return counts.reshape(1, C).copy(), kind, j, threshold, lo, hi, dist, ci, cw, off, b
 
 
 @njit(cache=True)
@@ -611,6 +780,7 @@ def _more(a: np.ndarray, size: int) -> np.ndarray:
 @njit(cache=True)
 def grow_tree(
     X: np.ndarray,
+    XT: np.ndarray,
     y: np.ndarray,
     codes: np.ndarray,
     kinds: np.ndarray,
@@ -619,10 +789,17 @@ def grow_tree(
     in_average: np.ndarray,
     sorted_vals: np.ndarray,
     n_sorted: np.ndarray,
+    root_order: np.ndarray,
+    n_sorted_root: np.ndarray,
     n_classes: int,
     min_leaf: float,
 ) -> tuple[np.ndarray, ...]:
     """The unpruned tree, grown depth first as J48 grows it, as flat arrays.
+
+    ``XT`` is ``X`` column by column; ``root_order[j, :n_sorted_root[j]]``
+    the rows whose value in numeric or toroidal column ``j`` is known,
+    sorted stably by that value. Sorted once here, the orders are
+    partitioned down the tree (``split_orders``), never sorted again.
 
     Node ``q``: ``kind``, ``feature``, ``threshold``, ``lo``, ``hi``; its
     children are nodes ``first[q] .. first[q] + n_children[q] - 1``; its class
@@ -654,6 +831,11 @@ def grow_tree(
     n_case_entries = n
     n_cases[0] = n
     n_nodes = 1
+    orders = List()  # each node's sorted orders, dropped once the node is decided
+    n_known = List()
+    orders.append(root_order)
+    n_known.append(n_sorted_root)
+    no_order = np.empty((0, 0), dtype=np.int64)
     stack = np.empty(64, dtype=np.int64)
     stack[0] = 0
     top = 1
@@ -666,13 +848,17 @@ def grow_tree(
             continue
         idx = case_idx[a : a + m].copy()
         w = case_w[a : a + m].copy()
-        cnt, kd, j, thr, l_, h_, dd, ci, cw, off = grow_node(
-            X, y, codes, kinds, periods, n_values, in_average, sorted_vals, n_sorted, idx, w, C, min_leaf
+        order, known = orders[q], n_known[q]
+        orders[q] = no_order
+        cnt, kd, j, thr, l_, h_, dd, ci, cw, off, br = grow_node(
+            X, XT, y, codes, kinds, periods, n_values, in_average, sorted_vals, n_sorted, idx, w, order, known,
+            C, min_leaf,
         )
         for c in range(C):
             counts[q, c] = cnt[0, c]
         if kd == LEAF:
             continue
+        child_orders, child_known = split_orders(XT, kinds, idx, order, known, br, off)
         nb = dd.shape[0]
         kind[q], feature[q], threshold[q], lo[q], hi[q] = kd, j, thr, l_, h_
         if n_dist + nb > dist.shape[0]:
@@ -699,6 +885,8 @@ def grow_tree(
                 counts[r, c] = 0.0
             case_at[r] = n_case_entries + off[k]
             n_cases[r] = off[k + 1] - off[k]
+            orders.append(child_orders[k])
+            n_known.append(child_known[k])
         case_idx[n_case_entries : n_case_entries + ci.size] = ci
         case_w[n_case_entries : n_case_entries + ci.size] = cw
         n_case_entries += ci.size

@@ -38,6 +38,7 @@ from hitab.learn._c45kernels import (
     extra_errors,
     grow_tree,
     predict_tree,
+    sorted_orders,
 )
 from hitab.learn._c45kernels import max_class as _max_class
 
@@ -126,21 +127,29 @@ class Builder:
         self._kinds_k = np.array(kinds, dtype=np.int64)
         self._periods_k = np.array(periods, dtype=np.float64)
         self._values_k = np.array(n_values, dtype=np.int64)
+        # Each numeric and toroidal column's known values, sorted (thresholds and arc bounds are
+        # placed among them; np.sort's placement of -0.0 beside 0.0 decides a saved threshold's sign).
+        self._XT_k = np.ascontiguousarray(self._Xk.T)
         self._sorted_k = np.zeros((m, max(n, 1)))
         self._n_sorted_k = np.zeros(m, dtype=np.int64)
         for j in range(m):
             if kinds[j] != CAT:
-                z = np.sort(X[~np.isnan(X[:, j]), j])
+                col = self._XT_k[j]
+                z = np.sort(col[~np.isnan(col)])
                 self._sorted_k[j, : z.size] = z
                 self._n_sorted_k[j] = z.size
+        # Sorted once, here: each column's known rows in value order (equal values in row order, a
+        # stable sort), which the compiled code partitions down the tree instead of sorting again.
+        self._order_k = sorted_orders(self._XT_k, self._kinds_k, self._sorted_k, self._n_sorted_k)
 
     # ------------------------------------------------------------------ growing
     def build(self) -> Node:
         """Grow, collapse and (unless switched off) prune, in compiled code; the tree as Nodes."""
         (kind, feature, threshold, lo, hi, first, n_children, counts, dist_at, dist, case_at, n_cases,
          case_idx, case_w) = grow_tree(
-            self._Xk, self._yk, self._codes_k, self._kinds_k, self._periods_k, self._values_k,
-            self.in_average, self._sorted_k, self._n_sorted_k, self.C, self.min_leaf,
+            self._Xk, self._XT_k, self._yk, self._codes_k, self._kinds_k, self._periods_k, self._values_k,
+            self.in_average, self._sorted_k, self._n_sorted_k, self._order_k, self._n_sorted_k, self.C,
+            self.min_leaf,
         )
         z = float(ndtri(1 - self.cf))
         leafc, empty = collapse_and_prune(
@@ -169,8 +178,9 @@ class Builder:
         """(gain, gain ratio, admissible, midpoint cut) of each column's best test on all cases."""
         n = self._Xk.shape[0]
         G, R, status, thr, _gaps, _mids = evaluate_node(
-            self._Xk, self._yk, self._codes_k, self._kinds_k, self._periods_k, self._values_k,
-            np.arange(n, dtype=np.int64), np.ones(n), self.C, self.min_leaf, float(n),
+            self._XT_k, self._yk, self._codes_k, self._kinds_k, self._periods_k, self._values_k,
+            np.arange(n, dtype=np.int64), np.ones(n), self._order_k, self._n_sorted_k, self.C, self.min_leaf,
+            float(n),
         )
         return G, R, status == 1, thr
 
