@@ -355,7 +355,6 @@ USAGE = [
     ["demo", "nosuch"],
     ["demo", "--episodes", "0"],
     ["demo", "--seed", "x"],
-    ["run", "{P}", "patrol_line"],
     ["run", "{P}", "patrol_line", "--scenario", "nosuch"],
     ["run", "{P}", "patrol_line", "--scenario", "servo", "--episodes", "0"],
     ["run", "{P}", "patrol_line", "--scenario", "servo", "--ticks", "-3"],

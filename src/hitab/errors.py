@@ -18,6 +18,8 @@ as attributes as well as in their message.
 
 from __future__ import annotations
 
+from collections.abc import Iterable
+
 __all__ = [
     "DefinitionError",
     "ExperimentError",
@@ -27,6 +29,7 @@ __all__ = [
     "SessionError",
     "StoreError",
     "WorldError",
+    "unknown_name",
 ]
 
 
@@ -87,3 +90,14 @@ class WorldError(HitabError, KeyError):
 
 class ExperimentError(HitabError, ValueError):
     """An unknown experiment, bad options, a run that failed, or a results folder that does not fit."""
+
+
+def unknown_name(kind: str, name: str, known: Iterable[object], *, where: str | None = None) -> str:
+    """The one way hitab says a name is not there: ``unknown HFA 'nosuch' in P.hitab; it has: a, b``.
+
+    ``known`` is what there is (any iterable of names, listed in its order); ``where`` the file or thing
+    that has them (None: the names hitab itself knows).
+    """
+    names = [str(n) for n in known]
+    listed = ", ".join(names) if names else "none"
+    return f"unknown {kind} {name!r} in {where}; it has: {listed}" if where else f"unknown {kind} {name!r}; known: {listed}"

@@ -32,11 +32,17 @@ def test_demo_servo_json_through_the_cli(tmp_path: Path, capsys: pytest.CaptureF
     # hitab run: the saved behaviour in fresh worlds, with a GIF and a PNG of the first episode.
     gif = tmp_path / "servo.gif"
     assert main(["run", str(project), "servo", "--scenario", "servo", "--episodes", "3", "--render", str(gif),
-                 "--every", "5", "--quiet"]) == 0
+                 "--every", "5"]) == 0
     out = capsys.readouterr().out
-    assert "servo on servo: 3/3 episodes succeeded" in out
-    assert "episode 2 (seed 0, copy 2): success after " in out  # three copies of one world
-    assert "alone in its world: success" in out
+    assert "servo on servo: 3/3 episodes succeeded (100%; success as the scenario judges it)" in out
+    # Each episode's end, with the count and rate so far; three copies of one world side by side.
+    assert "episode 3/3 (seed 0, copy 2 of 3 side by side): success after " in out
+    assert "; 3/3 so far (100%)" in out
+    # The rendered episode runs alone, so it may last longer than episode 1: the line says why.
+    assert "alone in its world: success" in out and "it is not episode 1 above" in out
+    # The project remembers its scenario: hitab run needs neither the scenario nor the behaviour.
+    assert main(["run", str(project), "--quiet"]) == 0
+    assert capsys.readouterr().out == "servo on servo: 1/1 episodes succeeded (100%; success as the scenario judges it)\n"
     with Image.open(gif) as im:
         assert im.format == "GIF" and im.n_frames > 3
     with Image.open(gif.with_suffix(".png")) as im:

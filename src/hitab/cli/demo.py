@@ -11,7 +11,7 @@ from typing import TYPE_CHECKING, Any
 
 from hitab.cli._project import claim_project, open_project, parse_bindings, scenario_arg
 from hitab.cli.argtypes import positive_int
-from hitab.errors import HitabError
+from hitab.errors import HitabError, unknown_name
 
 if TYPE_CHECKING:
     from hitab.model.library import Library
@@ -93,16 +93,39 @@ def cmd_run(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
     from hitab.model.runtime import Runtime
-    from hitab.scenarios import scenario as get_scenario
     from hitab.scenarios.base import run_episodes
-    from hitab.teach.projectlib import project_library
+    from hitab.teach.projectlib import (
+        ScenarioRecord,
+        check_library_fits,
+        project_library,
+        project_scenario,
+    )
 
-    sc = get_scenario(args.scenario)
     with open_project(args.project, readonly=True) as p:
+        record = project_scenario(p)
+        if args.scenario is not None and (record is None or record.name != args.scenario):
+            # Another scenario than the project's own runs with its defaults; the project's own with its options.
+            record = ScenarioRecord(args.scenario)
+        elif record is None:
+            raise HitabError(f"{args.project}: does not say which scenario it was made for (a project made by "
+                             "hitab import); give --scenario NAME")
+        sc = record.make()
+        check_library_fits(p, sc)
         lib = project_library(p)
-    lib.hfa(args.behaviour)
+    if args.behaviour is None:
+        args.behaviour = sc.task.name
+    if not lib.is_hfa(args.behaviour):
+        raise HitabError(unknown_name("HFA", args.behaviour, lib.order(), where=args.project))
     bindings = parse_bindings(args.bind)
-    # The episodes run side by side as copies of one world per hundred, vectorised.
+    name = record.name
+    # A team scenario's whole task is its top coordinator HFA over the whole team: the scenario runs it.
+    team_task = sc.task.level > 0 and args.behaviour == sc.task.name
+    if team_task and (bindings or args.ticks is not None or args.render is not None):
+        raise HitabError(
+            f"{args.behaviour!r} is the coordinator of the {name} team: it runs with the scenario's own "
+            "team and time limit, without --bind, --ticks or --render"
+        )
+    # The episodes run side by side as copies of one world per hundred, vectorised; each one's end is said.
     bar = tqdm(total=args.episodes, desc=f"running {args.behaviour}", unit=" episode",
                disable=args.episodes < 5 or args.quiet)
     done = [0]
@@ -111,13 +134,6 @@ def cmd_run(args: argparse.Namespace) -> int:
         bar.update(k - done[0])
         done[0] = k
 
-    # A team scenario's whole task is its top coordinator HFA over the whole team: the scenario runs it.
-    team_task = sc.task.level > 0 and args.behaviour == sc.task.name
-    if team_task and (bindings or args.ticks is not None or args.render is not None):
-        raise HitabError(
-            f"{args.behaviour!r} is the coordinator of the {args.scenario} team: it runs with the scenario's own "
-            "team and time limit, without --bind, --ticks or --render"
-        )
     try:
         if team_task:
             ev = sc.evaluate_library(lib, episodes=args.episodes, first_seed=args.seed)
@@ -127,10 +143,11 @@ def cmd_run(args: argparse.Namespace) -> int:
                               first_seed=args.seed, ticks=args.ticks, progress=progress)
     finally:
         bar.close()
-    if args.episodes < 5:
-        for i, (seed, c, ok, t) in enumerate(zip(ev.seeds, ev.copies, ev.successes, ev.ticks, strict=True)):
-            print(f"episode {i} (seed {seed}, copy {c}): {'success' if ok else 'failure'} after {t} ticks")
-    print(f"{args.behaviour} on {args.scenario}: {sum(ev.successes)}/{args.episodes} episodes succeeded")
+    if not args.quiet:
+        for line in episode_lines(ev):
+            print(line)
+    print(f"{args.behaviour} on {name}: {sum(ev.successes)}/{args.episodes} episodes succeeded "
+          f"({ev.rate:.0%}; success as the scenario judges it)")
     if args.render is not None and sc.draws_itself:
         _render_env_episode(sc, lib, args, bindings)
     elif args.render is not None:
@@ -151,8 +168,29 @@ def cmd_run(args: argparse.Namespace) -> int:
         gif = render_gif(frames, args.render)
         png = render_png(frames[-1], Path(args.render).with_suffix(".png"))
         print(f"wrote {gif} ({len(frames)} frames of the episode of seed {args.seed}, alone in its world: "
-              f"{'success' if ok else 'failure'} after {world.tick} ticks) and {png}")
+              f"{'success' if ok else 'failure'} after {world.tick} ticks{_alone_note(ev)}) and {png}")
     return 0
+
+
+def episode_lines(ev: Any) -> list[str]:
+    """One line per episode as it ended: success or failure, its length, and the count and rate so far."""
+    n = len(ev.successes)
+    per_world = {s: sum(1 for x in ev.seeds if x == s) for s in set(ev.seeds)}
+    lines, ok = [], 0
+    for i, (seed, c, good, t) in enumerate(zip(ev.seeds, ev.copies or (0,) * n, ev.successes, ev.ticks, strict=True)):
+        ok += bool(good)
+        where = f"seed {seed}" + (f", copy {c} of {per_world[seed]} side by side" if per_world[seed] > 1 else "")
+        lines.append(f"episode {i + 1}/{n} ({where}): {'success' if good else 'failure'} after {t} ticks; "
+                     f"{ok}/{i + 1} so far ({ok / (i + 1):.0%})")
+    return lines
+
+
+def _alone_note(ev: Any) -> str:
+    """Why the rendered episode may differ from the first one judged: copies of one world start elsewhere."""
+    if len(ev.seeds) > 1 and ev.seeds.count(ev.seeds[0]) > 1:
+        return (f"; it is not episode 1 above, which ran as copy 0 of {ev.seeds.count(ev.seeds[0])} side by side "
+                "in one world and so started elsewhere")
+    return ""
 
 
 def _render_env_episode(sc: Scenario, lib: Library, args: argparse.Namespace, bindings: dict[str, str]) -> None:
@@ -208,16 +246,22 @@ def add_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> No
     d.add_argument("--quiet", action="store_true", help="no progress bar")
     d.set_defaults(fn=cmd_demo)
 
-    r = sub.add_parser("run", help="run a saved behaviour in a scenario's worlds")
-    r.add_argument("project")
-    r.add_argument("behaviour")
-    r.add_argument("--scenario", required=True, type=scenario_arg)
-    r.add_argument("--episodes", type=positive_int, default=1)
-    r.add_argument("--seed", type=int, default=0)
+    r = sub.add_parser(
+        "run", help="run a saved behaviour in a scenario's worlds",
+        description="Run a behaviour of a project on fresh episodes of a scenario and say how each ended (the "
+        "scenario's own success); --render also writes one episode as an animated GIF. Without BEHAVIOUR it runs "
+        "the scenario's whole task; without --scenario, the scenario the project was made in (hitab demo and "
+        "hitab serve remember it).")
+    r.add_argument("project", help="the project file (.hitab)")
+    r.add_argument("behaviour", nargs="?", help="the HFA to run (default: the scenario's task, its last lesson)")
+    r.add_argument("--scenario", type=scenario_arg,
+                   help="the scenario whose worlds it runs in (default: the project's own)")
+    r.add_argument("--episodes", type=positive_int, default=1, help="fresh episodes to run (default 1)")
+    r.add_argument("--seed", type=int, default=0, help="seed of the first episode's world (default 0)")
     r.add_argument("--ticks", type=positive_int, help="ticks per episode (default: the scenario's time limit)")
     r.add_argument("--bind", action="append", default=[], metavar="PARAM=TARGET", help="bind a parameter")
     r.add_argument("--render", metavar="OUT.gif", help="also run the episode of --seed alone and write it as an "
                    "animated GIF and its last frame as a PNG")
     r.add_argument("--every", type=positive_int, default=2, help="record every Nth tick (default 2)")
-    r.add_argument("--quiet", action="store_true")
+    r.add_argument("--quiet", action="store_true", help="no progress bar and no line per episode")
     r.set_defaults(fn=cmd_run)

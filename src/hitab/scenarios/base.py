@@ -20,7 +20,8 @@ team scenario overrides ``team`` (and the default ``prepare_session`` gives
 a teaching session that team), ``evaluate_library`` (how the demo and
 ``hitab run`` judge the whole task), ``demo_extra`` (more figures for the
 demo's report); an environment overrides ``render_world``. ``options``
-names the keyword options ``scenario(name, **options)`` may pass it.
+names the keyword options ``scenario(name, **options)`` may pass it, and
+``option_values`` the ones it was made with.
 ``scenario_api_test`` (``hitab.scenarios.conformance``) checks all of it.
 """
 
@@ -256,6 +257,15 @@ class Scenario(ABC):
     @abstractmethod
     def make_world(self, seed: int, *, copies: int = 1) -> World:
         """A world with a randomised start drawn from ``seed``; ``copies`` independent episodes side by side."""
+
+    def option_values(self) -> dict[str, str]:
+        """The value of each of its ``options`` this scenario was made with, as text (``{"hierarchy": "L4"}``).
+
+        ``scenario(self.name, self.curriculum_name, **self.option_values())`` makes the same scenario again; a
+        project remembers them, so ``hitab serve`` and ``hitab run`` open it as it was made. The default reads
+        each option as the attribute of the same name.
+        """
+        return {name: str(getattr(self, name)) for name in self.options}
 
     def render_world(self, seed: int, *, copies: int = 1) -> World:
         """A world to watch: like ``make_world``, and drawing itself when ``draws_itself`` (default: ``make_world``)."""

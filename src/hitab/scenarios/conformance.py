@@ -119,6 +119,16 @@ def _declarations(sc: Scenario, name: str, check: Callable[[object, str], None])
           f"taught by curriculum {sc.curriculum_name!r}, which is not one of its curricula {list(sc.curricula)}")
     check(isinstance(sc.options, tuple) and all(isinstance(o, str) and o.isidentifier() for o in sc.options),
           f"options must be a tuple of keyword names, got {sc.options!r}")
+    values = sc.option_values()
+    check(isinstance(values, dict) and set(values) == set(sc.options)
+          and all(isinstance(v, str) for v in values.values()),
+          f"option_values() must give each of its options {list(sc.options)} as text, got {values!r}")
+    if name:
+        from hitab.scenarios.registry import scenario as by_name
+
+        again = by_name(name, sc.curriculum_name, **values)
+        check(again.option_values() == values and repr(again) == repr(sc),
+              f"scenario({name!r}, {sc.curriculum_name!r}, **option_values()) must make the same scenario again")
     check(isinstance(sc.no_monolithic, str), "no_monolithic must be a string (empty: there is a flat form)")
     check(isinstance(sc.draws_itself, bool), "draws_itself must be a bool")
 

@@ -12,11 +12,12 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Any
 
-from hitab.errors import WorldError
+from hitab.errors import WorldError, unknown_name
 from hitab.model.registry import Registry
 from hitab.scenarios.base import Scenario
 
-__all__ = ["register_scenario", "register_scenario_source", "scenario", "scenario_names", "scenario_prefixes"]
+__all__ = ["register_scenario", "register_scenario_source", "scenario", "scenario_forms", "scenario_names",
+           "scenario_options", "scenario_prefixes"]
 
 _SCENARIOS: Registry[Callable[..., Scenario]] = Registry(
     "scenario", error=WorldError, group="hitab.scenarios", prefixes="hitab.scenarios.prefixes"
@@ -71,8 +72,16 @@ def scenario(name: str, curriculum: str = "basic", **options: Any) -> Scenario:
 def _factory(name: str) -> Callable[..., Scenario]:
     factory = _SCENARIOS.get(name)
     if factory is None:
-        raise WorldError(f"unknown scenario {name!r}; known scenarios are {scenario_names()}")
+        raise WorldError(unknown_name("scenario", name, scenario_forms()))
     return factory
+
+
+def scenario_options(name: str) -> tuple[str, ...]:
+    """The keyword options the scenario called ``name`` takes (``("hierarchy",)`` for swarm-forage)."""
+    factory: object = _factory(name)
+    if isinstance(factory, type) and issubclass(factory, Scenario):
+        return tuple(factory.options)
+    return tuple(_factory(name)().options)  # a factory that is not the class: the scenario it makes says
 
 
 def scenario_names() -> list[str]:
@@ -83,3 +92,12 @@ def scenario_names() -> list[str]:
 def scenario_prefixes() -> list[str]:
     """The prefixes of the scenario families: ``gymnasium`` and ``pettingzoo`` (``gymnasium:MountainCar-v0``)."""
     return _SCENARIOS.prefix_names()
+
+
+# How each built-in family's names are written, for messages.
+_FORMS = {"gymnasium": "gymnasium:ID", "pettingzoo": "pettingzoo:MODULE"}
+
+
+def scenario_forms() -> list[str]:
+    """Every name ``scenario()`` accepts, for messages: the scenarios, then each family's form (``gymnasium:ID`` …)."""
+    return [*scenario_names(), *(_FORMS.get(p, f"{p}:NAME") for p in scenario_prefixes())]

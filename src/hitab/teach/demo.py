@@ -10,8 +10,8 @@ from typing import Any
 
 from hitab.errors import HitabError
 from hitab.learn.classifiers import DEFAULT_CLASSIFIER, ClassifierChoice
-from hitab.store.project import Project
 from hitab.teach.demonstrator import Demonstrator, LessonResult
+from hitab.teach.projectlib import open_scenario_project
 from hitab.teach.session import Session
 
 __all__ = ["run_demo"]
@@ -49,7 +49,7 @@ def run_demo(
         tmp = tempfile.TemporaryDirectory(prefix="hitab-demo-")
         project = Path(tmp.name) / f"{scenario_name}.hitab"
     try:
-        session = Session(Project.open(project), sc.make_world(seed), basics=sc.library(), seed=seed,
+        session = Session(open_scenario_project(project, sc), sc.make_world(seed), basics=sc.library(), seed=seed,
                           classifier=choice, history=history)
         sc.prepare_session(session)
         teacher = Demonstrator(sc, seed=seed, monolithic=monolithic, progress=progress, **demonstrator)

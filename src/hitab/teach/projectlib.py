@@ -9,7 +9,9 @@ from __future__ import annotations
 
 import time
 from collections.abc import Mapping
-from typing import Any
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 from hitab.errors import DefinitionError, SessionError, StoreError
 from hitab.learn.classifiers import DEFAULT_CLASSIFIER, ClassifierChoice
@@ -24,14 +26,23 @@ from hitab.model.library import basics as registered_basics
 from hitab.model.params import Param, Target
 from hitab.store.project import Project
 
+if TYPE_CHECKING:
+    from hitab.scenarios.base import Scenario
+
 __all__ = [
+    "ScenarioRecord",
+    "check_library_fits",
     "classifier_of",
     "load_project_library",
+    "open_scenario_project",
     "parameterise",
     "project_basics",
     "project_library",
+    "project_scenario",
     "relearn",
+    "remember_scenario",
     "save_with_parameters",
+    "scenario_for",
 ]
 
 
@@ -207,3 +218,122 @@ def save_with_parameters(project: Project, library: Library, old: HFA, name: str
         project.delete_definition(old.name)
         project.clear_learned(old.name)
     return new
+
+
+# ----------------------------------------------------------------------------- the scenario a project is taught in
+
+_SCENARIO = "scenario"
+_CURRICULUM = "curriculum"
+
+
+@dataclass(frozen=True)
+class ScenarioRecord:
+    """Which scenario a project is taught in: its name, curriculum and options (``hierarchy`` for swarm-forage)."""
+
+    name: str
+    curriculum: str = "basic"
+    options: Mapping[str, str] = field(default_factory=dict)
+
+    def make(self) -> Scenario:
+        """A fresh instance of the scenario."""
+        from hitab.scenarios import scenario
+
+        return scenario(self.name, self.curriculum, **dict(self.options))
+
+    def describe(self) -> str:
+        """``'swarm-forage' (hierarchy L4)``: how messages name it."""
+        extra = [f"{k} {v}" for k, v in self.options.items()]
+        if self.curriculum != "basic":
+            extra.insert(0, f"curriculum {self.curriculum}")
+        return f"{self.name!r}" + (f" ({', '.join(extra)})" if extra else "")
+
+
+def remember_scenario(project: Project, sc: Scenario) -> None:
+    """Write into ``project`` which scenario it is taught in (name, curriculum, options), once.
+
+    ``hitab demo`` and ``hitab serve`` do, so that ``hitab serve P`` and ``hitab run P`` open the project in
+    the scenario it was made in without being told. What the project already says is left as it is.
+    """
+    if project.meta(_SCENARIO) is None:
+        project.set_meta(_SCENARIO, sc.name)
+    if sc.curriculum_name != "basic" and project.meta(_CURRICULUM) is None:
+        project.set_meta(_CURRICULUM, sc.curriculum_name)
+    for key, value in sc.option_values().items():
+        if project.meta(key) is None:
+            project.set_meta(key, value)
+
+
+def project_scenario(project: Project) -> ScenarioRecord | None:
+    """The scenario ``project`` says it is taught in (None: it names none, such as a project made by ``hitab import``)."""
+    name = project.meta(_SCENARIO)
+    if name is None:
+        return None
+    from hitab.scenarios.registry import scenario_options
+
+    options = {k: v for k in scenario_options(name) if (v := project.meta(k)) is not None}
+    return ScenarioRecord(name, project.meta(_CURRICULUM) or "basic", options)
+
+
+def scenario_for(
+    project: Project | None,
+    name: str | None = None,
+    *,
+    curriculum: str | None = None,
+    options: Mapping[str, str | None] | None = None,
+    default: str = "servo",
+) -> ScenarioRecord:
+    """The scenario to open ``project`` in: the one it remembers, refined by what was asked; a refusal where they differ.
+
+    ``name``, ``curriculum`` and ``options`` are what the command was given (None: not given). A project that
+    remembers another scenario, curriculum or option value than the one given is refused with a
+    ``StoreError`` naming it, before anything is written.
+    """
+    given = {k: v for k, v in (options or {}).items() if v is not None}
+    stored = project_scenario(project) if project is not None else None
+    if stored is None:
+        return ScenarioRecord(name or default, curriculum or "basic", given)
+    where = str(project.path) if project is not None else ""
+    if name is not None and name != stored.name:
+        raise StoreError(f"was made for scenario {stored.describe()}, not {name!r}; leave out the scenario to "
+                         "open it in its own, or give another project", file=where)
+    if curriculum is not None and curriculum != stored.curriculum:
+        raise StoreError(f"was made for the {stored.curriculum!r} curriculum of {stored.name!r}, not {curriculum!r}",
+                         file=where)
+    for k, v in given.items():
+        if k in stored.options and stored.options[k] != v:
+            raise StoreError(f"was made for scenario {stored.describe()}, not {k} {v}; leave out the {k} or give "
+                             "another project", file=where)
+    return ScenarioRecord(stored.name, stored.curriculum, {**given, **stored.options})
+
+
+def check_library_fits(project: Project, sc: Scenario) -> None:
+    """Refuse (``StoreError``, nothing written) a project whose library cannot be loaded on ``sc``'s basics."""
+    base = sc.library()
+    stored = project.meta("basics")
+    if stored is not None and base.basics and stored != base.basics:
+        raise StoreError(f"is built on the basics {stored!r}; scenario {sc.name!r} teaches on {base.basics!r}, so "
+                         "its library would not load there: open it in the scenario it was made for (--scenario NAME)",
+                         file=str(project.path))
+    try:
+        load_project_library(project, base)
+    except DefinitionError as e:
+        raise StoreError(f"its library does not load in scenario {sc.name!r}: {e}", file=str(project.path)) from None
+
+
+def open_scenario_project(path: str | Path, sc: Scenario) -> Project:
+    """The project at ``path`` opened to teach ``sc`` in (created when missing), remembering the scenario.
+
+    An existing project made for another scenario (or curriculum, or options), or whose library does not load
+    on ``sc``'s basics, is refused before anything is written to it.
+    """
+    if Path(path).exists():
+        with Project.open(path, create=False, readonly=True) as p:
+            scenario_for(p, sc.name, curriculum=sc.curriculum_name, options=sc.option_values())
+            check_library_fits(p, sc)
+    project = Project.open(path)
+    try:
+        remember_scenario(project, sc)
+    except BaseException:
+        project.close()
+        raise
+    return project

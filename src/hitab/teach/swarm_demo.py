@@ -20,8 +20,8 @@ from typing import Any
 import numpy as np
 
 from hitab.model.runtime import Runtime
-from hitab.store.project import Project
 from hitab.teach.demonstrator import Demonstrator
+from hitab.teach.projectlib import open_scenario_project
 from hitab.teach.session import Session
 
 __all__ = ["format_swarm_report", "plot_swarm", "render_swarm_gif", "run_swarm_demo", "teach_swarm"]
@@ -40,7 +40,7 @@ def teach_swarm(hierarchy: str, *, seed: int = 0, project: str | Path | None = N
     if project is None:
         tmp = tempfile.mkdtemp(prefix="hitab-swarm-")
         project = Path(tmp) / f"swarm-{hierarchy}.hitab"
-    session = Session(Project.open(project), sc.make_world(seed), basics=sc.library(), seed=seed)
+    session = Session(open_scenario_project(project, sc), sc.make_world(seed), basics=sc.library(), seed=seed)
     sc.prepare_session(session)
     t0 = time.perf_counter()
     teacher = Demonstrator(sc, seed=seed, progress=progress, **demonstrator)

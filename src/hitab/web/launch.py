@@ -13,9 +13,9 @@ from pathlib import Path
 
 from hitab.errors import HitabError
 from hitab.model.world import World
-from hitab.scenarios import scenario as get_scenario
 from hitab.scenarios import scenario_names as _names
 from hitab.store.project import Project
+from hitab.teach.projectlib import check_library_fits, remember_scenario, scenario_for
 from hitab.teach.session import Session
 from hitab.web.server import Trainer
 
@@ -44,34 +44,34 @@ def open_trainer(
     max_fps: float = 60.0,
     folder: str | Path = ".",
     hierarchy: str | None = None,
+    curriculum: str | None = None,
 ) -> Trainer:
     """A ``Trainer`` over ``project`` (created from the scenario's library when missing) in ``scenario``'s world.
 
-    ``scenario`` defaults to the one the project was made for, else
-    ``servo``. ``agents`` > 1 runs that many independent copies of the
-    scenario's world side by side (one robot trained, the others free to
-    run what they are given); lessons are then taught in the scenario's world
-    rather than in their own. ``hierarchy`` is the option of a scenario that
-    takes one (swarm-forage's configuration, L1..L4; the project remembers it).
+    ``scenario`` (and its curriculum and options, such as swarm-forage's
+    ``hierarchy``, L1..L4) default to the ones the project was made for,
+    else ``servo``; a project made for another is refused. ``agents`` > 1
+    runs that many independent copies of the scenario's world side by side
+    (one robot trained, the others free to run what they are given); lessons
+    are then taught in the scenario's world rather than in their own.
+
+    Everything that can be refused is refused before the project is written
+    to: a project that cannot open in the scenario is left byte for byte as it was.
     """
     if agents < 1:
         raise HitabError(f"--agents must be at least 1. Got {agents}.")
     path = Path(project) if project is not None else None
-    stored = stored_hierarchy = None
+    options = {"hierarchy": hierarchy}
     if path is not None and path.exists():
         with Project.open(path, readonly=True) as p:
-            stored = p.meta("scenario")
-            stored_hierarchy = p.meta("hierarchy")
-    if stored_hierarchy is not None and hierarchy is not None and stored_hierarchy != hierarchy:
-        raise HitabError(f"{path} was made for hierarchy {stored_hierarchy!r}, not {hierarchy!r}; "
-                         "leave out --hierarchy or open another project")
-    hierarchy = hierarchy or stored_hierarchy
-    name = scenario or stored or DEFAULT_SCENARIO
-    sc = get_scenario(name, **({"hierarchy": hierarchy} if hierarchy is not None else {}))
-    if stored is not None and scenario is not None and stored != scenario:
-        raise HitabError(f"{path} was made for scenario {stored!r}, not {scenario!r}; "
-                         f"leave out --scenario or open another project")
+            record = scenario_for(p, scenario, curriculum=curriculum, options=options, default=DEFAULT_SCENARIO)
+            sc = record.make()
+            check_library_fits(p, sc)
+    else:
+        record = scenario_for(None, scenario, curriculum=curriculum, options=options, default=DEFAULT_SCENARIO)
+        sc = record.make()
     if path is None:
+        name = record.name + "".join(f"-{v}" for v in record.options.values())
         path = default_project_path(name, folder)
 
     def make(s: int) -> World:
@@ -80,10 +80,7 @@ def open_trainer(
     world = make(seed)
     proj = Project.open(path)
     try:
-        if proj.meta("scenario") is None:
-            proj.set_meta("scenario", name)
-        if hierarchy is not None and proj.meta("hierarchy") is None:
-            proj.set_meta("hierarchy", hierarchy)
+        remember_scenario(proj, sc)
         session = Session(proj, world, basics=sc.library(), seed=seed)
         sc.prepare_session(session)
     except BaseException:
@@ -93,3 +90,4 @@ def open_trainer(
         session, scenario=sc, tps=tps, max_fps=max_fps, seed=seed, project_path=str(path.resolve()),
         make_world=make, lesson_worlds=agents == 1,
     )
+
