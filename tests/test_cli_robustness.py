@@ -11,6 +11,7 @@ are the process's own.
 
 from __future__ import annotations
 
+import concurrent.futures
 import contextlib
 import hashlib
 import json
@@ -24,6 +25,7 @@ import subprocess
 import sys
 from collections.abc import Callable, Iterator
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -569,3 +571,251 @@ def test_learn_remembers_the_classifier_chosen(good_project: Path, tmp_path: Pat
     assert "(knn;" in lines["fetch"] and "(c45;" in lines["shuttle"] and "(c45;" in lines["patrol_line"]
     with Project.open(p, readonly=True) as project:
         assert project.classifiers() == {"fetch": "knn"}
+
+
+# --- commands that fail leave every file as it was (real processes) ---------------------------------------
+
+
+def _as_it_was(folder: Path) -> dict[str, str]:
+    """``_snapshot`` less SQLite's side files of a project read in WAL mode, when they hold nothing.
+
+    A read-only connection cannot remove the ``-wal`` and ``-shm`` files it opens the log through (another
+    program may be using them), so reading a project may leave them; an empty ``-wal`` holds no change to the
+    project, and ``-shm`` is only its index. Anything else, and any byte of a project, counts.
+    """
+    out = _snapshot(folder)
+    for name in list(out):
+        if name.endswith("-wal") and (folder / name).stat().st_size == 0:
+            del out[name]
+            out.pop(name[: -len("-wal")] + "-shm", None)
+    return out
+
+
+@pytest.fixture(scope="module")
+def made(good_project: Path, tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
+    """Projects as the commands leave them: SERVO by a real ``hitab demo servo``; SWARM as ``hitab demo swarm-forage
+    --hierarchy L4`` leaves one (made through the same ``open_scenario_project``, its curriculum's HFAs defined,
+    without the minutes of teaching); OLD the same swarm project as hitab left it before projects remembered their
+    scenario; LINE made by ``hitab import`` (it names no scenario); LIB a library JSON file."""
+    from hitab.model.jsonfmt import hfa_to_json
+    from hitab.scenarios import scenario
+    from hitab.teach.projectlib import open_scenario_project
+
+    folder = tmp_path_factory.mktemp("made")
+    servo = folder / "servo.hitab"
+    r = subprocess.run([HITAB, "demo", "servo", "--project", str(servo), "--episodes", "1", "--quiet"], cwd=folder,
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    sc = scenario("swarm-forage", hierarchy="L4")
+    swarm = folder / "swarm.hitab"
+    with open_scenario_project(swarm, sc) as p:
+        p.set_meta("basics", sc.library().basics)
+        for lesson in sc.curriculum:
+            p.put_definition(lesson.name, hfa_to_json(lesson.hfa))
+    old = folder / "old.hitab"
+    shutil.copy(swarm, old)
+    db = sqlite3.connect(old)
+    db.execute("DELETE FROM meta WHERE key IN ('scenario', 'hierarchy')")
+    db.commit()
+    db.close()
+    line = folder / "line.hitab"
+    shutil.copy(good_project, line)
+    lib = folder / "lib.json"
+    shutil.copy(example_path(), lib)
+    for side in [*folder.glob("*-wal"), *folder.glob("*-shm")]:
+        side.unlink()
+    return {"SERVO": servo, "SWARM": swarm, "OLD": old, "LINE": line, "LIB": lib}
+
+
+# (command, kind of mistake) -> (argv with {SERVO}, {SWARM}, {OLD}, {LINE}, {LIB}, {PORT}; exit status; what the
+# one error line says). Each runs as its own process in its own copy of the projects.
+FAILING: dict[tuple[str, str], tuple[list[str], int, str]] = {
+    ("show", "bad name"): (["show", "{SERVO}", "nosuch"], 1,
+                           "unknown HFA 'nosuch' in {SERVO}; it has: approach_ball, servo"),
+    ("show", "wrong file"): (["show", "nosuch.json"], 1, "nosuch.json: no such file; give the path of a library"),
+    ("show", "wrong flags"): (["show", "{SERVO}", "--format", "svg"], 2, "argument --format: invalid choice"),
+    ("check", "wrong file"): (["check", "nosuch.json"], 1, "nosuch.json: no such file"),
+    ("check", "wrong project"): (["check", "{SERVO}"], 1, "{SERVO}"),
+    ("examples", "bad name"): (["examples", "{SERVO}", "--hfa", "nosuch"], 1,
+                               "unknown HFA 'nosuch' in {SERVO}; it has: approach_ball, servo"),
+    ("examples", "wrong project"): (["examples", "{LIB}"], 1, "is not a hitab project"),
+    ("examples", "wrong flags"): (["examples", "{SERVO}", "--format", "xml"], 2, "invalid choice: 'xml'"),
+    ("learn", "bad name"): (["learn", "{SERVO}", "--hfa", "nosuch"], 1, "unknown HFA 'nosuch' in {SERVO}"),
+    ("learn", "bad classifier"): (["learn", "{SERVO}", "--classifier", "nosuch"], 2, "Unknown classifier 'nosuch'"),
+    ("learn", "wrong project"): (["learn", "{LIB}"], 1, "is not a hitab project"),
+    ("export", "bad name"): (["export", "--python", "{SERVO}", "nosuch", "-o", "out.py"], 1,
+                             "unknown HFA 'nosuch' in {SERVO}"),
+    ("export", "bad parameter"): (["export", "--python", "{LINE}", "fetch", "--bind", "X=home", "-o", "out.py"], 1,
+                                  "--bind: unknown parameter 'X' in HFA 'fetch' of {LINE}; it has: T"),
+    ("export", "wrong project"): (["export", "{SERVO}", "{LINE}"], 1, "{LINE} is a hitab project"),
+    ("export", "wrong flags"): (["export", "{SERVO}", "out.json", "--bind", "T=home"], 1, "--bind and -o go with"),
+    ("import", "wrong file"): (["import", "{SERVO}", "nosuch.json"], 1, "nosuch.json: no such file"),
+    ("import", "wrong project"): (["import", "{SERVO}", "{LIB}"], 1, "is built on basics 'line', the project on"),
+    ("demo", "bad name"): (["demo", "nosuch"], 2, "unknown scenario 'nosuch'; known: forage"),
+    ("demo", "wrong project"): (["demo", "servo", "--project", "{SWARM}", "--quiet"], 1,
+                                "{SWARM}: was made for scenario 'swarm-forage' (hierarchy L4), not 'servo'"),
+    ("demo", "project of no scenario"): (["demo", "servo", "--project", "{LINE}", "--quiet"], 1,
+                                         "{LINE}: is built on the basics 'line'"),
+    ("demo", "wrong flags"): (["demo", "servo", "--hierarchy", "L4"], 1, "--hierarchy applies to swarm-forage only"),
+    ("run", "bad name"): (["run", "{SERVO}", "nosuch"], 1,
+                          "unknown HFA 'nosuch' in {SERVO}; it has: approach_ball, servo"),
+    ("run", "bad parameter"): (["run", "{SERVO}", "servo", "--bind", "X=ball"], 1,
+                               "--bind: unknown parameter 'X' in HFA 'servo' of {SERVO}; it has: none"),
+    ("run", "wrong project"): (["run", "{SWARM}", "--scenario", "servo"], 1,
+                               "{SWARM}: is built on the basics 'swarm-forage'; scenario 'servo' teaches on 'arena'"),
+    ("run", "project of no scenario"): (["run", "{LINE}", "fetch"], 1,
+                                        "{LINE}: does not say which scenario it was made for"),
+    ("run", "wrong flags"): (["run", "{SERVO}", "servo", "--bind", "T"], 1, "--bind takes PARAM=TARGET"),
+    ("why", "bad name"): (["why", "{SERVO}", "--hfa", "nosuch", "--state", "start"], 1,
+                          "unknown HFA 'nosuch' in {SERVO}; it has: approach_ball, servo"),
+    ("why", "bad state"): (["why", "{SERVO}", "--hfa", "servo", "--state", "nosuch"], 1,
+                           "unknown state 'nosuch' in HFA 'servo' of {SERVO}; it has: start"),
+    ("why", "bad feature"): (["why", "{SERVO}", "--hfa", "servo", "--state", "start", "--feature", "nosuch=1"], 1,
+                             "--feature: unknown feature column 'nosuch' in HFA 'servo' of {SERVO}; it has: "),
+    ("why", "wrong project"): (["why", "{LIB}", "--hfa", "fetch", "--state", "go"], 1, "is not a hitab project"),
+    ("why", "wrong flags"): (["why", "{SERVO}", "--hfa", "servo"], 2, "the following arguments are required: --state"),
+    ("unlearn", "bad name"): (["unlearn", "{SERVO}", "--hfa", "nosuch"], 1,
+                              "unknown HFA 'nosuch' in {SERVO}; it has: approach_ball, servo"),
+    ("unlearn", "bad id"): (["unlearn", "{SERVO}", "--correction", "99999"], 1, "{SERVO}: has no example with id 99999"),
+    ("unlearn", "wrong project"): (["unlearn", "{LIB}"], 1, "is not a hitab project"),
+    ("serve", "bad name"): (["serve", "--env", "nosuch:foo", "--port", "{PORT}"], 1,
+                            "unknown scenario 'nosuch:foo'; known: forage, harvest, line, patrol, patrol-swarm, servo, "
+                            "swarm-forage, gymnasium:ID, pettingzoo:MODULE"),
+    ("serve", "bad scenario"): (["serve", "--scenario", "nosuch"], 2, "unknown scenario 'nosuch'; known: forage"),
+    ("serve", "old swarm project"): (["serve", "{OLD}", "--port", "{PORT}"], 1,
+                                     "{OLD}: is built on the basics 'swarm-forage'; scenario 'servo' teaches on"),
+    ("serve", "old swarm project, hierarchy"): (["serve", "{OLD}", "--hierarchy", "L4", "--port", "{PORT}"], 1,
+                                                "scenario 'servo' does not take the options ['hierarchy']"),
+    ("serve", "wrong scenario"): (["serve", "{SWARM}", "--scenario", "servo", "--port", "{PORT}"], 1,
+                                  "{SWARM}: was made for scenario 'swarm-forage' (hierarchy L4), not 'servo'"),
+    ("serve", "wrong hierarchy"): (["serve", "{SWARM}", "--hierarchy", "L2", "--port", "{PORT}"], 1,
+                                   "{SWARM}: was made for scenario 'swarm-forage' (hierarchy L4), not hierarchy L2"),
+    ("serve", "wrong project"): (["serve", "{LINE}", "--port", "{PORT}"], 1, "{LINE}: is built on the basics 'line'"),
+    ("serve", "wrong flags"): (["serve", "{SERVO}", "--env", "gymnasium:MountainCar-v0", "--scenario", "servo"], 1,
+                               "give --env or --scenario, not both"),
+    ("experiment run", "bad name"): (["experiment", "run", "nosuch", "--out", "out"], 1,
+                                     "no experiment named 'nosuch'; known experiments: "),
+    ("experiment report", "wrong file"): (["experiment", "report", "{SERVO}"], 1, "no experiment.json here"),
+    ("experiment list", "wrong flags"): (["experiment", "list", "--quick"], 2, "unrecognized arguments: --quick"),
+}
+
+
+def _fill(text: str, paths: dict[str, str]) -> str:
+    return text.format(**paths)
+
+
+@pytest.fixture(scope="module")
+def failed_runs(made: dict[str, Path], tmp_path_factory: pytest.TempPathFactory) -> dict[tuple[str, str], tuple[
+        int, str, str, dict[str, str], dict[str, str], dict[str, str]]]:
+    """Every FAILING case run at once, each a real ``hitab`` process in its own folder with its own copies."""
+    runs = {}
+    for i, (case, (argv, _, says)) in enumerate(FAILING.items()):
+        folder = tmp_path_factory.mktemp(f"fail{i}")
+        for p in made.values():
+            shutil.copy(p, folder / p.name)
+        paths = {k: p.name for k, p in made.items()} | {"PORT": str(_free_port())}
+        runs[case] = (folder, [_fill(a, paths) for a in argv], _fill(says, paths), _as_it_was(folder))
+
+    def one(case: tuple[str, str]) -> tuple[int, str, str]:
+        folder, argv, _, _ = runs[case]
+        try:
+            r = subprocess.run([HITAB, *argv], cwd=folder, capture_output=True, text=True, timeout=300)
+        except subprocess.TimeoutExpired as e:
+            return -1, str(e.stdout or ""), f"{e.stderr or ''}\n(did not end within 300 s: it started instead of failing)"
+        return r.returncode, r.stdout, r.stderr
+
+    # Two at a time: the machine's cores, not a process per case at once.
+    with concurrent.futures.ThreadPoolExecutor(max_workers=2) as pool:
+        results = dict(zip(runs, pool.map(one, runs), strict=True))
+    out = {}
+    for case, (code, stdout, stderr) in results.items():
+        folder, argv, says, before = runs[case]
+        out[case] = (code, stdout, stderr, {"says": says, "argv": " ".join(argv)}, before, _as_it_was(folder))
+    return out
+
+
+@pytest.mark.parametrize("case", list(FAILING), ids=[f"{c} ({k})" for c, k in FAILING])
+def test_a_failing_command_says_one_line_and_leaves_every_file_as_it_was(
+        case: tuple[str, str], failed_runs: dict[tuple[str, str], Any]) -> None:
+    code, out, err, what, before, after = failed_runs[case]
+    want = FAILING[case][1]
+    assert "Traceback" not in err, err
+    assert code == want, (what["argv"], code, out, err)
+    lines = err.strip().splitlines()
+    if want == 1:
+        assert len(lines) == 1 and lines[0].startswith("hitab: error: "), (what["argv"], err)
+        assert out == "", (what["argv"], out)
+    else:
+        assert lines[-1].startswith("hitab") and ": error: " in lines[-1], (what["argv"], err)
+    assert what["says"] in lines[-1], (what["argv"], what["says"], lines[-1])
+    assert after == before, f"hitab {what['argv']} failed and changed the files"
+
+
+def test_the_failing_commands_cover_every_command() -> None:
+    """Every command of ``hitab`` (including ones added later) has a failing case here, and every command over a
+    project has one of a bad name or a wrong project and one of a wrong flag or file."""
+    covered = {c for c, _ in FAILING}
+    assert {" ".join(p) for p in ALL_COMMANDS} <= covered, {" ".join(p) for p in ALL_COMMANDS} - covered
+    kinds: dict[str, set[str]] = {}
+    for c, k in FAILING:
+        kinds.setdefault(c, set()).add(k)
+    for c in ("show", "examples", "learn", "export", "demo", "run", "why", "unlearn", "serve"):
+        assert kinds[c] & {"bad name", "wrong project"} and kinds[c] & {"wrong flags", "wrong file", "wrong project"}, c
+
+
+def _serve(folder: Path, argv: list[str]) -> tuple[str, dict[str, Any]]:
+    """``hitab serve ARGV`` as a process until it serves: its first line, and /api/library's answer."""
+    import httpx
+
+    port = _free_port()
+    proc = subprocess.Popen([HITAB, "serve", *argv, "--port", str(port)], cwd=folder, stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True)
+    try:
+        assert proc.stdout is not None
+        first = proc.stdout.readline()
+        assert first.startswith("hitab trainer: "), first + proc.stdout.read()
+        assert proc.stdout.readline().startswith("open http://")
+        for _ in range(300):
+            try:
+                r = httpx.get(f"http://127.0.0.1:{port}/api/library", timeout=30)
+                break
+            except httpx.ConnectError:
+                import time
+
+                time.sleep(0.1)
+        assert r.status_code == 200
+        return first, r.json()
+    finally:
+        proc.send_signal(signal.SIGINT)
+        assert proc.wait(timeout=30) in (0, 130)
+
+
+def test_a_project_made_by_demo_opens_with_no_flags(made: dict[str, Path], tmp_path: Path) -> None:
+    """``hitab serve P`` and ``hitab run P`` open a project in the scenario (and hierarchy) it was made in."""
+    for k in ("SERVO", "SWARM", "OLD"):
+        shutil.copy(made[k], tmp_path / made[k].name)
+    first, lib = _serve(tmp_path, ["swarm.hitab"])
+    assert first.startswith("hitab trainer: scenario swarm-forage, project "), first
+    assert [h["name"] for h in lib["hfas"]][:2] == ["goto", "return_with_box"]
+    first, _ = _serve(tmp_path, ["servo.hitab"])
+    assert first.startswith("hitab trainer: scenario servo, project "), first
+    r = subprocess.run([HITAB, "run", "servo.hitab", "--episodes", "2"], cwd=tmp_path, capture_output=True,
+                       text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.splitlines()[-1] == "servo on servo: 2/2 episodes succeeded (100%; success as the scenario judges it)"
+    # A project from before projects remembered their scenario opens when told both, and remembers them from then on.
+    first, _ = _serve(tmp_path, ["old.hitab", "--scenario", "swarm-forage", "--hierarchy", "L4"])
+    assert first.startswith("hitab trainer: scenario swarm-forage, project "), first
+    first, _ = _serve(tmp_path, ["old.hitab"])
+    assert first.startswith("hitab trainer: scenario swarm-forage, project "), first
+
+
+@pytest.mark.parametrize("path", ALL_COMMANDS, ids=[" ".join(p) for p in ALL_COMMANDS])
+def test_every_command_explains_itself_and_each_of_its_arguments(path: tuple[str, ...]) -> None:
+    import argparse
+
+    parser = dict(_commands(build_parser()))[path]
+    assert isinstance(parser, argparse.ArgumentParser)
+    assert parser.description and len(parser.description) > 20, f"hitab {' '.join(path)} --help has no description"
+    bare = [a.dest for a in parser._actions if not isinstance(a, argparse._HelpAction) and not a.help]
+    assert bare == [], f"hitab {' '.join(path)} --help says nothing of {bare}"

@@ -57,7 +57,7 @@ class LibraryFormatError(HitabError, ValueError):
     """A library document that is not valid: names the file, the JSON path and what was expected."""
 
     def __init__(self, message: str, *, path: str = "$", file: str | None = None) -> None:
-        loc = f"{file}: {path}" if file else path
+        loc = f"{file}: {path}" if file and path else file or path  # path "": the file as a whole
         super().__init__(f"{loc}: {message}")
         self.file = file
         self.path = path

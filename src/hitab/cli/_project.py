@@ -7,13 +7,14 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from hitab.cli.argtypes import names_of
-from hitab.errors import HitabError, StoreError
+from hitab.errors import HitabError, StoreError, unknown_name
 
 if TYPE_CHECKING:
+    from hitab.model.library import Library
     from hitab.store.inuse import Claim
     from hitab.store.project import Project
 
-__all__ = ["CLAIM_WAIT", "claim_project", "is_project", "open_project", "parse_bindings",
+__all__ = ["CLAIM_WAIT", "claim_project", "is_project", "known_bindings", "known_hfa", "known_state", "open_project", "parse_bindings",
            "scenario_arg", "scenario_names"]
 
 # How long a command that changes a project waits for another such command (not a trainer) to finish.
@@ -34,6 +35,33 @@ def open_project(path: str, *, readonly: bool) -> Project:
     if not Path(path).exists():
         raise StoreError("does not exist; give the path of a hitab project file (.hitab)", file=path)
     return Project.open(path, create=False, readonly=readonly)
+
+
+def known_hfa(lib: Library, name: str, where: str) -> str:
+    """``name`` when it is an HFA of ``lib`` (the library of the file ``where``), else the error every command gives.
+
+    ``unknown HFA 'nosuch' in P.hitab; it has: fetch, patrol_line, shuttle`` (sorted, as every command lists them).
+    """
+    if not lib.is_hfa(name):
+        raise HitabError(unknown_name("HFA", name, sorted(lib.order()), where=where))
+    return name
+
+
+def known_state(lib: Library, hfa: str, state: str, where: str) -> str:
+    """``state`` when it is a state of the HFA ``hfa`` of ``lib``, else ``unknown state ... in HFA 'h' of P; it has: ...``."""
+    names = lib.hfa(known_hfa(lib, hfa, where)).state_names
+    if state not in names:
+        raise HitabError(unknown_name("state", state, names, where=f"HFA {hfa!r} of {where}"))
+    return state
+
+
+def known_bindings(lib: Library, hfa: str, bindings: dict[str, str], where: str) -> dict[str, str]:
+    """``bindings`` (``--bind PARAM=TARGET``) when each PARAM is a parameter of the HFA ``hfa``, else the error."""
+    params = lib.hfa(known_hfa(lib, hfa, where)).parameters
+    for name in bindings:
+        if name not in params:
+            raise HitabError(f"--bind: {unknown_name('parameter', name, params, where=f'HFA {hfa!r} of {where}')}")
+    return bindings
 
 
 def claim_project(path: str, command: str) -> Claim:
@@ -63,8 +91,8 @@ def scenario_names() -> list[str]:
 
 def scenario_arg(text: str) -> str:
     """A scenario's name, or one of a family's (gymnasium:ID, pettingzoo:MODULE: checked when it is made)."""
-    from hitab.scenarios.registry import scenario_prefixes
+    from hitab.scenarios.registry import scenario_forms, scenario_prefixes
 
     if ":" in text and text.partition(":")[0] in scenario_prefixes():
         return text
-    return names_of("scenario", scenario_names)(text)
+    return names_of("scenario", scenario_forms)(text)

@@ -11,6 +11,8 @@ import argparse
 import math
 from collections.abc import Callable
 
+from hitab.errors import unknown_name
+
 __all__ = ["names_of", "port", "positive_float", "positive_int"]
 
 
@@ -55,7 +57,7 @@ def names_of(what: str, known: Callable[[], list[str]]) -> Callable[[str], str]:
     def check(text: str) -> str:
         names = known()
         if text not in names:
-            raise argparse.ArgumentTypeError(f"unknown {what} {text!r}; known {what}s are {', '.join(names)}")
+            raise argparse.ArgumentTypeError(unknown_name(what, text, names))
         return text
 
     check.__name__ = what  # argparse names the type in some messages

@@ -9,9 +9,15 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from hitab.cli._project import claim_project, open_project, parse_bindings, scenario_arg
+from hitab.cli._project import (
+    claim_project,
+    known_bindings,
+    open_project,
+    parse_bindings,
+    scenario_arg,
+)
 from hitab.cli.argtypes import positive_int
-from hitab.errors import HitabError, unknown_name
+from hitab.errors import HitabError
 
 if TYPE_CHECKING:
     from hitab.model.library import Library
@@ -114,9 +120,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         lib = project_library(p)
     if args.behaviour is None:
         args.behaviour = sc.task.name
-    if not lib.is_hfa(args.behaviour):
-        raise HitabError(unknown_name("HFA", args.behaviour, lib.order(), where=args.project))
-    bindings = parse_bindings(args.bind)
+    bindings = known_bindings(lib, args.behaviour, parse_bindings(args.bind), args.project)
     name = record.name
     # A team scenario's whole task is its top coordinator HFA over the whole team: the scenario runs it.
     team_task = sc.task.level > 0 and args.behaviour == sc.task.name
@@ -221,10 +225,13 @@ def _render_env_episode(sc: Scenario, lib: Library, args: argparse.Namespace, bi
 
 
 def add_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
-    d = sub.add_parser("demo", help="teach a scenario with its scripted demonstrator, then evaluate it")
+    d = sub.add_parser("demo", help="teach a scenario with its scripted demonstrator, then evaluate it",
+                       description="Teach a scenario's curriculum bottom-up with its scripted demonstrator, exactly "
+                       "as a person would at the trainer (demonstrate, test, correct), then run the result on fresh "
+                       "episodes and report. --project keeps the project, which remembers its scenario.")
     d.add_argument("scenario", nargs="?", default="servo", type=scenario_arg,
                    help="servo (default), patrol, …")
-    d.add_argument("--seed", type=int, default=0)
+    d.add_argument("--seed", type=int, default=0, help="seed of the teaching and of the first episode (default 0)")
     d.add_argument("--monolithic", action="store_true", help="teach the task as one flat HFA instead")
     d.add_argument("--curriculum", default="basic", choices=["basic", "atomic"],
                    help="basic (default: from hand-written behaviours such as goto) or atomic (from forward, "

@@ -64,13 +64,17 @@ def cmd_report(args: argparse.Namespace) -> int:
 
 
 def add_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
-    e = sub.add_parser("experiment", help="run named experiments (serial, processes or Ray) and report them")
+    e = sub.add_parser("experiment", help="run named experiments (serial, processes or Ray) and report them",
+                       description="Named experiments: list them, run one's grid, or render its report again.")
     esub = e.add_subparsers(dest="experiment_command", metavar="list|run|report", required=True)
 
-    ls = esub.add_parser("list", help="the experiments and what each measures")
+    ls = esub.add_parser("list", help="the experiments and what each measures",
+                         description="List the named experiments: each one's grid and what it measures.")
     ls.set_defaults(fn=cmd_list)
 
-    r = esub.add_parser("run", help="run an experiment's grid (resuming a folder's finished runs), then report")
+    r = esub.add_parser("run", help="run an experiment's grid (resuming a folder's finished runs), then report",
+                        description="Run every point of an experiment's grid, appending each result to "
+                        "OUT/results.jsonl as it finishes (a rerun resumes), then write the report.")
     r.add_argument("name", help="experiment name (see `hitab experiment list`)")
     r.add_argument("--quick", action="store_true", help="a small grid, for a first look")
     r.add_argument("--seeds", metavar="N", help="seeds a point (default: the experiment's own)")
@@ -83,6 +87,8 @@ def add_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> No
     r.add_argument("--quiet", action="store_true", help="no progress bar")
     r.set_defaults(fn=cmd_run)
 
-    rep = esub.add_parser("report", help="render report.md, plots and summary.json again from DIR/results.jsonl")
-    rep.add_argument("dir", metavar="DIR")
+    rep = esub.add_parser("report", help="render report.md, plots and summary.json again from DIR/results.jsonl",
+                          description="Write an experiment folder's report.md, plots and summary.json again from "
+                          "its results.jsonl, without running anything.")
+    rep.add_argument("dir", metavar="DIR", help="the folder an experiment run wrote (its --out)")
     rep.set_defaults(fn=cmd_report)

@@ -9,7 +9,7 @@ from importlib import resources
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from hitab.cli._project import is_project
+from hitab.cli._project import is_project, known_hfa
 from hitab.errors import HitabError
 
 if TYPE_CHECKING:
@@ -55,9 +55,7 @@ def cmd_show(args: argparse.Namespace) -> int:
     from hitab.model.render import to_dot, to_mermaid, to_text
 
     lib, where = _open_library(args.library)
-    name = args.behaviour or _top(lib)
-    if not lib.is_hfa(name):
-        raise HitabError(f"{where}: no HFA {name!r}; it has {sorted(lib.hfas)}")
+    name = known_hfa(lib, args.behaviour, where) if args.behaviour else _top(lib)
     if args.format == "json":
         doc = library_to_json(lib)
         wanted = {name} | lib.requires(name)
@@ -84,12 +82,17 @@ def cmd_check(args: argparse.Namespace) -> int:
 
 
 def add_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
-    s = sub.add_parser("show", help="show an HFA of a library as text, DOT, Mermaid or JSON")
-    s.add_argument("library", nargs="?", help="library JSON file (default: the built-in example)")
+    s = sub.add_parser("show", help="show an HFA of a library as text, DOT, Mermaid or JSON",
+                       description="Draw one HFA of a library file or a project: its states, what each is bound to, "
+                       "its features and its learned transitions. Reads only; changes nothing.")
+    s.add_argument("library", nargs="?", help="library JSON file or project (.hitab) (default: the built-in example)")
     s.add_argument("behaviour", nargs="?", help="HFA to show (default: the library's top HFA)")
-    s.add_argument("--format", choices=["text", "dot", "mermaid", "json"], default="text")
+    s.add_argument("--format", choices=["text", "dot", "mermaid", "json"], default="text",
+                   help="text (default), dot (Graphviz), mermaid, or json (the HFA and those it uses)")
     s.set_defaults(fn=cmd_show)
 
-    c = sub.add_parser("check", help="validate a library file and list its problems")
+    c = sub.add_parser("check", help="validate a library file and list its problems",
+                       description="Check a library JSON file against hitab's format and list every problem, one a "
+                       "line, each naming the place in the file; exit 1 if there is any.")
     c.add_argument("library", help="library JSON file")
     c.set_defaults(fn=cmd_check)

@@ -11,8 +11,15 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from hitab.cli._project import claim_project, is_project, open_project, parse_bindings
-from hitab.errors import HitabError, StoreError
+from hitab.cli._project import (
+    claim_project,
+    is_project,
+    known_bindings,
+    known_hfa,
+    open_project,
+    parse_bindings,
+)
+from hitab.errors import HitabError, StoreError, unknown_name
 
 if TYPE_CHECKING:
     from hitab.learn.classifiers import ClassifierChoice
@@ -26,6 +33,9 @@ def cmd_examples(args: argparse.Namespace) -> int:
     with open_project(args.project, readonly=True) as p:
         statuses = None if args.all else (ExampleStatus.ACTIVE,)
         rows = p.examples(args.hfa, statuses=statuses)
+        # Read from the stored definitions, not the library: listing examples loads no learning code.
+        if args.hfa is not None and args.hfa not in (defined := p.definitions()) and not p.examples(args.hfa, statuses=None):
+            raise HitabError(unknown_name("HFA", args.hfa, defined, where=args.project))
         if args.format == "jsonl":
             for e in rows:
                 print(json.dumps(_row(e), allow_nan=False))
@@ -82,13 +92,12 @@ def cmd_learn(args: argparse.Namespace) -> int:
     chosen: ClassifierChoice | None = args.classifier
     with claim_project(args.project, "hitab learn"), open_project(args.project, readonly=False) as p:
         lib = project_library(p)
-        names = [args.hfa] if args.hfa else lib.order()
+        names = [known_hfa(lib, args.hfa, args.project)] if args.hfa else lib.order()
         for n in names:
-            lib.hfa(n)
-            if chosen is not None:
-                p.set_classifier(n, chosen.name)
             clf = chosen or classifier_of(p, n)
             r = relearn(p, lib, n, classifier=clf, force=args.force)
+            if chosen is not None:  # remembered once it has learned, so a failure does not leave it chosen
+                p.set_classifier(n, chosen.name)
             print(f"{r.summary()} ({clf}; {len(r.unchanged)} unchanged, {len(r.staying)} staying, "
                   f"{r.examples} examples read)")
     return 0
@@ -128,6 +137,7 @@ def _export_python(args: argparse.Namespace) -> int:
     bindings = parse_bindings(args.bind)
     with open_project(args.project, readonly=True) as p:
         lib = project_library(p)
+    known_bindings(lib, args.out, bindings, args.project)
     text = export_python(lib, args.out, bindings, source=Path(args.project).name)
     out = Path(args.output or f"{args.out}.py")
     if out.exists() and is_project(out):
@@ -179,15 +189,21 @@ def cmd_import(args: argparse.Namespace) -> int:
 
 
 def add_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
-    e = sub.add_parser("examples", help="list a project's examples")
-    e.add_argument("project")
+    e = sub.add_parser("examples", help="list a project's examples",
+                       description="List the examples a project holds (from-state, features, to-state and where "
+                       "each came from), as a table, CSV or JSON lines. Reads only.")
+    e.add_argument("project", help="the project file (.hitab)")
     e.add_argument("--hfa", help="only this HFA's examples")
-    e.add_argument("--format", choices=["table", "csv", "jsonl"], default="table")
+    e.add_argument("--format", choices=["table", "csv", "jsonl"], default="table",
+                   help="table (default), csv, or jsonl (one JSON object a line)")
     e.add_argument("--all", action="store_true", help="include undone and deleted examples")
     e.set_defaults(fn=cmd_examples)
 
-    learn = sub.add_parser("learn", help="relearn the transition functions whose examples changed")
-    learn.add_argument("project")
+    learn = sub.add_parser("learn", help="relearn the transition functions whose examples changed",
+                           description="Relearn the transition function of every state whose examples changed since "
+                           "it was last learned, bottom-up, and save them in the project. --classifier is "
+                           "remembered per HFA for later runs.")
+    learn.add_argument("project", help="the project file (.hitab)")
     learn.add_argument("--hfa", help="only this HFA (default: every HFA, bottom-up)")
     learn.add_argument("--classifier", type=_classifier_arg, help="c45 (default), svm, knn, cart, forest, …")
     learn.add_argument("--force", action="store_true", help="relearn every state, changed or not")
@@ -197,15 +213,18 @@ def add_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> No
                        description="hitab export PROJECT OUT.json: the library as JSON. "
                        "hitab export --python PROJECT BEHAVIOUR [-o OUT.py] [--bind P=TARGET]: one module, "
                        "NumPy only, that runs the learned HFA with its trees as plain code.")
-    x.add_argument("project")
-    x.add_argument("out", metavar="OUT.json|BEHAVIOUR")
+    x.add_argument("project", help="the project file (.hitab)")
+    x.add_argument("out", metavar="OUT.json|BEHAVIOUR",
+                   help="the JSON file to write, or with --python the HFA to write as Python")
     x.add_argument("--python", action="store_true", help="write BEHAVIOUR as a standalone Python module")
     x.add_argument("-o", "--output", help="with --python: the module's file (default: BEHAVIOUR.py)")
     x.add_argument("--bind", action="append", default=[], metavar="PARAM=TARGET",
                    help="with --python: a target for one of the behaviour's parameters")
     x.set_defaults(fn=cmd_export)
 
-    i = sub.add_parser("import", help="add a library JSON file's HFAs to a project")
-    i.add_argument("project")
-    i.add_argument("library", metavar="IN.json")
+    i = sub.add_parser("import", help="add a library JSON file's HFAs to a project",
+                       description="Add the HFAs of a library JSON file to a project (made if missing). The file is "
+                       "checked first: if anything in it is wrong, nothing is imported.")
+    i.add_argument("project", help="the project file (.hitab), made if missing")
+    i.add_argument("library", metavar="IN.json", help="the library JSON file to import")
     i.set_defaults(fn=cmd_import)

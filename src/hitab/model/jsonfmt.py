@@ -324,11 +324,11 @@ def read_json(path: str | os.PathLike[str]) -> Any:
     try:
         text = Path(path).read_text(encoding="utf-8")
     except FileNotFoundError:
-        raise LibraryFormatError("no such file", file=p) from None
+        raise LibraryFormatError("no such file; give the path of a library JSON file", path="", file=p) from None
     except IsADirectoryError:
-        raise LibraryFormatError("is a folder, not a library JSON file", file=p) from None
+        raise LibraryFormatError("is a folder, not a library JSON file", path="", file=p) from None
     except (OSError, UnicodeDecodeError) as e:
-        raise LibraryFormatError(f"cannot read it as UTF-8 text ({e})", file=p) from None
+        raise LibraryFormatError(f"cannot read it as UTF-8 text ({e})", path="", file=p) from None
     try:
         doc = json.loads(text, parse_constant=_no_constant)
     except json.JSONDecodeError as e:
