@@ -129,6 +129,8 @@ class LearnReport:
 
     def summary(self) -> str:
         n = len(self.learned)
+        if not n:  # "learned 0 states in 0 ms" read as a failure
+            return f"{self.hfa}: nothing to relearn, no state's examples changed since it last learned"
         ms = self.seconds * 1000
         return f"learned {n} state{'s' if n != 1 else ''} of {self.hfa} in {ms:.0f} ms"
 

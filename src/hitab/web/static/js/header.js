@@ -57,6 +57,8 @@ export function setMode(mode) {
   $("#mode-training").classList.toggle("on", mode === "training");
   $("#mode-testing").classList.toggle("on", mode === "testing");
   document.body.classList.toggle("testing", mode === "testing");
+  // While testing, choosing another classifier relearns at once (the server does); while training, at the switch.
+  $("#classifier-note").textContent = mode === "testing" ? "relearns at once when changed" : "learns at the next switch to testing";
   const hint = $("#hint");
   hint.classList.toggle("testing", mode === "testing");
   if (!app.hfa) hint.textContent = "Pick a lesson in the Library, or define a new HFA.";
@@ -87,39 +89,55 @@ function showCoordinators(h) {
   const levels = h.levels || [];
   if (!levels.length) { box.hidden = true; return; }
   box.hidden = false;
-  const chips = [];
+  const want = []; // one chip each: {id, lv, a, text, on}
+  const name = (lv, a, label) => (levels.length > 1 ? `L${lv} #${a} ${label}` : `#${a} ${label}`);
   levels.forEach((lv, i) => {
     if (lv.n > MANY) {
-      // A big level (a swarm's): one chip per state, with how many coordinators are in it; a click
-      // trains the first of them (any other by number, below).
+      // A big level (a swarm's): one chip per state, with how many coordinators are in it, in the order of
+      // the level's states; a click trains the first of them (any other by number, below).
       const first = new Map(), count = new Map();
       for (let a = 0; a < lv.n; a++) {
         const label = lv.labels[lv.index[a]];
         if (!first.has(label)) first.set(label, a);
         count.set(label, (count.get(label) || 0) + 1);
       }
-      for (const [label, a] of first) {
+      for (const label of lv.labels) {
+        if (!first.has(label)) continue;
+        const a = first.get(label);
         const on = h.level === i + 1 && lv.labels[lv.index[h.agent]] === label;
-        chips.push(`${i + 1}:${a}:${label} ×${count.get(label)}:${on}`);
+        want.push({ id: `${i + 1}:${label}`, lv: i + 1, a, text: `${name(i + 1, a, label)} ×${count.get(label)}`, on });
       }
       return;
     }
     for (let a = 0; a < lv.n; a++) {
       const label = lv.labels[lv.index[a]];
-      const on = h.level === i + 1 && h.agent === a;
-      chips.push(`${i + 1}:${a}:${label}:${on}`);
+      want.push({ id: `${i + 1}:#${a}`, lv: i + 1, a, text: name(i + 1, a, label), on: h.level === i + 1 && h.agent === a });
     }
   });
-  const key = chips.join("|");
-  if (box.dataset.key === key) return;
-  box.dataset.key = key;
-  box.replaceChildren(el("span", { class: "label", text: "Coordinators" }), ...chips.map((c) => {
-    const [lv, a, label, on] = c.split(":");
-    return el("button", {
-      class: "chip link" + (on === "true" ? " on" : ""), title: `train coordinator ${a} of level ${lv}`,
-      onclick: () => quiet(send("select", { level: Number(lv), index: Number(a) })),
-    }, levels.length > 1 ? `L${lv} #${a} ${label}` : `#${a} ${label}`);
-  }));
+  // Chips are updated in place, never rebuilt while they run: a click always lands on the chip it aimed at.
+  if (!box.firstElementChild || !box.firstElementChild.classList.contains("label")) {
+    box.replaceChildren(el("span", { class: "label", text: "Coordinators" }));
+  }
+  const have = new Map([...box.querySelectorAll("button.chip")].map((b) => [b.dataset.id, b]));
+  let prev = box.firstElementChild;
+  for (const c of want) {
+    let b = have.get(c.id);
+    if (b) have.delete(c.id);
+    else {
+      b = el("button", { class: "chip link", dataset: { id: c.id } });
+      const chip = b;
+      b.addEventListener("click", () => quiet(send("select", { level: Number(chip.dataset.level), index: Number(chip.dataset.index) })));
+    }
+    b.dataset.level = String(c.lv);
+    b.dataset.index = String(c.a);
+    if (b.textContent !== c.text) b.textContent = c.text;
+    const title = `train coordinator ${c.a} of level ${c.lv}`;
+    if (b.title !== title) b.title = title;
+    b.classList.toggle("on", c.on);
+    if (prev.nextElementSibling !== b) prev.after(b);
+    prev = b;
+  }
+  for (const b of have.values()) b.remove();
 }
 
 export function fillLevels() {

@@ -18,10 +18,15 @@ export function soon(key, fn, ms) {
   timers[key] = setTimeout(fn, ms);
 }
 
+// Flags raised as the agents run come many a second: they go to the log, and to the status line only once
+// what was last said there for the person ("saved approach_ball", an error) has had time to be read.
+const MINOR = new Set(["flag"]);
+const READ_MS = 4000;
 let lastEvent = { event: "", text: "", t: 0 };
 export function status(text, kind = "", event = "") {
   const s = $("#status");
   const now = performance.now();
+  if (MINOR.has(event) && !MINOR.has(lastEvent.event) && now - lastEvent.t < READ_MS) { log(text, kind); return; }
   // Switching to testing says two things at once: what was learned, and the new mode.
   const shown = event === "mode" && lastEvent.event === "learned" && now - lastEvent.t < 500 ? `${lastEvent.text}; ${text}` : text;
   s.textContent = shown;

@@ -325,7 +325,16 @@ function drawLegend() {
   const box = $("#legend");
   if (box.dataset.key === key) return;
   box.dataset.key = key;
-  box.replaceChildren(...h.labels.map((l) => el("span", {}, el("i", { style: `background:${stateColour(l)}` }), l)));
+  // One entry per colour: agents are coloured by their innermost state, so "approach/start" and "servo/start"
+  // share one, named by that state (the full paths in its tooltip).
+  const byLeaf = new Map();
+  for (const l of h.labels) {
+    const leaf = l.split("/").pop();
+    if (!byLeaf.has(leaf)) byLeaf.set(leaf, []);
+    byLeaf.get(leaf).push(l);
+  }
+  box.replaceChildren(...[...byLeaf].map(([leaf, all]) =>
+    el("span", { title: all.join(", ") }, el("i", { style: `background:${stateColour(leaf)}` }), leaf)));
 }
 
 canvas.addEventListener("click", (ev) => {
