@@ -116,3 +116,13 @@ def test_what_the_page_says_of_the_classifier_and_the_keys(swarm_page: Any) -> N
     page.wait_for_function("() => document.querySelector('#status').textContent.includes('supervise2: nothing to "
                            "relearn, no state\\'s examples changed since it last learned')")
     assert "learned 0 states" not in page.locator("#log").inner_text()
+
+
+def test_a_team_lesson_card_names_the_level_it_trains(swarm_page: Any) -> None:
+    page = swarm_page
+    page.click(".tab[data-tab=library]")
+    level = {name: page.locator(f'.lib-item.lesson[data-name="{name}"] .level').inner_text()
+             for name in ("goto", "forage", "control_forage", "supervise2")}
+    assert level == {"goto": "trains the robots (level 0)", "forage": "trains the robots (level 0)",
+                     "control_forage": "trains the coordinators of level 1",
+                     "supervise2": "trains the coordinators of level 2"}

@@ -10,8 +10,14 @@ function chipLinks(names, cls = "") {
   return names.length ? names.map((n) => el("span", { class: `chip ${cls}`, text: n })) : [el("span", { class: "dim", text: "—" })];
 }
 
+function levelText(level) {
+  return level > 0 ? `trains the coordinators of level ${level}` : "trains the robots (level 0)";
+}
+
 export function drawLibrary() {
   const lib = app.library, box = $("#library");
+  // In a team every lesson card says which level it trains: the robots, or the coordinators of a level.
+  const teams = lib.templates.some((t) => t.level > 0);
   const lessons = lib.templates.map((t) => {
     const ready = !t.missing.length;
     const btn = t.exists
@@ -20,6 +26,7 @@ export function drawLibrary() {
     return el("div", { class: "lib-item lesson", dataset: { name: t.name } },
       el("div", { class: "nm", text: t.name + (t.parameters.length ? `(${t.parameters.join(", ")})` : "") }),
       el("div", { class: "doc", text: t.doc }),
+      teams ? el("div", { class: "level" }, el("span", { class: `chip lv${Math.min(t.level, 4)}`, text: levelText(t.level) })) : null,
       el("div", { class: "meta" }, el("b", { text: "states" }), ...t.states.filter((s) => s.name !== "start").map((s) => el("span", { class: "chip", text: `${s.name}: ${sig(s)}` }))),
       el("div", { class: "meta" }, el("b", { text: "features" }), ...chipLinks(t.features.map(sig))),
       !ready ? el("div", { class: "doc", text: `needs ${t.missing.join(", ")} in the library first` }) : null,
