@@ -237,5 +237,5 @@ def test_the_trainer_draws_every_forager_and_box_of_the_l4_swarm(tmp_path: Path)
         assert (s.level, s.agent) == (4, 2)
     finally:
         s.close()
-    with pytest.raises(Exception, match="hierarchy 'L4', not 'L2'"):
+    with pytest.raises(Exception, match=r"was made for scenario 'swarm-forage' \(hierarchy L4\), not hierarchy L2"):
         open_trainer(tmp_path / "l4.hitab", scenario="swarm-forage", hierarchy="L2")
