@@ -566,7 +566,9 @@ def test_learn_remembers_the_classifier_chosen(good_project: Path, tmp_path: Pat
     assert main(["learn", str(p), "--hfa", "fetch", "--classifier", "knn"]) == 0
     assert "(knn;" in capsys.readouterr().out
     assert main(["learn", str(p)]) == 0
-    lines = {ln.split(" of ")[1].split()[0]: ln for ln in capsys.readouterr().out.splitlines()}
+    # "learned 2 states of fetch in 3 ms (...)", or "shuttle: nothing to relearn, ... (...)"
+    lines = {(ln.split(" of ")[1] if " of " in ln else ln).split()[0].rstrip(":"): ln
+             for ln in capsys.readouterr().out.splitlines()}
     assert sorted(lines) == ["fetch", "patrol_line", "shuttle"]
     assert "(knn;" in lines["fetch"] and "(c45;" in lines["shuttle"] and "(c45;" in lines["patrol_line"]
     with Project.open(p, readonly=True) as project:

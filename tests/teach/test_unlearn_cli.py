@@ -49,7 +49,7 @@ def test_why_lists_the_examples_behind_a_decision(tmp_path: Path, capsys: pytest
     doc = json.loads(capsys.readouterr().out)
     assert doc["choice"] == "left" and {e["to"] for e in doc["examples"]} == {"left"}
     assert main(["why", str(p), "--hfa", "bounce", "--state", "right", "--feature", "speed=1"]) == 1
-    assert "no such feature column" in capsys.readouterr().err
+    assert "unknown feature column 'speed' in HFA 'bounce' of " in capsys.readouterr().err
 
 
 def test_unlearn_dry_run_then_unlearn_then_restore(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
