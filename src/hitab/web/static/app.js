@@ -37,9 +37,16 @@ function onMessage(m) {
     case "control":
       setControl(m.you_drive, m.driver);
       break;
-    case "scene":
+    case "scene": {
+      // A lesson taught in its own world swaps the world under the page: say so, with how many agents it has.
+      const before = app.scene;
       setScene(m.scene);
+      if (before && before.n !== m.scene.n) {
+        status(`the world changed: ${m.scene.n} agent${m.scene.n === 1 ? "" : "s"} now, ${before.n} before` +
+          " (a lesson is taught in its own world)");
+      }
       break;
+    }
     case "ok":
       // What the command caused, every page hears as events; the reply's words are for the rest.
       if (m.text && !m.events) status(m.text);
