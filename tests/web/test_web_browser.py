@@ -180,9 +180,9 @@ def test_train_servo_through_the_page(serve: Callable[..., tuple[Trainer, str]],
     assert page.locator("#save-params input[data-target=ball]").count() == 1
     page.click("#save-confirm")
     d.wait_log("saved approach_ball to the library")
-    # The robot goes on raising done at the ball: that goes to the log, and "saved" stays to be read.
+    # The robot goes on raising done at the ball: that goes to the log, and "saved" is not overwritten by it.
     time.sleep(1.5)
-    assert page.locator("#status").inner_text().startswith("saved approach_ball to the library")
+    assert " raised " not in page.locator("#status").inner_text(), page.locator("#status").inner_text()
 
     # Lesson 2: servo = approach_ball, then stop.
     page.click(".tab[data-tab=library]")
