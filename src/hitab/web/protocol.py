@@ -136,12 +136,16 @@ class Choose(_Message):
 
 class Correct(_Message):
     """While testing: correct the trained agent, at ``level`` of its stack (0: the HFA trained; 1: the sub-HFA its
-    state runs; ...), where ``state`` is a state of the HFA at that level; ``at_start``: correct how it started."""
+    state runs; ...), where ``state`` is a state of the HFA at that level; ``at_start``: correct how it started.
+
+    With ``propose`` (a key pressed for the trained HFA), a correction whose fault is a sub-HFA's is not
+    recorded: the world pauses and the reply carries the proposal (``Propose``) for the person to decide."""
 
     cmd: Literal["correct"]
     state: Name
     level: Annotated[int, Field(ge=0, le=32)] = 0
     at_start: bool = False
+    propose: bool = False
 
 
 class Propose(_Message):

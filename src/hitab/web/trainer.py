@@ -443,12 +443,20 @@ class Trainer:
         match cmd:
             case P.Choose(state=state):
                 out["text"] = _pair_text(s.choose(state))
-            case P.Correct(state=state, level=level, at_start=at_start):
-                recorded = s.correct(state, level=level, at_start=at_start)
-                out["text"] = _pair_text(recorded)
-                # What unlearning would take out, shown beside the correction; the page's Unlearn applies it.
-                if recorded[0].id is not None:
-                    out["suspects"] = views.finite(s.unlearn(recorded[0].id, apply=False).to_json())
+            case P.Correct(state=state, level=level, at_start=at_start, propose=propose):
+                proposal = s.propose_level(state) if propose and level == 0 and not at_start else None
+                if proposal is not None and proposal.level:
+                    # The person decides where it goes; the situation waits meanwhile.
+                    out["paused"] = not s.paused
+                    s.pause()
+                    out["text"] = f"the mistake looks like {proposal.hfa}'s: {proposal.why}"
+                    out["proposal"] = proposal.to_json()
+                else:
+                    recorded = s.correct(state, level=level, at_start=at_start)
+                    out["text"] = _pair_text(recorded)
+                    # What unlearning would take out, shown beside the correction; the page's Unlearn applies it.
+                    if recorded[0].id is not None:
+                        out["suspects"] = views.finite(s.unlearn(recorded[0].id, apply=False).to_json())
             case P.Propose(state=state):
                 proposal = s.propose_level(state)
                 out["text"] = (f"correct {proposal.hfa} at level {proposal.level}: {proposal.state} ({proposal.why})"

@@ -3,6 +3,7 @@ import { $ } from "./dom.js";
 import { app, soon } from "./page.js";
 import { quiet, send } from "./conn.js";
 import { chooseState } from "./hfa.js";
+import { answer, proposing } from "./propose.js";
 import { openSave } from "./save.js";
 import { showWhy } from "./unlearn.js";
 
@@ -40,6 +41,11 @@ document.addEventListener("keydown", (ev) => {
   if ($("#save-dialog").open) return;
   const k = ev.key;
   let handled = true;
+  if (proposing()) {  // a proposal waits: Enter accepts it, Esc keeps the correction where it was pressed
+    if (k === "Enter" || k === "Escape") answer(k === "Enter");
+    ev.preventDefault();
+    return;
+  }
   if (app.stateKeys.has(k)) chooseState(app.stateKeys.get(k));
   else if (k === "t" || k === "T") quiet(send("toggle"));
   else if (k === " ") quiet(send(app.paused ? "resume" : "pause"));

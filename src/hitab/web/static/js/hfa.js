@@ -4,7 +4,7 @@ import { FLAGS } from "./facts.js";
 import { app, STATE_KEYS, status } from "./page.js";
 import { api, quiet, send } from "./conn.js";
 import { fillExampleFilter } from "./examples.js";
-import { onCorrected } from "./unlearn.js";
+import { correctOrPropose } from "./propose.js";
 
 /** Light the state a frame's header says the trained HFA is in (none when another HFA runs on top). */
 export function highlight(h) {
@@ -50,8 +50,8 @@ function stateButtons(doc) {
 export function chooseState(name) {
   const b = document.querySelector(`#state-buttons .state-btn[data-state="${CSS.escape(name)}"]`);
   if (b) { b.classList.remove("pulse"); void b.offsetWidth; b.classList.add("pulse"); }
-  const p = quiet(send(app.mode === "testing" ? "correct" : "choose", { state: name }));
-  p.then((m) => onCorrected(m), () => {});
+  if (app.mode === "testing") correctOrPropose(name);
+  else quiet(send("choose", { state: name }));
 }
 
 export async function refreshHFA(force = false) {
