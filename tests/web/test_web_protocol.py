@@ -431,3 +431,40 @@ def test_a_correction_at_the_level_at_fault_over_the_socket(page: Page, client: 
         "correct: field 'level' expected a number greater than or equal to 0, got -1")
     assert "nothing runs at level 3" in page.error("correct", state="approach", level=3)
     page.alive()
+
+
+def test_check_episodes_over_the_socket_and_in_the_library(page: Page, client: tuple[TestClient, Trainer]) -> None:
+    from hitab.model.jsonfmt import hfa_to_json
+    from hitab.scenarios.base import with_policy
+
+    c, trainer = client
+    s = trainer.session
+    page.ok("pause")
+    oracle = with_policy(trainer.lessons["approach_ball"])  # runs its lesson's policy: it reaches the ball
+    s.library.add(oracle)
+    s.project.put_definition(oracle.name, hfa_to_json(oracle))
+    page.ok("train", name="approach_ball", lesson="approach_ball")
+    page.ok("mode", mode="testing")
+    for _ in range(60):
+        page.ok("step", n=10)
+        if any(e["event"] == "check" for e in page.events):
+            break
+    (check,) = [e for e in page.events if e["event"] == "check"]
+    assert check["hfa"] == "approach_ball" and check["succeeded"] is True
+    assert check["checks"] == {"passed": 1, "failed": 0, "in_row": 1, "needed": 3, "ready": False}
+    assert "check episode of approach_ball succeeded" in check["text"] and "1 of 3 in a row" in check["text"]
+    page.ok("step")
+    page.ok("step")  # a command's frame comes after its reply: the one before is the first step's
+    assert page.frames[-1]["checks"]["in_row"] == 1 and page.frames[-1]["checks"]["running"] is False
+    page.ok("reset")
+    page.ok("step")
+    page.ok("step")
+    assert page.frames[-1]["checks"]["running"] is True  # the next episode is the next check
+    page.ok("correct", state="search")
+    fail = [e for e in page.events if e["event"] == "check"][-1]
+    assert fail["succeeded"] is False and fail["text"].startswith("check episode of approach_ball failed (corrected")
+    lib = c.get("/api/library").json()
+    assert {h["name"]: h["checks"]["passed"] for h in lib["hfas"]}["approach_ball"] == 1
+    card = {t["name"]: t for t in lib["templates"]}["approach_ball"]
+    assert card["checks"]["in_row"] == 0 and card["checks"]["ready"] is False
+    page.alive()

@@ -33,6 +33,7 @@ from hitab.model.hfa import State
 from hitab.model.params import Param
 from hitab.model.runtime import FlagRaised, StateChanged
 from hitab.scenarios.base import Lesson, Scenario
+from hitab.teach.checks import CheckEpisodes, Verdict
 from hitab.teach.session import (
     EpisodeReset,
     ExamplesChanged,
@@ -158,6 +159,9 @@ class Trainer:
         self._events = 0
         """Session events broadcast so far (a reply says how many its command caused)."""
         self._unsubscribe = session.subscribe(self._on_event)
+        self.checks = CheckEpisodes(session, scenario, self.lessons, on_verdict=self._on_verdict)
+        """The check episodes of the lesson taught (``hitab.teach.checks``)."""
+        self._unsubscribe_checks = session.subscribe(self.checks.observe)
 
     # ------------------------------------------------------------------ lifecycle
 
@@ -182,6 +186,7 @@ class Trainer:
                 await page.ws.close(code=1001)
         self._pages.clear()
         self._unsubscribe()
+        self._unsubscribe_checks()
         self._pool.shutdown(wait=True)
 
     async def call(self, fn: Callable[..., T], *args: Any) -> T:
@@ -237,6 +242,7 @@ class Trainer:
         if not self.session.step(1):
             return None
         self.ticks += 1
+        self.checks.after_tick()
         return self._frame() if want_frame else None
 
     # ------------------------------------------------------------------ frames
@@ -258,6 +264,9 @@ class Trainer:
             "features": {k: (round(v, 3) if math.isfinite(v) else None)
                          for k, v in (rt.features(s.agent).items() if 0 <= s.agent < rt.n else ())},
         }
+        if s.hfa in self.lessons:  # its check episodes: how many in a row, whether one is under way
+            header["checks"] = {**self.checks.count(s.hfa).to_json(self.checks.needed),
+                                "running": self.checks.running == s.hfa}
         team = s.team
         if team is not None:
             levels = []
@@ -286,6 +295,13 @@ class Trainer:
             self._loop.call_soon_threadsafe(self._broadcast, dict(message))
 
     # ------------------------------------------------------------------ session events
+
+    def _on_verdict(self, v: Verdict) -> None:
+        """A check episode ended (on the session's thread): every page hears how, and the counts."""
+        self._events += 1
+        self._from_thread({"type": "event", "event": "check", "text": v.describe(self.checks.needed),
+                           "hfa": v.hfa, "succeeded": v.succeeded,
+                           "checks": v.count.to_json(self.checks.needed)})
 
     def _on_event(self, event: SessionEvent) -> None:
         msg = self._event_message(event)
@@ -484,7 +500,9 @@ class Trainer:
                 s.resume()
                 out["text"] = "running"
             case P.Step(n=n):
-                s.step(n, force=True)
+                for _ in range(n):
+                    s.step(1, force=True)
+                    self.checks.after_tick()
                 self.ticks += n
                 out["text"] = f"stepped {n} tick{'s' if n != 1 else ''}"
             case P.Speed(tps=tps):

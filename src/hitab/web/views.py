@@ -17,6 +17,7 @@ from hitab.model.jsonfmt import hfa_to_json
 from hitab.model.params import Param, binding_text
 from hitab.model.render import to_text
 from hitab.scenarios.base import Lesson
+from hitab.teach.checks import check_count
 from hitab.teach.session import Session
 
 __all__ = ["examples_doc", "finite", "hfa_doc", "library_doc", "rules_doc", "why_doc"]
@@ -60,6 +61,8 @@ def library_doc(session: Session, lessons: Mapping[str, Lesson]) -> dict[str, An
             "learned": sorted(h.transitions),
             "examples": s.project.count(name),
             "lesson": name in lessons,
+            # Check episodes passed (hitab.teach.checks): a behaviour that never passed one is marked.
+            "checks": check_count(s.project, name).to_json(),
         })
     basics = [{"name": n, "parameters": list(b.parameters), "doc": b.doc,
                "used_by": sorted(lib.used_by(n))}
@@ -83,7 +86,7 @@ def library_doc(session: Session, lessons: Mapping[str, Lesson]) -> dict[str, An
                                        for k, v in f.get("bind", {}).items()}}
                          for f in doc["features"]],
             "bindings": dict(t.bindings), "missing": missing, "exists": name in lib,
-            "level": t.level,
+            "level": t.level, "checks": check_count(s.project, name).to_json(),
         })
     return {
         "hfas": hfas, "basics": basics, "features": feats, "templates": templates,

@@ -85,6 +85,9 @@ function onEvent(m) {
     case "mode":
       setMode(m.mode);
       break;
+    case "check":  // a check episode ended: the cards' "ready" and the library's marks follow
+      soon("library", refreshLibrary, 50);
+      break;
   }
 }
 

@@ -48,6 +48,7 @@ export function onHeader(h) {
   if (document.activeElement !== $("#agent-select")) $("#agent-select").value = String(h.agent);
   if (Number($("#level-select").value || 0) !== h.level) $("#level-select").value = String(h.level);
   highlight(h);
+  showChecks(h.checks);
   showFeatures(h.features || {});
   showCoordinators(h);
 }
@@ -64,6 +65,19 @@ export function setMode(mode) {
   if (!app.hfa) hint.textContent = "Pick a lesson in the Library, or define a new HFA.";
   else if (mode === "testing") hint.textContent = "Testing: the learned HFA runs on its own. Press a state's key to correct it (back to training). T: training.";
   else hint.textContent = "Training: press a state's key whenever the agent should change what it does. T: test what it learned.";
+}
+
+/** The lesson's check episodes: how many in a row succeeded, and "ready" when its stopping rule holds. */
+function showChecks(c) {
+  const line = $("#check-line");
+  line.hidden = !c;
+  if (!c) return;
+  const all = `${c.passed} passed in all`;
+  const text = c.ready ? `Ready: ${c.in_row} check episodes in a row succeeded (${all}).`
+    : `Check episodes: ${c.in_row} of ${c.needed} in a row succeeded (${all})` +
+      (c.running ? "; this episode is one." : app.mode === "testing" ? "; R starts the next one." : ".");
+  if (line.textContent !== text) line.textContent = text;
+  line.classList.toggle("ready", c.ready);
 }
 
 function showFeatures(f) {

@@ -24,7 +24,8 @@ export function drawLibrary() {
       ? el("button", { class: "small primary", onclick: () => trainLesson(t) }, "Train again")
       : el("button", { class: "small primary", disabled: !ready, onclick: () => startLesson(t) }, "Start lesson");
     return el("div", { class: "lib-item lesson", dataset: { name: t.name } },
-      el("div", { class: "nm", text: t.name + (t.parameters.length ? `(${t.parameters.join(", ")})` : "") }),
+      el("div", { class: "nm" }, t.name + (t.parameters.length ? `(${t.parameters.join(", ")})` : ""),
+        t.checks.ready ? el("span", { class: "chip ready", title: checksTitle(t.checks), text: "ready" }) : null),
       el("div", { class: "doc", text: t.doc }),
       teams ? el("div", { class: "level" }, el("span", { class: `chip lv${Math.min(t.level, 4)}`, text: levelText(t.level) })) : null,
       el("div", { class: "meta" }, el("b", { text: "states" }), ...t.states.filter((s) => s.name !== "start").map((s) => el("span", { class: "chip", text: `${s.name}: ${sig(s)}` }))),
@@ -38,7 +39,8 @@ export function drawLibrary() {
     el("div", { class: "meta" }, el("b", { text: "states" }), ...h.states.filter((s) => s.name !== "start").map((s) => el("span", { class: "chip", text: `${s.name}: ${s.signature}` }))),
     el("div", { class: "meta" }, el("b", { text: "features" }), ...chipLinks(h.features)),
     el("div", { class: "meta" }, el("b", { text: "uses" }), ...chipLinks(h.uses), el("b", { text: "used by" }), ...chipLinks(h.used_by)),
-    el("div", { class: "meta" }, el("span", { text: `${h.examples} examples` }), el("span", { text: `${h.learned.length} states learned` })),
+    el("div", { class: "meta" }, el("span", { text: `${h.examples} examples` }), el("span", { text: `${h.learned.length} states learned` }),
+      checksChip(h.checks)),
     el("div", { class: "btns" }, ...trainControls(h))));
   const basics = lib.basics.map((b) => el("div", {},
     el("code", { text: b.name + (b.parameters.length ? `(${b.parameters.join(", ")})` : "") }), " ",
@@ -54,6 +56,17 @@ export function drawLibrary() {
     el("div", { class: "lib-section" }, el("h4", { text: "Basic behaviours" }), el("div", { class: "basics-list" }, ...basics)),
     el("div", { class: "lib-section" }, el("h4", { text: "Features" }), el("div", { class: "basics-list" }, ...feats)),
     el("div", { class: "lib-section dim small-text", text: `targets in this world: ${lib.targets.join(", ") || "none"}` }));
+}
+
+function checksTitle(c) {
+  return `${c.passed} check episodes passed, ${c.failed} failed; ${c.in_row} of ${c.needed} in a row`;
+}
+
+/** How an HFA fares in its check episodes: never passed one (teach it where it is used), passed some, ready. */
+function checksChip(c) {
+  if (c.ready) return el("span", { class: "chip ready", title: checksTitle(c), text: "ready" });
+  if (!c.passed) return el("span", { class: "chip unchecked", title: checksTitle(c), text: "never passed a check" });
+  return el("span", { class: "chip", title: checksTitle(c), text: `${c.passed} checks passed` });
 }
 
 function sig(s) {
