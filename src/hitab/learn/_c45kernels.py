@@ -99,6 +99,18 @@ def _continuous(
     for c in range(C):
         old_ent -= _lnf(right[c])
     old_ent /= LN2
+    # A cut's gain is the known share times its mutual information with the class, which is at
+    # most its chi-square divergence (see _arc_scan): cuts whose phi² shows they cannot beat the
+    # best so far skip the logarithms, as their gain would not have counted either.
+    share = np.empty(C)
+    inv_k = np.zeros(C)
+    for c in range(C):
+        share[c] = right[c] / known
+        if right[c] > 0:
+            inv_k[c] = 1.0 / right[c]
+    frac = known / total
+    slack = (2 * C + 2) * 1.4e-5 / (LN2 * known) + 1e-9
+    lim = (SMALL - slack) * LN2 / frac
     left = np.zeros(C)
     lw = 0.0
     best, split_at, n_index = 0.0, -1, 0
@@ -111,13 +123,19 @@ def _continuous(
                 lw += wt[i]
             rw = known - lw
             if lw > ms - SMALL and rw > ms - SMALL:
-                s = 0.0
+                q = 0.0
                 for c in range(C):
-                    s += _lnf(left[c]) + _lnf(right[c])
-                new_ent = -(s - _lnf(lw) - _lnf(rw)) / LN2
-                g = _gain(old_ent, new_ent, known, total)
-                if g - best > SMALL:
-                    best, split_at = g, nxt - 1
+                    d = left[c] - lw * share[c]
+                    q += d * d * inv_k[c]
+                if q * known > lim * lw * rw:
+                    s = 0.0
+                    for c in range(C):
+                        s += _lnf(left[c]) + _lnf(right[c])
+                    new_ent = -(s - _lnf(lw) - _lnf(rw)) / LN2
+                    g = _gain(old_ent, new_ent, known, total)
+                    if g - best > SMALL:
+                        best, split_at = g, nxt - 1
+                        lim = (best + SMALL - slack) * LN2 / frac
                 n_index += 1
             last = nxt
     if n_index == 0:
@@ -189,6 +207,46 @@ def _pair_gain(
     new_ent = -(s - _lnf(A) - _lnf(kt - A)) / LN2
     num = known_frac * (old_ent - new_ent)
     return 0.0 if abs(num) < SMALL else num / kt
+
+
+@njit(cache=True)
+def _arc_scan(
+    fixed: int, cand: np.ndarray, fixed_low: bool, best: float, S: np.ndarray, cum: np.ndarray,
+    kt_vec: np.ndarray, share: np.ndarray, inv_kt: np.ndarray, kt: float, ms: float, old_ent: float,
+    known_frac: float,
+) -> tuple[float, int]:
+    """Try the pairs of cuts (``fixed``, ``cand[t]``) in order of t (``fixed`` the later cut unless ``fixed_low``).
+
+    Each pair whose gain beats ``best`` by more than 1e-6 becomes the best,
+    exactly as ``_pair_gain`` on every pair in turn; returns the best gain
+    and the t of the last pair that raised it (-1 if none). A pair's gain is
+    its arc's mutual information with the class (times the known share),
+    which is at most its chi-square divergence phi² = kt / (A (kt - A)) ·
+    Σ_c (in_c - A kt_c / kt)² / kt_c (KL ≤ ln(1 + χ²) ≤ χ²): a few products
+    where the gain takes 2C + 2 logarithms, so a pair whose phi² shows it
+    cannot beat the best is passed over, as trying it would have. The slack
+    covers ``_lnf`` reading 0 below 1e-6 (under 1.4e-5 a term) and rounding.
+    """
+    C = kt_vec.size
+    slack = (2 * C + 2) * 1.4e-5 / (LN2 * kt) + 1e-9
+    lim = (best + SMALL - slack) * LN2 / known_frac  # a pair with phi² at most this cannot beat the best
+    win = -1
+    for t in range(cand.size):
+        ga, gb = (fixed, cand[t]) if fixed_low else (cand[t], fixed)
+        A = S[gb] - S[ga]
+        if not (ms - SMALL < A and kt - A > ms - SMALL):
+            continue  # _pair_gain is -inf here
+        q = 0.0
+        for c in range(C):
+            d = (cum[gb, c] - cum[ga, c]) - A * share[c]
+            q += d * d * inv_kt[c]
+        if q * kt <= lim * A * (kt - A):
+            continue
+        gain = _pair_gain(ga, gb, S, cum, kt_vec, kt, ms, old_ent, known_frac)
+        if gain > best + SMALL:
+            best, win = gain, t
+            lim = (best + SMALL - slack) * LN2 / known_frac
+    return best, win
 
 
 @njit(cache=True)
@@ -283,12 +341,18 @@ def _arc(
     old_ent /= LN2
     known_frac = kt / total
     best, bi, bj = 0.0, -1, -1
+    share = np.empty(C)
+    inv_kt = np.zeros(C)  # classes without weight here add nothing to phi²
+    for c in range(C):
+        share[c] = kt_vec[c] / kt
+        if kt_vec[c] > 0:
+            inv_kt[c] = 1.0 / kt_vec[c]
     if B <= ARC_EXACT_CUTS:
-        for a in range(B):
-            for b in range(a + 1, B):
-                gain = _pair_gain(bg[a], bg[b], S, cum, kt_vec, kt, ms, old_ent, known_frac)
-                if gain > best + SMALL:
-                    best, bi, bj = gain, a, b
+        for a in range(B - 1):
+            best, t = _arc_scan(bg[a], bg[a + 1 : B], True, best, S, cum, kt_vec, share, inv_kt, kt, ms, old_ent,
+                                known_frac)
+            if t >= 0:
+                bi, bj = a, a + 1 + t
     else:
         # Too many boundaries for every pair: the best pair on a grid of
         # ARC_GRID cuts (nearest boundary, halves up), then each cut moved to
@@ -300,24 +364,27 @@ def _arc(
             if n_grid == 0 or grid[n_grid - 1] != q:
                 grid[n_grid] = q
                 n_grid += 1
-        for a in range(n_grid):
-            for b in range(a + 1, n_grid):
-                gain = _pair_gain(bg[grid[a]], bg[grid[b]], S, cum, kt_vec, kt, ms, old_ent, known_frac)
-                if gain > best + SMALL:
-                    best, bi, bj = gain, grid[a], grid[b]
+        grid_gaps = bg[grid[:n_grid]]
+        for a in range(n_grid - 1):
+            best, t = _arc_scan(grid_gaps[a], grid_gaps[a + 1 : n_grid], True, best, S, cum, kt_vec, share, inv_kt,
+                                kt, ms, old_ent, known_frac)
+            if t >= 0:
+                bi, bj = grid[a], grid[a + 1 + t]
         if bi >= 0:
             for _ in range(20):
                 moved = False
                 for side in range(2):
                     fixed = bj if side == 0 else bi
+                    # Every other cut in order: those before the held one, then those after.
                     rec, ri, rj = 0.0, -1, -1
-                    for o in range(B):
-                        if o == fixed:
-                            continue
-                        lo, hi = (o, fixed) if o < fixed else (fixed, o)
-                        gain = _pair_gain(bg[lo], bg[hi], S, cum, kt_vec, kt, ms, old_ent, known_frac)
-                        if gain > rec + SMALL:
-                            rec, ri, rj = gain, lo, hi
+                    rec, t = _arc_scan(bg[fixed], bg[:fixed], False, rec, S, cum, kt_vec, share, inv_kt, kt, ms,
+                                       old_ent, known_frac)
+                    if t >= 0:
+                        ri, rj = t, fixed
+                    rec, t = _arc_scan(bg[fixed], bg[fixed + 1 : B], True, rec, S, cum, kt_vec, share, inv_kt, kt, ms,
+                                       old_ent, known_frac)
+                    if t >= 0:
+                        ri, rj = fixed, fixed + 1 + t
                     if ri >= 0 and rec > best + SMALL:
                         best, bi, bj, moved = rec, ri, rj, True
                 if not moved:
