@@ -33,6 +33,7 @@ import numpy as np
 from hitab.model.examples import ExampleKind
 from hitab.model.runtime import Runtime
 from hitab.scenarios.base import Lesson, Scenario
+from hitab.teach.entries import Entry
 from hitab.teach.judge import Follow, Judge, Seen
 from hitab.teach.levels import started_here
 from hitab.teach.session import Mode, Session
@@ -452,7 +453,7 @@ class Demonstrator:
                 self._new_episode(session, lesson)
             below |= self._demonstrate(session, lesson, result)
         self._check_below(session, below, lesson, result)
-        result.stopped = self._rounds(session, lesson, result, result, entries=bool(session.entries(h.name)))
+        result.stopped = self._rounds(session, lesson, result, result, entries=session.entries(h.name))
         result.learned = result.stopped is Stop.GOOD_ENOUGH
         if session.mode is not Mode.TESTING:
             session.testing()
@@ -531,17 +532,18 @@ class Demonstrator:
         return None
 
     def _rounds(self, session: Session, lesson: Lesson, result: LessonResult, phase: LessonResult, *,
-                entries: bool) -> Stop:
+                entries: Sequence[Entry]) -> Stop:
         """Test-and-correct rounds of ``lesson`` until its stopping rule holds; ``phase``: whose budget is spent.
 
-        ``entries``: the check episodes start from where parents entered it.
+        ``entries``: where parents entered ``lesson``'s HFA, the check episodes drawn from them (none: each
+        starts in the lesson's own world).
         """
         in_row = 0
         rounds = 0
         while rounds < self.rounds and not self._spent(phase):
             rounds += 1
             result.rounds += 1
-            seed = self._entry_episode(session, lesson) if entries else self._new_episode(session, lesson)
+            seed = self._entry_episode(session, entries) if entries else self._new_episode(session, lesson)
             start = self._start(session, seed) if self.stopping == "good-enough" else None
             self._test(session, result)
             result.episodes += 1
@@ -571,7 +573,8 @@ class Demonstrator:
 
     def _check_again(self, session: Session, child: Lesson, parent: Lesson, phase: LessonResult) -> None:
         """Check ``child`` from the entries ``parent`` recorded, then go back to ``parent``'s lesson (rule 4)."""
-        if not session.entries(child.name) or child.level != session.level:
+        entries = self._entries(session, child, parent)
+        if not entries or child.level != session.level:
             return
         t0 = time.perf_counter()
         res = self._results.get(child.name) or LessonResult(child.name)
@@ -579,7 +582,7 @@ class Demonstrator:
         rounds, passed = res.rounds, res.checks_passed
         session.stop_training()
         session.train(child.name, child.bindings)
-        stop = self._rounds(session, child, res, phase, entries=True)
+        stop = self._rounds(session, child, res, phase, entries=entries)
         if session.mode is not Mode.TESTING:
             session.testing()
         session.save()
@@ -714,9 +717,16 @@ class Demonstrator:
         session.use_world(make(seed), seed=seed)
         return seed
 
-    def _entry_episode(self, session: Session, lesson: Lesson) -> int:
-        """A check episode from one of the places parents entered the lesson's HFA, drawn at random; its seed."""
-        entries = session.entries(lesson.name)
+    def _entries(self, session: Session, lesson: Lesson, parent: Lesson) -> list[Entry]:
+        """Where ``lesson``'s HFA was entered while ``parent``'s lesson ran: the parent's own worlds and targets.
+
+        Only those: the parent's lesson goes on in the world the check leaves, and an entry recorded in another
+        lesson's world may lack the parent's targets.
+        """
+        return [e for e in session.entries(lesson.name) if e.lesson == parent.name]
+
+    def _entry_episode(self, session: Session, entries: Sequence[Entry]) -> int:
+        """A check episode from one of ``entries``, drawn at random; its seed."""
         session.use_entry(entries[int(self._entry_rng.integers(len(entries)))])
         return session.seed
 
