@@ -57,7 +57,7 @@ import numpy as np
 from hitab.experiments.registry import Experiment, Options, register
 from hitab.experiments.report import fmt, line_plot, markdown_table, mean_ci
 
-__all__ = ["CLASSIFIERS", "DATASETS", "EXPERIMENT", "METHODS", "NOISE", "SPARSITY", "configs", "load_dataset", "report", "run",
+__all__ = ["CLASSIFIERS", "DATASETS", "EXPERIMENT", "METHODS", "NOISE", "SPARSITY", "configs", "enn_flags", "load_dataset", "report", "run",
            "split"]
 
 SKLEARN_DATASETS = ("iris", "wine", "breast_cancer")
@@ -209,7 +209,8 @@ def _cleanlab_flags(make: Any, X: np.ndarray, y: np.ndarray, C: int, seed: int) 
         return np.zeros(len(y), dtype=bool)
 
 
-def _enn_flags(X: np.ndarray, y: np.ndarray) -> np.ndarray:
+def enn_flags(X: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """imbalanced-learn's ENN (all classes, its defaults) on standardised rows: which rows it would remove."""
     from imblearn.under_sampling import EditedNearestNeighbours
 
     mu, sd = X.mean(axis=0), X.std(axis=0)
@@ -281,7 +282,7 @@ def _stream(method: str, clf_name: str, X: np.ndarray, y: np.ndarray, parts: dic
         trusted.append(True)
         if method in ("cleanlab", "enn"):
             XA, yA = np.asarray(rows_X), np.asarray(rows_y)
-            flags = _cleanlab_flags(make, XA, yA, parts["C"], seed) if method == "cleanlab" else _enn_flags(XA, yA)
+            flags = _cleanlab_flags(make, XA, yA, parts["C"], seed) if method == "cleanlab" else enn_flags(XA, yA)
             removed = flags[:n0].copy()  # corrections are never removed
         done += 1
         model, _ = current()

@@ -48,6 +48,7 @@ import numpy as np
 
 from hitab.experiments.registry import Experiment, Options, register
 from hitab.experiments.report import fmt, markdown_table, mean_ci
+from hitab.experiments.unlearning import enn_flags
 
 __all__ = ["CLASSIFIERS", "EXPERIMENT", "configs", "report", "run"]
 
@@ -186,24 +187,6 @@ def _cleanlab_ranked(probs: np.ndarray, y: np.ndarray) -> list[int]:
     return [int(i) for i in np.asarray(got)]
 
 
-def _enn_flags(X: np.ndarray, y: np.ndarray) -> np.ndarray:
-    """imbalanced-learn's ENN (all classes, its defaults) on standardised rows: which rows it would remove."""
-    from imblearn.under_sampling import EditedNearestNeighbours
-
-    mu, sd = X.mean(axis=0), X.std(axis=0)
-    Z = (X - mu) / np.where(sd > 0, sd, 1.0)
-    if len(y) <= 3 or np.unique(y).size < 2:
-        return np.zeros(len(y), dtype=bool)
-    try:
-        enn = EditedNearestNeighbours(sampling_strategy="all").fit(Z, y)
-        enn.fit_resample(Z, y)
-    except ValueError:
-        return np.zeros(len(y), dtype=bool)
-    keep = np.zeros(len(y), dtype=bool)
-    keep[enn.sample_indices_] = True
-    return ~keep
-
-
 def _tally(removed: list[int], leaf: list[int], flipped: np.ndarray) -> dict[str, int]:
     return {"removed": len(removed), "removed_flipped": int(sum(bool(flipped[i]) for i in removed)),
             "leaf_flipped_removed": int(sum(bool(flipped[i]) for i in removed if i in set(leaf)))}
@@ -241,7 +224,7 @@ def _run_decision(config: dict[str, Any]) -> dict[str, Any]:
         leaf = [s.index for s in found.suspects]
         limit = budget_for(found.size)
         candidates = leaf[:limit]
-        enn = _enn_flags(np.vstack([Xt, x[None]]), np.append(yt, want))[: len(yt)]
+        enn = enn_flags(np.vstack([Xt, x[None]]), np.append(yt, want))[: len(yt)]
         cl = [i for i in ranked if i in set(candidates)][:limit]
         en = [i for i in candidates if enn[i]][:limit]
         hit = list(decision.remove)
