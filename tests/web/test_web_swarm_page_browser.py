@@ -121,7 +121,7 @@ def test_what_the_page_says_of_the_classifier_and_the_keys(swarm_page: Any) -> N
 def test_a_team_lesson_card_names_the_level_it_trains(swarm_page: Any) -> None:
     page = swarm_page
     # Starting the lesson swapped the whole field (50 foragers) for the lesson's own world, and the page said so.
-    assert "the world changed: 25 agents now, 50 before (a lesson is taught in its own world)" in (
+    assert "the world changed: 25 agents now, 50 before: supervise2 is taught in its own world" in (
         page.locator("#log").inner_text())
     page.click(".tab[data-tab=library]")
     level = {name: page.locator(f'.lib-item.lesson[data-name="{name}"] .level').inner_text()

@@ -96,6 +96,15 @@ class TeamLike(Protocol):
 
     def reset(self, seed: int | None = None) -> None: ...
 
+    def role_of(self, level: int, unit: int) -> str | None:
+        """The role of ``unit`` of ``level`` (None: none)."""
+        ...
+
+    def assign(self, level: int, units: Iterable[int], behaviour: str,
+               bindings: Mapping[str, str] | None = None) -> None:
+        """Give ``units`` of ``level`` their own top-level behaviour, free of any command."""
+        ...
+
 
 @dataclass
 class _Training:

@@ -47,6 +47,7 @@ def open_trainer(
     hierarchy: str | None = None,
     curriculum: str | None = None,
     next_episode_after: float | None = NEXT_EPISODE_AFTER,
+    test_taught: bool = True,
 ) -> Trainer:
     """A ``Trainer`` over ``project`` (created from the scenario's library when missing) in ``scenario``'s world.
 
@@ -58,6 +59,10 @@ def open_trainer(
     are then taught in the scenario's world rather than in their own.
     ``next_episode_after``: seconds the world holds still on a check
     episode's end before the next episode starts by itself (None: R starts it).
+    ``test_taught``: a project that has taught the scenario's whole task opens
+    testing it on the whole world (``Trainer.test_whole_task``: in a team, every
+    coordinator of its level runs it), so a project left by ``hitab demo`` opens
+    showing what it learned.
 
     Everything that can be refused is refused before the project is written
     to: a project that cannot open in the scenario is left byte for byte as it was.
@@ -90,8 +95,15 @@ def open_trainer(
     except BaseException:
         proj.close()
         raise
-    return Trainer(
+    trainer = Trainer(
         session, scenario=sc, tps=tps, max_fps=max_fps, seed=seed, project_path=str(path.resolve()),
         make_world=make, lesson_worlds=agents == 1, next_episode_after=next_episode_after,
     )
+    if test_taught:
+        try:
+            trainer.test_whole_task()
+        except BaseException:
+            proj.close()
+            raise
+    return trainer
 

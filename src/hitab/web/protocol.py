@@ -203,6 +203,13 @@ class Reset(_Message):
     seed: Annotated[int, Field(ge=0, le=2**63 - 1)] | None = None
 
 
+class UseWorld(_Message):
+    """Teach in the trained lesson's own world (``own``) or in the scenario's whole world; the HFA trained stays."""
+
+    cmd: Literal["world"]
+    own: bool
+
+
 class Select(_Message):
     """Train agent ``index`` of ``level`` (0: the world's agents, 1 and up: coordinators)."""
 
@@ -266,13 +273,13 @@ class Restore(_Message):
 
 _MODELS: tuple[type[_Message], ...] = (
     Hello, Ping, TakeControl, Release, Choose, Correct, Propose, SetMode, Toggle, Undo, Redo, Pause, Resume,
-    Step, Speed, AutoNext, Reset, Select, NewHFA, Train, Save, DeleteExample, SetClassifier, Unlearn, Restore,
+    Step, Speed, AutoNext, Reset, UseWorld, Select, NewHFA, Train, Save, DeleteExample, SetClassifier, Unlearn, Restore,
 )
 _BY_CMD: dict[str, type[_Message]] = {get_args(m.model_fields["cmd"].annotation)[0]: m for m in _MODELS}
 
 Command = Annotated[
     Hello | Ping | TakeControl | Release | Choose | Correct | Propose | SetMode | Toggle | Undo | Redo | Pause
-    | Resume | Step | Speed | AutoNext | Reset | Select | NewHFA | Train | Save | DeleteExample | SetClassifier
+    | Resume | Step | Speed | AutoNext | Reset | UseWorld | Select | NewHFA | Train | Save | DeleteExample | SetClassifier
     | Unlearn | Restore,
     Field(discriminator="cmd"),
 ]

@@ -162,6 +162,8 @@ class Trainer:
         """The check episode that just ended and whose next episode has not started yet."""
         self._world_lesson: str | None = None
         """The lesson whose own world the session is in (None: the scenario's world)."""
+        self.opening = ""
+        """What the page says first (the whole task tested at the start, ``test_whole_task``)."""
         self._last_frame = b""
         self.ticks = 0
         self.frames = 0
@@ -267,6 +269,7 @@ class Trainer:
                 or s.episode != ended.episode):
             return None
         s.reset(self._next_seed())
+        self.spread()
         return self._frame()
 
     def _tick(self, want_frame: bool) -> bytes | None:
@@ -300,6 +303,7 @@ class Trainer:
             support = decision_support(s.library, rt, s.agent)
             if support is not None:
                 header["support"] = support.to_json()
+        header["world"] = self._world_facts()
         if s.hfa in self.lessons:  # its check episodes: how many in a row, whether one is under way
             header["checks"] = {**self.checks.count(s.hfa).to_json(self.checks.needed),
                                 "running": self.checks.running == s.hfa}
@@ -383,7 +387,7 @@ class Trainer:
                     "learned": list(r.learned), "staying": list(r.staying)}
         if isinstance(event, EpisodeReset):
             self._scene = frames.scene(s.world)
-            self._from_thread({"type": "scene", "scene": self._scene})
+            self._from_thread({"type": "scene", "scene": self._scene, "lesson": self._world_lesson})
             seed = "" if event.seed is None else f" (seed {event.seed})"
             return {"type": "event", "event": "reset", "text": f"episode {event.episode}{seed}"}
         if isinstance(event, Saved):
@@ -562,11 +566,20 @@ class Trainer:
                 out["text"] = f"episode {s.episode} (seed {seed})"
                 out["seed"] = seed
             case P.Select(level=level, index=index):
+                was = s.hfa
                 if level == 0 and s.level == 0:
                     s.select_agent(index)
                 else:
                     s.select(level, index)
-                out["text"] = f"training agent {index}" + (f" of level {level}" if level else "")
+                who = f"coordinator {index} of level {level}" if level else f"agent {index}"
+                if s.hfa is not None:
+                    out["text"] = f"training {s.hfa} on {who}"
+                elif was is not None:
+                    out["text"] = f"{who} selected: it does not run {was}, which is no longer trained"
+                else:
+                    out["text"] = f"{who} selected"
+            case P.UseWorld(own=own):
+                out["text"] = self._switch_world(own)
             case P.NewHFA():
                 self._new_hfa(cmd)
                 out["text"] = f"new HFA {cmd.name}: choose its states"
@@ -590,6 +603,7 @@ class Trainer:
                     out["text"] += "; " + s.testing().summary()
             case _:  # pragma: no cover - the connection's own commands never get here
                 raise ProtocolError(f"expected a command that changes the session, got {cmd.cmd}")
+        self.spread()
         # Every page hears of these events; the driving page need not show the reply's text again.
         out["events"] = self._events - before
         return out, self._frame()
@@ -608,16 +622,97 @@ class Trainer:
         t = self.lessons.get(name) if name else None
         if t is not None and (t.level or s.level):
             s.select(t.level, t.agent)
-        own = t is not None and t.make_world is not None and self.lesson_worlds
-        wanted = name if own else None
-        if wanted == self._world_lesson:
+        self._enter_world(name if self._own_world(name) else None)
+
+    def _own_world(self, name: str | None) -> bool:
+        """Whether lesson ``name`` has a world of its own to be taught in here."""
+        t = self.lessons.get(name) if name else None
+        return t is not None and t.make_world is not None and self.lesson_worlds
+
+    def _enter_world(self, lesson: str | None) -> None:
+        """Go on in lesson ``lesson``'s own world (None: the scenario's whole world); the HFA trained stays."""
+        if lesson == self._world_lesson:
             return  # already there: the episode goes on
-        make = t.make_world if own and t is not None else self.make_world
+        t = self.lessons.get(lesson) if lesson else None
+        make = t.make_world if t is not None else self.make_world
         if make is None:
             return
         seed = self._next_seed()
-        s.use_world(make(seed), seed=seed)
-        self._world_lesson = wanted
+        # Said on the page with the scene that follows (the number of agents before and after).
+        self._world_lesson = lesson
+        self.session.use_world(make(seed), seed=seed)
+
+    def _switch_world(self, own: bool) -> str:
+        """The ``world`` command: into the trained lesson's own world, or back to the whole world."""
+        s = self.session
+        if own:
+            if s.hfa is None or not self._own_world(s.hfa):
+                what = f"{s.hfa} has" if s.hfa else "no lesson is trained, so there is"
+                raise HitabError(f"{what} no world of its own here; it is taught in the scenario's world")
+            self._enter_world(s.hfa)
+            return f"{s.hfa}'s own world: {s.agents_runtime.n} agents (Whole field goes back)"
+        self._enter_world(None)
+        going = f"; {s.hfa} goes on" if s.hfa else ""
+        return f"the whole field: {s.agents_runtime.n} agents{going}"
+
+    def _world_facts(self) -> dict[str, Any]:
+        """Which world the page shows (a lesson's own, or the whole one) and whether the trained lesson has its own."""
+        s = self.session
+        return {"lesson": self._world_lesson, "own": s.hfa if self._own_world(s.hfa) else None}
+
+    def spread(self) -> None:
+        """In a team, the HFA trained at a level of coordinators runs on every coordinator of that level.
+
+        Every unit of the trained level with the trained one's role runs it (bound as the trained one is;
+        the others of the level, other roles, go on with what they run) and the levels above stand idle,
+        so nothing commands over it: the whole field runs what is taught, from its level down, and
+        choosing another coordinator of the level goes on training the same HFA.
+        """
+        s = self.session
+        team = s.team
+        if team is None or s.level == 0 or s.hfa is None:
+            return
+        rt = s.runtime
+        if rt.behaviour_of(s.agent) != s.hfa:
+            return
+        role = team.role_of(s.level, s.agent)
+        peers = [u for u in range(rt.n) if u != s.agent and rt.behaviour_of(u) != s.hfa
+                 and team.role_of(s.level, u) == role]
+        if peers:
+            team.assign(s.level, peers, s.hfa, s.bindings)
+        for lv in range(s.level + 1, team.levels):
+            up = team.layer(lv)
+            busy = [u for u in range(up.n) if up.behaviour_of(u) not in (None, "idle")]
+            if busy:
+                team.assign(lv, busy, "idle")
+
+    def test_whole_task(self) -> str | None:
+        """Test the scenario's whole task on its whole world, if the project has taught it; what to say of it.
+
+        The whole task is the curriculum's last lesson; it is taught when it and every HFA it runs has a
+        learned transition. It is then trained on the unit the lesson names, in testing mode, and
+        ``spread`` gives it to every unit of its level: a project left by ``hitab demo`` opens showing
+        what was learned, the whole field running.
+        """
+        s = self.session
+        if not self.scenario.curriculum or s.hfa is not None:
+            return None
+        t = self.scenario.curriculum[-1]
+        if t.name not in s.library or views.untaught_hfas(s.library, [t.name]):
+            return None
+        if t.level or s.level:
+            s.select(t.level, t.agent)
+        s.train(t.name, dict(t.bindings))
+        s.testing()
+        self.spread()
+        rt = s.runtime
+        running = sum(rt.behaviour_of(u) == t.name for u in range(rt.n))
+        where = (f"every coordinator of level {t.level} runs it ({running} of {rt.n})" if t.level
+                 else f"on agent {s.agent}")
+        self.opening = f"{t.name}, the whole task, is taught: testing it on the whole field, {where}"
+        self._scene = frames.scene(s.world)
+        self._last_frame = self._frame()
+        return self.opening
 
     def _new_hfa(self, cmd: P.NewHFA) -> None:
         s = self.session
@@ -647,6 +742,7 @@ class Trainer:
             "levels": s.team.levels if s.team is not None else 1,
             "classifiers": list(classifier_names()),
             "protocol": PROTOCOL_VERSION,
+            "opening": self.opening,
         }
 
     def library_doc(self) -> dict[str, Any]:

@@ -33,17 +33,20 @@ function onMessage(m) {
       fillLevels();
       refreshLibrary();
       status(m.info.description || "connected");
+      if (m.info.opening) status(m.info.opening);
       break;
     case "control":
       setControl(m.you_drive, m.driver);
       break;
     case "scene": {
-      // A lesson taught in its own world swaps the world under the page: say so, with how many agents it has.
+      // A lesson taught in its own world swaps the world under the page (and the whole field comes back
+      // with a button): say so, with how many agents it has.
       const before = app.scene;
       setScene(m.scene);
       if (before && before.n !== m.scene.n) {
-        status(`the world changed: ${m.scene.n} agent${m.scene.n === 1 ? "" : "s"} now, ${before.n} before` +
-          " (a lesson is taught in its own world)");
+        status(`the world changed: ${m.scene.n} agent${m.scene.n === 1 ? "" : "s"} now, ${before.n} before: ` +
+          (m.lesson ? `${m.lesson} is taught in its own world (Back to the whole field, above the world, leaves it)`
+            : "the whole field"));
       }
       break;
     }

@@ -54,7 +54,29 @@ export function onHeader(h) {
   showSupport(h.support);
   showFeatures(h.features || {});
   showCoordinators(h);
+  showWorld(h.world, h.n);
 }
+
+/** Which world the page shows: a lesson's own smaller one (a button back to the whole field), or the whole
+ * one while a lesson that has its own world is trained (a button into it). */
+function showWorld(w, n) {
+  const bar = $("#world-bar");
+  const show = !!w && (w.lesson !== null || w.own !== null);
+  bar.hidden = !show;
+  if (!show) return;
+  const own = w.lesson !== null;
+  const where = own ? `${w.lesson}'s own world, ${n} agents (a lesson is taught in its own, smaller world)`
+    : `the whole field, ${n} agents`;
+  if ($("#world-where").textContent !== where) $("#world-where").textContent = where;
+  const btn = $("#world-switch");
+  const label = own ? "Back to the whole field" : `Teach in ${w.own}'s own world`;
+  if (btn.textContent !== label) btn.textContent = label;
+  btn.dataset.own = own ? "0" : "1";
+  bar.classList.toggle("own", own);
+}
+
+$("#world-switch").addEventListener("click", () =>
+  quiet(send("world", { own: $("#world-switch").dataset.own === "1" })));
 
 export function setMode(mode) {
   app.mode = mode;
