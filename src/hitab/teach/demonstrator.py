@@ -32,7 +32,7 @@ import numpy as np
 
 from hitab.model.examples import ExampleKind
 from hitab.model.runtime import Runtime
-from hitab.scenarios.base import Lesson, Scenario
+from hitab.scenarios.base import Lesson, PolicyView, Scenario, oracle_library
 from hitab.teach.entries import Entry
 from hitab.teach.judge import Follow, Judge, Seen
 from hitab.teach.levels import started_here
@@ -49,8 +49,9 @@ class ErrorModel:
     ``d`` drawn uniformly from ``delay[0]..delay[1]`` (inclusive) per press:
     the key meant then is pressed then, whatever the agent does by that time
     (a reaction under way is not taken back; a demonstration of the state the
-    agent is already in changes nothing and is not recorded), and nothing
-    new is noticed while a press is on its way. ``wrong_key``: the
+    agent is already in changes nothing and is not recorded, and so, while
+    testing, does a late correction asking for the state the agent is in and
+    about to stay in), and nothing new is noticed while a press is on its way. ``wrong_key``: the
     probability that a press hits the key of another state (never ``start``,
     the current state or the right one). ``missed``: the probability that a
     mistake of the agent seen while testing is let go: it is not corrected
@@ -148,7 +149,8 @@ class LessonResult:
     spent: int = 0
     """The examples recorded while its lesson was taught, in any HFA (corrections at fault included)."""
     dropped: int = 0
-    """Corrections on their way to a sub-behaviour that had stopped when they landed."""
+    """Late corrections that landed where they changed nothing: in a sub-behaviour that had stopped, or asking
+    for the state the agent was in and staying in."""
     rechecks: list[dict[str, Any]] = field(default_factory=list)
     """Each time it was checked again where a parent enters it: after which lesson, how it ended."""
     _start: int = field(default=0, repr=False)
@@ -230,16 +232,30 @@ class _Episode:
     corrected: bool = False
     failed: bool = False
     """A correction of a failure was on its way or made (the verdict of an episode that cannot be run again)."""
-    wrong: bool = False
-    """Before any correction, the agent did what must be stopped at once."""
-    succeeded: bool = False
-    """The verdict (rule 3)."""
+    flag: bool = False
+    """Before any correction, a level raised a flag its policy did not want."""
+    trouble: int | None = None
+    """Before any correction, the first tick (counted from the episode's first) the agent was in trouble."""
+    succeeded: bool | None = False
+    """The verdict (rule 3); None: the episode was no check (the policy itself fails from its start)."""
     below: set[str] = field(default_factory=set)
     """Sub-behaviours a correction landed in."""
 
     @property
     def passed(self) -> bool:
-        return self.succeeded
+        return self.succeeded is True
+
+
+@dataclass(frozen=True)
+class _Run:
+    """How one run of a check episode went, left alone: what its verdict rests on (rule 3)."""
+
+    flag: bool
+    """A level raised a flag its policy did not want."""
+    trouble: int | None
+    """The first tick, from the episode's first, the world reported the agent in trouble (None: never)."""
+    ok: bool
+    """The lesson's success test held at its end."""
 
 
 @dataclass
@@ -252,7 +268,11 @@ class Demonstrator:
        there (0: at once, the rule of the first experiments). The policy is
        followed along: it is asked from the state it would have each level
        in by now, so an agent that moved into a wrong state from which the
-       policy would simply stay is still seen to be wrong. A disagreement is
+       policy would simply stay is still seen to be wrong; but when what the
+       agent is about to do is wrong from where it is too, it is corrected
+       from there, and the policy is followed on from there (a full robot
+       that goes on loading is told ``done``, not sent back to where it
+       would have been). A disagreement is
        corrected at once when it would end the episode badly: the agent is
        about to raise ``done``/``failed`` wrongly, the world reports it in
        trouble (``World.trouble``: a collision, the boss within reach), or a
@@ -283,10 +303,17 @@ class Demonstrator:
        run again from its first tick with the behaviour as it was then,
        without the demonstrator, and that run is judged — so correcting a
        harmless difference (a turn begun a little late) does not fail it,
-       and a correction the behaviour could not have done without does. (A
-       team's lesson, which cannot be run again alone, fails a check on a
-       correction of a failure: a flag taken away or raised for it, or one
-       made at once.) A lesson ends after ``checks`` successes in a row, the
+       and a correction the behaviour could not have done without does. A
+       run that went wrong is measured against the demonstrator's own: its
+       policy driving every level from the same first tick (what it would
+       have shown). A flag raised wrongly fails the check; otherwise the
+       check fails only where the policy does not: trouble counts when it
+       comes before the policy's own (a robot whose teacher, driving, would
+       have touched an obstacle by then has done no worse), and a start from
+       which the policy itself fails the success test is no check (counted
+       neither way). (A team's lesson, which cannot be run again alone,
+       fails a check on a correction of a failure: a flag taken away or
+       raised for it, or one made at once.) A lesson ends after ``checks`` successes in a row, the
        last without any correction (the behaviour saved must be one that
        succeeded as it is). An episode ends as soon as its goal is reached —
        the lesson's HFA raised ``done``, the lesson's success test holds, or
@@ -297,8 +324,11 @@ class Demonstrator:
        behaviour (``Session.entries``) when there are any, else from the
        lesson's own world. Bottom-up, a behaviour is taught before any
        parent runs it, so its first checks are in its own world; when a
-       correction lands in it while a parent is taught, it is checked again
-       from the entries that parent recorded, until it succeeds in
+       correction lands in it while a parent is taught — during the parent's
+       demonstrations, or during a check episode of the parent that failed
+       (the corrections made in a check that succeeded left alone were of
+       harmless differences: they teach, and set off nothing) — it is checked
+       again from the entries that parent recorded, until it succeeds in
        ``checks`` of those in a row (or its rounds or the budget run out),
        and the parent's lesson goes on (its count of successes starting
        again).
@@ -378,6 +408,8 @@ class Demonstrator:
         self._results: dict[str, LessonResult] = {}
         self._lesson_of = {les.name: les for les in self.lessons()}
         self._judge = Judge(self._lesson_of, self.patience, self.at_fault)
+        self._oracle: Any = None
+        """Every lesson's HFA run by its policy: the demonstrator's own run of a check episode (rule 3)."""
         """How it judges what the agent is about to do (rules 1 and 2)."""
 
     def lessons(self) -> Sequence[Lesson]:
@@ -527,9 +559,9 @@ class Demonstrator:
             # The top level is the demonstrator's; about to be moved, it stops what runs below it.
             seen = self._judge.below(session, watch.follow, leaving=watch.press is not None)
             fix = self._notice(watch, seen, session, result, ep)
-            if fix is not None and self._correct(session, lesson, fix.seen, result, ep, testing=False):
+            if fix is not None:
                 watch.fix = None
-                if self._spent(phase):
+                if self._correct(session, lesson, fix.seen, result, ep, testing=False) and self._spent(phase):
                     return _Drove.SPENT
         if watch.press is not None and session.runtime.tick >= watch.press[0]:
             key, watch.press = watch.press[1], None
@@ -586,17 +618,19 @@ class Demonstrator:
             self._test(session, result)
             result.episodes += 1
             ep = self._check(session, lesson, result, phase, start)
-            in_row = in_row + 1 if ep.passed else 0
+            if ep.succeeded is not None:  # an episode the policy itself fails from its start is no check
+                in_row = in_row + 1 if ep.passed else 0
             result.checks_passed += int(ep.passed)
             if self.progress:
                 verdict = ("clean" if not ep.corrected else "corrected") if self.stopping == "clean-rounds" else (
-                    "succeeded" if ep.passed else "failed")
+                    "no check" if ep.succeeded is None else "succeeded" if ep.passed else "failed")
                 self.progress(f"{lesson.name}: round {result.rounds}, {self.tally.examples - phase._start} examples, "
                               f"{verdict}")
             # The behaviour saved must be one that succeeded as it is: corrections change it.
             if in_row >= self.checks and not ep.corrected:
                 return Stop.GOOD_ENOUGH
-            if self._check_below(session, ep.below, lesson, phase):
+            # Corrections below that the behaviour did without, left alone, were of harmless differences.
+            if ep.succeeded is False and self._check_below(session, ep.below, lesson, phase):
                 in_row = 0
         return Stop.OUT_OF_BUDGET if self._spent(phase) else Stop.OUT_OF_ROUNDS
 
@@ -638,9 +672,12 @@ class Demonstrator:
         ep = _Episode()
         over = -1  # ticks watched since the goal was reached
         watch = _Watch()
-        for _ in range(lesson.episode_ticks):
-            if self.stopping == "good-enough" and not ep.corrected and not ep.wrong:
-                ep.wrong = self._judge.went_wrong(session.runtime, session.world, session.agent, lesson, session.library)
+        for tick in range(lesson.episode_ticks):
+            if self.stopping == "good-enough" and not ep.corrected and not ep.flag:
+                why = self._judge.went_wrong(session.runtime, session.world, session.agent, lesson, session.library)
+                ep.flag = why == "flag"
+                if why == "trouble" and ep.trouble is None:
+                    ep.trouble = tick
             if session.mode is Mode.TRAINING:  # a correction of the top level, shown through (rule 1)
                 drove = self._drive(session, lesson, result, phase, ep, watch)
                 if drove is _Drove.SPENT:
@@ -667,12 +704,48 @@ class Demonstrator:
         if self.stopping == "clean-rounds":
             ep.succeeded = not ep.corrected
         elif not ep.corrected:
-            ep.succeeded = not ep.wrong and self._succeeded(session.world, session.agents_runtime, judged, lesson)
+            run = _Run(ep.flag, ep.trouble, self._succeeded(session.world, session.agents_runtime, judged, lesson))
+            ep.succeeded = self._verdict(run, start, lesson, session.agent)
         elif start is not None:
-            ep.succeeded = self._alone(start, lesson, session.agent)
+            ep.succeeded = self._verdict(self._alone(start, lesson, session.agent), start, lesson, session.agent)
         else:
             ep.succeeded = not ep.failed and self._succeeded(session.world, session.agents_runtime, judged, lesson)
         return ep
+
+    def _verdict(self, run: _Run, start: _Start | None, lesson: Lesson, agent: int) -> bool | None:
+        """A check episode's verdict from the behaviour's run, measured against the policy's own (rule 3).
+
+        It succeeds when nothing went wrong. It fails on a flag raised
+        wrongly. Otherwise it fails only where the policy, driving every level
+        from the same start, does not: a start from which the policy itself
+        fails the success test is no check (None), and trouble counts only
+        when it comes before the policy's own (an arena's robot that
+        touches an obstacle its teacher would have touched sooner has
+        done no worse).
+        """
+        if not run.flag and run.trouble is None and run.ok:
+            return True
+        if run.flag or start is None:
+            return False
+        teacher = self._teacher(start, lesson, agent)
+        if not teacher.ok:
+            return None
+        if not run.ok:
+            return False
+        assert run.trouble is not None
+        return teacher.trouble is not None and run.trouble >= teacher.trouble
+
+    def _teacher(self, start: _Start, lesson: Lesson, agent: int) -> _Run:
+        """The policy's own run of a check episode: every level driven by its lesson's policy, from its start.
+
+        The lesson's HFA is driven by its policy tick by tick, as in training (a flat lesson's policy needs the
+        world); the behaviours below run their lessons' policies.
+        """
+        if self._oracle is None:
+            self._oracle = oracle_library(self.scenario, monolithic=False)
+            if self.monolithic:
+                self._oracle.add(self.scenario.monolithic.hfa)
+        return self._run(start, self._oracle, lesson, agent, judge=False, drive=True)
 
     def _start(self, session: Session, seed: int) -> _Start | None:
         """The episode as it begins, to run it again without the demonstrator (None: it cannot be).
@@ -683,18 +756,37 @@ class Demonstrator:
             return None
         return _Start(session.world.snapshot(), session.library.copy(), seed, session.bindings)
 
-    def _alone(self, start: _Start, lesson: Lesson, agent: int) -> bool:
-        """Whether the behaviour, as it was when the episode began and left alone, succeeds in it (rule 3)."""
+    def _alone(self, start: _Start, lesson: Lesson, agent: int) -> _Run:
+        """How the behaviour, as it was when the episode began and left alone, does in it (rule 3)."""
+        return self._run(start, start.library, lesson, agent, judge=True)
+
+    def _run(self, start: _Start, library: Any, lesson: Lesson, agent: int, *, judge: bool,
+             drive: bool = False) -> _Run:
+        """Run the episode ``start`` began with ``library``'s behaviours.
+
+        ``judge``: watch for flags raised wrongly; ``drive``: the lesson's policy moves its HFA.
+        """
         world = start.world.snapshot()
-        rt = Runtime(start.library, world, behaviour="idle", seed=start.seed)
+        rt = Runtime(library, world, behaviour="idle", seed=start.seed)
         rt.assign([agent], lesson.name, start.bindings)
-        for _ in range(lesson.episode_ticks):
-            if self._judge.went_wrong(rt, world, agent, lesson, start.library):
-                return False
+        if drive:
+            rt.hold([agent])
+        trouble: int | None = None
+        for tick in range(lesson.episode_ticks):
+            if judge and self._judge.raises_wrongly(rt, world, agent, lesson, library):
+                return _Run(True, trouble, False)
+            if trouble is None and bool(world.trouble(np.array([agent]))[0]):
+                trouble = tick
+            if drive:
+                state = rt.state_of(agent, 0)
+                want = str(lesson.policy(PolicyView(hfa=lesson.name, state=str(state), features=rt.features(agent),
+                                                    world=world, agent=agent, tick=rt.tick)))
+                if want != state:
+                    rt.switch([agent], want)
             rt.step()
             if self._finished_in(world, rt, agent, lesson):
                 break
-        return self._succeeded(world, rt, agent, lesson)
+        return _Run(False, trouble, self._succeeded(world, rt, agent, lesson))
 
     def _correct(self, session: Session, lesson: Lesson, seen: Seen, result: LessonResult, ep: _Episode, *,
                  testing: bool = True) -> bool:
@@ -705,6 +797,8 @@ class Demonstrator:
         rt, a = session.runtime, session.agent
         if seen.level == 0 and not seen.at_start:  # the trained HFA, as it is: the rule of the first experiments
             key = self._press(session, lesson.hfa.state_names, session.state(), seen.want, result)
+            if self._no_change(key, session.state(), session.next_state(), result):
+                return False
             session.correct(key, unlearn=self.unlearn)
         else:
             if rt.behaviour_of(a, seen.level) != seen.hfa:
@@ -716,6 +810,8 @@ class Demonstrator:
             at_start = seen.at_start and started_here(session, seen.level) is not None
             states = session.library.hfa(seen.hfa).state_names
             key = self._press(session, states, "start" if at_start else current, seen.want, result)
+            if not at_start and self._no_change(key, current, rt.peek(a, seen.level), result):
+                return False
             if seen.level == 0 and not at_start:
                 session.correct(key, unlearn=self.unlearn)
             else:
@@ -731,6 +827,13 @@ class Demonstrator:
         return True
 
     # ------------------------------------------------------------------ watching and pressing
+
+    def _no_change(self, key: str, current: str | None, nxt: str | None, result: LessonResult) -> bool:
+        """A late press of the state the agent is in and stays in changes nothing: not recorded (``ErrorModel``)."""
+        if key == current == nxt:
+            result.dropped += 1
+            return True
+        return False
 
     def _press(self, session: Session, states: Sequence[str], current: str, want: str, result: LessonResult) -> str:
         """The key actually pressed when the demonstrator means ``want`` (a wrong one now and then)."""

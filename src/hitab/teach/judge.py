@@ -5,7 +5,7 @@ seen from one tick: :meth:`Judge.disagreement` finds the first level, from
 the top, about to decide otherwise than its own lesson's policy (a
 :class:`Seen`, with whether it is urgent and whether correcting it fails a
 check episode); :meth:`Judge.went_wrong` says whether the agent is about to
-do what must be stopped at once. With ``patience`` the policy is followed
+do what must be stopped at once (a flag raised wrongly, or trouble). With ``patience`` the policy is followed
 along (:class:`Follow`): it is asked from the state it would have each level
 in by now, had it made every move since that level started, and
 :meth:`Judge.advance` makes its moves after each tick. The demonstrator
@@ -85,13 +85,18 @@ class Judge:
     at_fault: bool
     """Every level is judged (else only the HFA taught)."""
 
-    def went_wrong(self, rt: Runtime, world: Any, agent: int, lesson: Lesson, library: Any) -> bool:
-        """Whether the agent is about to do what must be stopped at once: raise a flag wrongly, or is in trouble.
+    def went_wrong(self, rt: Runtime, world: Any, agent: int, lesson: Lesson, library: Any) -> str | None:
+        """What the agent is about to do that must be stopped at once: ``"flag"`` (a flag raised wrongly) or
+        ``"trouble"`` (the world reports it in trouble); None: nothing.
 
         Every level is judged (with ``at_fault``) as long as the levels above it stay.
         """
-        if bool(world.trouble(np.array([agent]))[0]):
-            return True
+        if self.raises_wrongly(rt, world, agent, lesson, library):
+            return "flag"
+        return "trouble" if bool(world.trouble(np.array([agent]))[0]) else None
+
+    def raises_wrongly(self, rt: Runtime, world: Any, agent: int, lesson: Lesson, library: Any) -> bool:
+        """Whether a level of the agent's stack is about to raise ``done``/``failed`` when its policy does not want it."""
         for depth, (name, state) in enumerate(rt.stack(agent)):
             les = lesson if depth == 0 else self.lessons.get(name) if self.at_fault else None
             if les is None or not library.is_hfa(name):
@@ -194,11 +199,23 @@ class Judge:
         """
         rt, a = session.runtime, session.agent
         at = state if self.patience == 0 else self._ghost(session, lesson, follow, depth, name, state)
-        view = PolicyView(hfa=name, state=at, features=rt.features(a, depth), world=session.world, agent=a,
-                          tick=rt.tick)
+        features = rt.features(a, depth)
+
+        def policy(frm: str) -> str:
+            return str(lesson.policy(PolicyView(hfa=name, state=frm, features=features, world=session.world, agent=a,
+                                                tick=rt.tick)))
+
         nxt = rt.peek(a, depth)
         assert nxt is not None
-        want = str(lesson.policy(view))
+        want = policy(at)
+        if at != state and want != nxt:
+            # Wrong from where the policy would be: is it wrong from where the agent is, too? Then it is
+            # corrected from there (a full robot loading is told "done", not taken back to where it set out),
+            # and the policy goes on from where the agent is.
+            here = policy(state)
+            if here != nxt:
+                want = here
+                follow.ghosts[depth].state = state
         follow.wants[depth] = (name, want)
         return want, nxt
 
