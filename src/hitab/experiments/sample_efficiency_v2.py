@@ -115,15 +115,19 @@ Registered in docs/experiments/PROTOCOLS.md before any full run, the same for ev
   1, did not hold when it lies below 1, and is not decided when it contains 1."""
 
 
-def configs(options: Options) -> list[dict[str, Any]]:
-    """(scenario, method, seed) for the oracle and the three teachings; ``--quick``: servo, 7 budgets, 2 seeds."""
+def configs(options: Options, seeds_per_scenario: Mapping[str, int] = SEEDS) -> list[dict[str, Any]]:
+    """(scenario, method, seed) for the oracle and the three teachings; ``--quick``: servo, 7 budgets, 2 seeds.
+
+    ``seeds_per_scenario``: the full grid's seeds of each scenario (a later run of this measure on another
+    protocol registers its own, ``sample_efficiency_v3``).
+    """
     errors = "novice" if options.novice else "none"
     budgets: tuple[int, ...]
     seeds: dict[str, int]
     if options.quick:
         budgets, seeds = GRID[2:9], {"servo": options.seeds_or(2)}
     else:
-        budgets, seeds = GRID, {s: options.seeds_or(SEEDS[s]) for s in SCENARIOS}
+        budgets, seeds = GRID, {s: options.seeds_or(seeds_per_scenario.get(s, 0)) for s in SCENARIOS}
     # Seed by seed across the scenarios, so that a grid stopped part way holds whole seeds of every scenario.
     return [{"scenario": s, "method": m, "seed": k, "errors": errors, "budgets": list(budgets),
              "episodes": EPISODES[s], "worlds": WORLDS, "rounds": ROUNDS, "ticks": TICKS}
@@ -402,8 +406,13 @@ def _curves(records: Sequence[Mapping[str, Any]]) -> tuple[dict[str, dict[str, d
     return out, oracle
 
 
-def report(records: list[dict[str, Any]], out: Path) -> dict[str, Any]:
-    """``report.md``, a plot per scenario with intervals, and the summary (per scenario and method)."""
+def report(records: list[dict[str, Any]], out: Path, *, title: str = "Sample efficiency v2",
+           rule: str = RULE) -> dict[str, Any]:
+    """``report.md``, a plot per scenario with intervals, and the summary (per scenario and method).
+
+    ``title`` and ``rule``: the report's heading and the registered rules it ends with (another run of this
+    measure, ``sample_efficiency_v3``, gives its own).
+    """
     data, oracle = _curves(records)
     errors = sorted({r["config"].get("errors", "none") for r in records}) or ["none"]
     summary: dict[str, Any] = {}
@@ -440,7 +449,7 @@ def report(records: list[dict[str, Any]], out: Path) -> dict[str, Any]:
                           fmt(s["oracle_success"], 3), len(oracle[sc])])
         sections += _section(sc, d, s, out)
     cpu = sum(float(r["result"].get("cpu_seconds", 0.0)) for r in records)
-    lines = ["# Sample efficiency v2: examples to teach a task as well as its teacher, from atomic behaviours", "",
+    lines = [f"# {title}: examples to teach a task as well as its teacher, from atomic behaviours", "",
              f"Demonstrator error model: {', '.join(errors)}. Budgets are demonstrations + corrections (default "
              f"examples not counted) on the √2 grid; every point is a share of the composed oracle's success on the "
              f"same held-out worlds (relative success). A cell of the headline is the median over seeds of the "
@@ -452,7 +461,7 @@ def report(records: list[dict[str, Any]], out: Path) -> dict[str, Any]:
                              "flat / hierarchical", "flat / share", "oracle success", "seeds"], head_rows), "",
              *[_verdict(sc, summary[sc]) for sc in summary], "",
              f"{len(records)} runs, {cpu / 60:.1f} CPU-minutes in all.", "", *sections,
-             "## Rules", "", RULE, "", f"> {FLAT_RULE}", ""]
+             "## Rules", "", rule, "", f"> {FLAT_RULE}", ""]
     (out / "report.md").write_text("\n".join(lines))
     return summary
 
