@@ -120,3 +120,19 @@ def test_runs_repeat_and_the_summary_has_its_shape(tmp_path: Path) -> None:
     assert "**Verdict:**" in text and "growth exponent" in text and "## Rules" in text
     assert (tmp_path / "scaling.png").stat().st_size > 1000
     json.dumps(summary)
+
+
+def test_v2_is_the_same_grid_read_on_the_teaching_as_it_now_is(tmp_path: Path) -> None:
+    from hitab.experiments import task_scaling_v2 as v2
+
+    e = get("task-scaling-v2")
+    assert e.configs(Options()) == configs(Options()) and e.run is run  # the same runs, so the two compare
+    assert "shown through" in e.rule and "shown through" not in get("task-scaling").rule
+    oracle = {"config": {"k": 1, "method": "oracle", "seed": 0}, "result": {"oracle": 1.0, "cpu_seconds": 1.0}}
+    hier = {"config": {"k": 1, "method": "hierarchical", "seed": 0},
+            "result": {"points": {"4": {"success": 0.0}, "8": {"success": 1.0}}, "cpu_seconds": 1.0,
+                       "teachings": [{"used": 8, "rounds": 3, "capped": None, "stopped": {"goto": "good-enough"}}]}}
+    summary = v2.report([oracle, hier], tmp_path)
+    text = (tmp_path / "report.md").read_text()
+    assert text.startswith("# Task scaling v2:") and v2.RULE in text
+    assert summary["hierarchical"]["examples"]["1"]["median"] == 8

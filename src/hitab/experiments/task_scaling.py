@@ -226,8 +226,13 @@ def _or_never(x: int | None) -> int:
     return NEVER if x is None else int(x)
 
 
-def report(records: list[dict[str, Any]], out: Path) -> dict[str, Any]:
-    """``report.md``, ``scaling.png`` and the summary: per method, ``examples`` per k and ``growth_exponent``."""
+def report(records: list[dict[str, Any]], out: Path, *, title: str = "Task scaling", rule: str = RULE
+           ) -> dict[str, Any]:
+    """``report.md``, ``scaling.png`` and the summary: per method, ``examples`` per k and ``growth_exponent``.
+
+    ``title`` and ``rule``: the report's heading and the registered rules it ends with (a later run of this
+    measure, ``task_scaling_v2``, gives its own).
+    """
     per, oracle = _per_seed(records)
     ks = sorted({k for m in per.values() for k in m})
     summary: dict[str, Any] = {"oracle_success": {str(k): float(np.mean(list(oracle[k].values())))
@@ -261,7 +266,7 @@ def report(records: list[dict[str, Any]], out: Path) -> dict[str, Any]:
         rows.append([m + (" (labelled ticks)" if m == "bc" else ""), *cells, exp])
     cpu = sum(float(r["result"].get("cpu_seconds", 0.0)) for r in records)
     seeds = sorted({int(r["config"]["seed"]) for r in records})
-    lines = ["# Task scaling: examples needed as the task grows (visit k waypoints in order)", "",
+    lines = [f"# {title}: examples needed as the task grows (visit k waypoints in order)", "",
              f"Each cell: the median over seeds of the smallest budget from which success stays >= {LEVEL} of the "
              f"composed oracle's on the same held-out worlds, with its 95% bootstrap interval (\"never\": not within "
              f"the grid, counted as {NEVER}). Growth exponent: the slope of log2(median) on log2(k), with its "
@@ -272,7 +277,7 @@ def report(records: list[dict[str, Any]], out: Path) -> dict[str, Any]:
                             [[k, fmt(summary["oracle_success"].get(str(k)), 3)] for k in ks]), "",
              "![scaling](scaling.png)", "",
              f"{len(records)} runs (seeds {', '.join(map(str, seeds))}), {cpu / 60:.1f} CPU-minutes in all.", "",
-             *_teaching_lines(records), "", "## Rules", "", RULE, ""]
+             *_teaching_lines(records), "", "## Rules", "", rule, ""]
     (out / "report.md").write_text("\n".join(lines))
     return summary
 
