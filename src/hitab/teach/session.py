@@ -96,6 +96,10 @@ class TeamLike(Protocol):
 
     def reset(self, seed: int | None = None) -> None: ...
 
+    def parent(self, level: int) -> Any:
+        """For each unit of ``level``, its coordinator's index at ``level + 1`` (-1: none)."""
+        ...
+
     def role_of(self, level: int, unit: int) -> str | None:
         """The role of ``unit`` of ``level`` (None: none)."""
         ...

@@ -66,6 +66,9 @@ T = TypeVar("T")
 
 _MAX_QUEUED = 2000
 
+TEAM_DRAWN = 64
+"""With at most this many agents in a team, each frame says every agent's role and coordinator (the page draws them)."""
+
 NEXT_EPISODE_AFTER = 1.5
 """Seconds the world holds still on a check episode's end before the next episode starts by itself."""
 
@@ -315,6 +318,8 @@ class Trainer:
                 table, index = frames.labels(layer)
                 levels.append({"n": layer.n, "labels": table, "index": index.tolist()})
             header["levels"] = levels
+            if s.agents_runtime.n <= TEAM_DRAWN:
+                header["team"] = _team_facts(team, s.agents_runtime.n)
         data = frames.encode_frame(s.world, s.agents_runtime, header)
         self.frames += 1
         self._last_frame = data
@@ -772,6 +777,14 @@ class Trainer:
 
     def why_doc(self) -> dict[str, Any]:
         return views.why_doc(self.session)
+
+
+def _team_facts(team: Any, n: int) -> dict[str, Any]:
+    """Who is whose in a small team: each agent's role and level-1 coordinator, each such coordinator's role."""
+    groups = [int(g) for g in team.parent(0)]
+    size = team.layer(1).n
+    return {"roles": [team.role_of(0, a) for a in range(n)], "groups": groups,
+            "group_roles": [team.role_of(1, g) for g in range(size)]}
 
 
 def _bindings(b: Mapping[str, Any]) -> dict[str, Any]:

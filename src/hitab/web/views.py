@@ -20,6 +20,8 @@ from hitab.model.render import to_text
 from hitab.scenarios.base import Lesson
 from hitab.teach.checks import check_count
 from hitab.teach.session import Session
+from hitab.team.aggregates import TeamFeature
+from hitab.team.command import behaviour_level
 
 __all__ = ["examples_doc", "finite", "hfa_doc", "library_doc", "rules_doc", "untaught_hfas", "why_doc"]
 
@@ -40,6 +42,7 @@ def library_doc(session: Session, lessons: Mapping[str, Lesson]) -> dict[str, An
     """The Library tab's document: trained HFAs, basics, features, the scenario's lessons (ready "new HFA"s), the targets."""
     s = session
     lib = s.library
+    level = _levels(lib, lessons)
     hfas = []
     for name in lib.order():
         h = lib.hfa(name)
@@ -62,14 +65,19 @@ def library_doc(session: Session, lessons: Mapping[str, Lesson]) -> dict[str, An
             "learned": sorted(h.transitions),
             "examples": s.project.count(name),
             "lesson": name in lessons,
+            "level": level(name),
             # Check episodes passed (hitab.teach.checks): a behaviour that never passed one is marked.
             "checks": check_count(s.project, name).to_json(),
         })
     basics = [{"name": n, "parameters": list(b.parameters), "doc": b.doc,
-               "used_by": sorted(lib.used_by(n))}
+               "used_by": sorted(lib.used_by(n)), "level": level(n)}
               for n, b in lib.basic_behaviours.items()]
+    # The level whose units read a feature: a team feature's own, none for the built-in flags (every level
+    # has them), 0 for the world's sensors.
     feats = [{"name": n, "kind": f.kind.value, "parameters": list(f.parameters), "doc": f.doc,
-              "builtin": f.builtin} for n, f in lib.features.items()]
+              "builtin": f.builtin,
+              "level": None if f.builtin else (f.level if isinstance(f, TeamFeature) else 0)}
+             for n, f in lib.features.items()]
     templates = []
     for name, t in lessons.items():
         needs = sorted({b for st in t.hfa.states for b, _ in st.uses()} - set(_FLAGS))
@@ -96,6 +104,23 @@ def library_doc(session: Session, lessons: Mapping[str, Lesson]) -> dict[str, An
         "training": {"hfa": s.hfa, "bindings": s.bindings, "agent": s.agent, "level": s.level,
                      "mode": s.mode.value},
     }
+
+
+def _levels(lib: Library, lessons: Mapping[str, Lesson]) -> Any:
+    """The level of the team a behaviour runs at (None: every level, as the flags and idle), by name.
+
+    A lesson's HFA is at the level the lesson trains; any other behaviour at the level its features and
+    states say (``hitab.team.command.behaviour_level``: a team feature's level, a team behaviour's own).
+    """
+    memo: dict[str, int] = {}
+
+    def level(name: str) -> int | None:
+        if name in lessons:
+            return lessons[name].level
+        lv = behaviour_level(lib, name, memo)
+        return None if lv < 0 else lv
+
+    return level
 
 
 def untaught_hfas(lib: Library, names: Iterable[str]) -> list[str]:

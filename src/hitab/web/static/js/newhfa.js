@@ -7,14 +7,32 @@ import { showTab } from "./tabs.js";
 
 const form = $("#new-form");
 
+/** The level of the team the form defines an HFA for (0: the robots), in a team; null: no team. */
+function formLevel() {
+  const sel = $("#new-level");
+  return sel.hidden || sel.value === "" ? null : Number(sel.value);
+}
+
+/** Whether a behaviour of level lv can be a state of an HFA for level L: the robots' own (L = 0); a
+ * coordinator's own team behaviours, or its children's behaviours, which it commands (L > 0). */
+function usableState(lv, basic, L) {
+  if (L === null || lv === null || lv === undefined) return true;
+  return L === 0 ? lv === 0 : lv === L - 1 || (basic && lv === L);
+}
+
+/** Whether a feature of level lv can be read at level L: sensors by the robots, team features by their level. */
+function usableFeature(lv, L) {
+  return L === null || lv === null || lv === undefined || lv === L;
+}
+
 function behaviourOptions() {
-  const lib = app.library;
+  const lib = app.library, L = formLevel();
   const groups = [
-    ["basic behaviours", lib.basics.map((b) => [b.name, b.parameters])],
-    ["trained HFAs", lib.hfas.map((h) => [h.name, h.parameters])],
+    ["basic behaviours", lib.basics.filter((b) => usableState(b.level, true, L)).map((b) => [b.name, b.parameters])],
+    ["trained HFAs", lib.hfas.filter((h) => usableState(h.level, false, L)).map((h) => [h.name, h.parameters])],
     ["flags", [["done", []], ["failed", []]]],
   ];
-  return groups;
+  return groups.filter(([, items]) => items.length);
 }
 
 function paramsOf(name) {
@@ -45,8 +63,10 @@ function readBinding(sel) {
 function behaviourPicker(label, behaviour, bindings) {
   const beh = el("select", { "aria-label": label }, ...behaviourOptions().map(([g, items]) =>
     el("optgroup", { label: g }, ...items.map(([n, ps]) => el("option", { value: n, text: ps.length ? `${n}(${ps.join(", ")})` : n })))));
-  if (behaviour && !paramsOf(behaviour).length && ![...beh.options].some((o) => o.value === behaviour)) {
-    beh.append(el("option", { value: behaviour, text: `${behaviour} (not in the library yet)` }));
+  if (behaviour && ![...beh.options].some((o) => o.value === behaviour)) {
+    const lib = app.library;
+    const known = lib.basics.some((b) => b.name === behaviour) || lib.hfas.some((h) => h.name === behaviour);
+    beh.append(el("option", { value: behaviour, text: `${behaviour} (${known ? "another level's" : "not in the library yet"})` }));
   }
   if (behaviour) beh.value = behaviour;
   const binds = el("span", { class: "binds" });
@@ -95,8 +115,9 @@ function roleRow(role, use) {
 }
 
 function featureRow(spec = {}) {
-  const lib = app.library;
-  const f = el("select", { "aria-label": "feature" }, ...lib.features.map((x) =>
+  const lib = app.library, L = formLevel();
+  const usable = lib.features.filter((x) => usableFeature(x.level, L) || x.name === spec.feature);
+  const f = el("select", { "aria-label": "feature" }, ...usable.map((x) =>
     el("option", { value: x.name, text: x.parameters.length ? `${x.name}(${x.parameters.join(", ")})` : x.name, title: x.doc })));
   if (spec.feature) f.value = spec.feature;
   const binds = el("span", { class: "binds" });
@@ -119,9 +140,32 @@ function featureRow(spec = {}) {
   return row;
 }
 
+/** In a team, the form says which level its HFA is for and offers only what that level can use. */
+function fillLevelPick(level) {
+  const sel = $("#new-level"), levels = (app.info && app.info.levels) || 1;
+  const row = $("#new-level-row");
+  row.hidden = levels < 2;
+  sel.hidden = levels < 2;
+  if (levels < 2) return;
+  if (sel.options.length !== levels) {
+    sel.replaceChildren(...Array.from({ length: levels }, (_, i) =>
+      el("option", { value: String(i), text: i ? `the coordinators of level ${i}` : "the robots (level 0)" })));
+  }
+  sel.value = String(level);
+}
+
+function refilter() {
+  for (const row of [...$("#new-states").children, ...$("#new-features").children]) {
+    const spec = row.read();
+    row.replaceWith(spec.behaviour !== undefined ? stateRow(spec) : featureRow(spec));
+  }
+}
+$("#new-level").addEventListener("change", refilter);
+
 export function fillNewForm() {
   if (form.dataset.ready) return;
   form.dataset.ready = "1";
+  fillLevelPick(app.header ? app.header.level : 0);
   $("#new-states").replaceChildren(stateRow());
   $("#new-features").replaceChildren(featureRow({ feature: "done" }));
   fillTrainBindings();
@@ -150,6 +194,7 @@ export function prefillNew(t) {
   $("#new-name").value = t.name;
   $("#new-params").value = t.parameters.join(", ");
   $("#new-lesson").value = t.name;
+  fillLevelPick(t.level || 0);
   $("#new-states").replaceChildren(...t.states.filter((s) => s.name !== "start").map((s) => stateRow(s)));
   $("#new-features").replaceChildren(...t.features.map((f) => featureRow(f)));
   fillTrainBindings();
@@ -170,7 +215,11 @@ form.addEventListener("submit", (ev) => {
   };
   const lesson = $("#new-lesson").value;
   if (lesson && lesson === spec.name) spec.lesson = lesson;
-  quiet(send("new_hfa", spec).then(() => {
+  // An HFA for another level than the one selected is trained on that level's first unit.
+  const L = formLevel();
+  const there = L === null || spec.lesson || !app.header || app.header.level === L
+    ? Promise.resolve() : send("select", { level: L, index: 0 });
+  quiet(there.then(() => send("new_hfa", spec)).then(() => {
     form.dataset.ready = "";
     form.reset();
     $("#new-lesson").value = "";

@@ -272,6 +272,8 @@ function paintAgents(L, s) {
     }
     return;
   }
+  const team = h.team;
+  if (team) paintLinks(L, team);
   for (let a = 0; a < h.n; a++) {
     const c = panelOf(a);
     const hd = R[a * RS + RH], lab = h.labels[R[a * RS + RL]] || "", fl = R[a * RS + RF];
@@ -283,7 +285,18 @@ function paintAgents(L, s) {
     if (L.mark === "square") ctx.rect(px - r, py - r, 2 * r, 2 * r);
     else ctx.arc(px, py, r, 0, TAU);
     ctx.fill();
-    if (L.outline) {
+    if (team && team.groups[a] >= 0) {
+      // In a team the edge is the colour of the agent's coordinator, and a letter inside names its role.
+      ctx.lineWidth = mine ? 3.5 : 2.5;
+      ctx.strokeStyle = fl & CARRYING ? colour("carrying") : groupColour(team.groups[a]);
+      ctx.stroke();
+      if (team.roles[a]) {
+        ctx.fillStyle = "#fff"; ctx.font = `600 ${Math.max(9, Math.round(r))}px system-ui, sans-serif`;
+        ctx.textAlign = "center"; ctx.textBaseline = "middle";
+        ctx.fillText(team.roles[a][0].toUpperCase(), px, py);
+        ctx.textAlign = "start"; ctx.textBaseline = "alphabetic";
+      }
+    } else if (L.outline) {
       ctx.lineWidth = mine ? 3 : 1.5;
       ctx.strokeStyle = fl & CARRYING ? colour("carrying") : mine ? "#111" : "#222";
       ctx.stroke();
@@ -314,6 +327,65 @@ function paintAgents(L, s) {
   }
 }
 
+const GROUP_COLOURS = ["#1c7ed6", "#e8590c", "#2b8a3e", "#9c36b5", "#c92a2a", "#5f3dc4", "#087f5b", "#d9480f"];
+const groupColour = (g) => GROUP_COLOURS[g % GROUP_COLOURS.length];
+
+/** Where each level-1 coordinator of a small team is drawn: a diamond at its agents' centre, in its panel. */
+function coordinatorSpots(L, team) {
+  const spots = new Map();
+  for (let a = 0; a < team.groups.length; a++) {
+    const g = team.groups[a];
+    if (g < 0) continue;
+    const [px, py] = agentAt(L, a);
+    const s = spots.get(g) || { x: 0, y: 0, k: 0, members: [] };
+    s.x += px; s.y += py; s.k += 1; s.members.push(a);
+    spots.set(g, s);
+  }
+  for (const s of spots.values()) { s.x /= s.k; s.y /= s.k; }
+  return spots;
+}
+
+/** Each agent's link to its coordinator: a dashed line from the agent to the coordinator's diamond, which
+ * names the coordinator, its role and its state. */
+function paintLinks(L, team) {
+  const h = app.header, lv = (h.levels || [])[0];
+  ctx.save();
+  for (const [g, s] of coordinatorSpots(L, team)) {
+    const col = groupColour(g);
+    ctx.strokeStyle = col; ctx.globalAlpha = 0.55; ctx.lineWidth = 1.2; ctx.setLineDash([4, 3]);
+    ctx.beginPath();
+    for (const a of s.members) { const [px, py] = agentAt(L, a); ctx.moveTo(s.x, s.y); ctx.lineTo(px, py); }
+    ctx.stroke();
+    ctx.setLineDash([]); ctx.globalAlpha = 1;
+    const d = 7;
+    ctx.fillStyle = col;
+    ctx.beginPath(); ctx.moveTo(s.x, s.y - d); ctx.lineTo(s.x + d, s.y); ctx.lineTo(s.x, s.y + d); ctx.lineTo(s.x - d, s.y);
+    ctx.closePath(); ctx.fill();
+    const state = lv ? lv.labels[lv.index[g]] : "";
+    const text = `L1 #${g}${team.group_roles[g] ? ` ${team.group_roles[g]}` : ""}: ${state}`;
+    ctx.font = "11px system-ui, sans-serif";
+    const tw = ctx.measureText(text).width;
+    ctx.fillStyle = "rgba(255,255,255,0.85)"; ctx.fillRect(s.x + d + 2, s.y - 8, tw + 6, 15);
+    ctx.fillStyle = col; ctx.fillText(text, s.x + d + 5, s.y + 3);
+  }
+  ctx.restore();
+}
+
+/** What the hover card says of agent a: its state, its role, its coordinator and what that does. */
+function describeAgent(a) {
+  const h = app.header, R = app.robots, team = h.team;
+  const lines = [`agent ${a}: ${h.labels[R[a * RS + RL]] || "?"}`];
+  if (team) {
+    if (team.roles[a]) lines.push(`role ${team.roles[a]}`);
+    const g = team.groups[a], lv = (h.levels || [])[0];
+    if (g >= 0) {
+      const role = team.group_roles[g] ? ` (${team.group_roles[g]})` : "";
+      lines.push(`coordinator ${g} of level 1${role}: ${lv ? lv.labels[lv.index[g]] : "?"}`);
+    }
+  }
+  return lines;
+}
+
 /** A world that draws itself: its picture stands in for the canvas (see drawPicture). */
 function paintPicture() {}
 
@@ -341,10 +413,11 @@ function drawLegend() {
     el("span", { title: all.join(", ") }, el("i", { style: `background:${stateColour(leaf)}` }), leaf)));
 }
 
-canvas.addEventListener("click", (ev) => {
+/** The agent under the pointer (within 24 px), or -1, and where the pointer is on the canvas. */
+function agentUnder(ev) {
   const s = app.scene, h = app.header, R = app.robots;
   const L = s && !pictured ? s.layers.find((l) => l.shape === "agents") : null;
-  if (!L || !h || !R || !app.view) return;
+  if (!L || !h || !R || !app.view) return [-1, 0, 0];
   const rect = canvas.getBoundingClientRect();
   const mx = ev.clientX - rect.left, my = ev.clientY - rect.top;
   let best = -1, bestD = 1e9;
@@ -353,6 +426,26 @@ canvas.addEventListener("click", (ev) => {
     const d = Math.hypot(px - mx, py - my);
     if (d < bestD) { bestD = d; best = a; }
   }
-  if (best >= 0 && bestD < 24) quiet(send("select", { level: 0, index: best }));
+  return [bestD < 24 ? best : -1, mx, my];
+}
+
+canvas.addEventListener("click", (ev) => {
+  const [a] = agentUnder(ev);
+  if (a >= 0) quiet(send("select", { level: 0, index: a }));
 });
+
+// In a small team, a card under the pointer says who an agent is: its state, role and coordinator.
+const card = el("div", { id: "hover-card", class: "hover-card", role: "tooltip", hidden: true });
+$("#canvas-wrap").append(card);
+canvas.addEventListener("mousemove", (ev) => {
+  const h = app.header;
+  const [a, mx, my] = h && h.team ? agentUnder(ev) : [-1, 0, 0];
+  card.hidden = a < 0;
+  if (a < 0) return;
+  card.replaceChildren(...describeAgent(a).map((t) => el("div", { text: t })));
+  card.dataset.agent = String(a);
+  card.style.left = `${mx + 14}px`;
+  card.style.top = `${my + 10}px`;
+});
+canvas.addEventListener("mouseleave", () => { card.hidden = true; });
 window.addEventListener("resize", () => { layout(); app.dirty = true; });

@@ -1,0 +1,96 @@
+"""A team in the trainer, in real Chromium: forage's two scouts and four pushers under their coordinators.
+
+Every robot is drawn with its role and a link to its coordinator, and a card under the pointer says who it
+is; every lesson card names the level it trains; the New HFA form offers, for each level, only what that
+level can use (the robots' behaviours and sensors at level 0; at a level of coordinators, its children's
+behaviours, its own team behaviours and its team features).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import pytest
+
+from hitab.web.server import Trainer
+
+pytestmark = pytest.mark.browser
+
+
+@pytest.fixture
+def forage_page(serve: Callable[..., tuple[Trainer, str]], page: Any) -> Any:
+    _, url = serve("forage", tps=10)
+    page.goto(url)
+    page.wait_for_selector("#drive-badge:text('driving')")
+    page.wait_for_function("() => window.hitabPage.header && window.hitabPage.library")
+    return page
+
+
+def _hover_agent(page: Any, agent: int) -> str:
+    """Move the pointer onto ``agent`` as the page draws it; the hover card's text."""
+    x, y = page.evaluate("""a => {
+        const app = window.hitabPage, v = app.view, R = app.robots, RS = R.length / app.header.n;
+        const rect = document.querySelector('#world').getBoundingClientRect();
+        return [rect.left + v.left + R[a * RS] * v.scale, rect.top + v.pad + (v.H - R[a * RS + 1]) * v.scale];
+    }""", agent)
+    page.mouse.move(x, y)
+    page.wait_for_selector(f'#hover-card[data-agent="{agent}"]:not([hidden])')
+    text: str = page.locator("#hover-card").inner_text()
+    return text
+
+
+def test_robots_show_their_role_and_coordinator(forage_page: Any) -> None:
+    page = forage_page
+    team = page.evaluate("() => window.hitabPage.header.team")
+    assert team["roles"] == ["scout", "scout", "pusher", "pusher", "pusher", "pusher"]
+    assert team["group_roles"] == ["pool", "box0", "box1"]
+    card = _hover_agent(page, 2)
+    assert "role pusher" in card and "coordinator 0 of level 1 (pool)" in card, card
+    card = _hover_agent(page, 0)
+    assert "role scout" in card, card
+    # The links are drawn: the pool coordinator's diamond, in its colour, at its robots' centre.
+    colour = page.evaluate("""() => {
+        const app = window.hitabPage, v = app.view, R = app.robots, n = app.header.n, RS = R.length / n;
+        const c = document.querySelector('#world'), g = c.getContext('2d');
+        let x = 0, y = 0;
+        for (let a = 0; a < n; a++) { x += v.left + R[a * RS] * v.scale; y += v.pad + (v.H - R[a * RS + 1]) * v.scale; }
+        const px = g.getImageData(Math.round(x / n * v.dpr), Math.round(y / n * v.dpr), 1, 1).data;
+        return [px[0], px[1], px[2]];
+    }""")
+    assert colour == [0x1C, 0x7E, 0xD6], f"no coordinator drawn at the pool's centre: {colour}"
+
+
+def test_lesson_cards_name_their_level(forage_page: Any) -> None:
+    page = forage_page
+    page.click(".tab[data-tab=library]")
+    level = {name: page.locator(f'.lib-item.lesson[data-name="{name}"] .level').inner_text()
+             for name in ("search", "reach", "explore", "crew", "forage")}
+    assert level == {"search": "trains the robots (level 0)", "reach": "trains the robots (level 0)",
+                     "explore": "trains the coordinators of level 1", "crew": "trains the coordinators of level 1",
+                     "forage": "trains the coordinators of level 2"}
+
+
+def _options(page: Any, selector: str) -> list[str]:
+    values: list[str] = page.locator(selector).first.evaluate("s => [...s.options].map(o => o.value)")
+    return values
+
+
+def test_the_new_hfa_form_offers_what_its_level_can_use(forage_page: Any) -> None:
+    page = forage_page
+    page.click(".tab[data-tab=new]")
+    state, feature = "#new-states .state-row select", "#new-features .state-row select"
+    assert page.locator("#new-level").input_value() == "0"
+    robots = (_options(page, state), _options(page, feature))
+    assert "goto" in robots[0] and "recruit" not in robots[0], robots[0]
+    assert "visible" in robots[1] and "n_pushers" not in robots[1] and "box_known" not in robots[1], robots[1]
+    page.locator("#new-level").select_option("1")
+    page.click("#new-add-feature")
+    crews = (_options(page, state), _options(page, feature))
+    assert "goto" in crews[0] and "recruit" not in crews[0], crews[0]  # a crew commands its robots' behaviours
+    assert "n_pushers" in crews[1] and "visible" not in crews[1] and "box_known" not in crews[1], crews[1]
+    page.locator("#new-level").select_option("2")
+    top = (_options(page, state), _options(page, feature))
+    assert "recruit" in top[0] and "goto" not in top[0], top[0]  # its own team behaviour, not the robots'
+    assert "box_known" in top[1] and "n_pushers" not in top[1] and "visible" not in top[1], top[1]
+    assert {"done", "failed"} <= set(top[0])
