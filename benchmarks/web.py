@@ -17,10 +17,13 @@ robot each) on 127.0.0.1, every robot running a learned ``approach_ball``
   there): the frames the page itself paints per second, and milliseconds
   from a key press in the page until its state button lights up.
 
-* with ``--swarm``, the same for swarm-forage L4: 3,125 foragers and 161 boxes, every frame all of them.
+* with ``--swarm``, the whole swarm-forage L4 field as ``hitab serve P`` opens a taught project: testing,
+  every coordinator running (the project of ``--swarm-project``, else one whose lessons' HFAs run the
+  scenario's rules); frames received by a socket and by the page, and painted by the page, per second,
+  against the same field with every coordinator idle in the same run.
 
     python benchmarks/web.py [--agents 100] [--tps 30] [--seconds 5] [--presses 40] [--no-browser]
-                             [--swarm [--swarm-project P]]
+                             [--swarm [--swarm-project P]] [--swarm-only]
 """
 
 from __future__ import annotations
@@ -215,51 +218,78 @@ def bench_browser(url: str, seconds: float, presses: int) -> dict[str, Any] | No
     return {"paint_fps": paint_fps, "lat_ms": lat}
 
 
-def prepare_swarm(folder: Path, tps: float, project: str | None) -> Trainer:
-    """The trainer on swarm-forage L4: 3,125 foragers under four levels of coordinators, all running.
+def ruled_l4_project(path: Path) -> Path:
+    """A swarm-forage L4 project as ``hitab demo`` leaves it, its lessons' HFAs running the scenario's rules."""
+    from hitab.model.jsonfmt import hfa_to_json
+    from hitab.scenarios import oracle_library, scenario
+    from hitab.teach.projectlib import open_scenario_project
 
-    The swarm is the learned one when ``project`` holds it (a project left by ``hitab demo swarm-forage
-    --hierarchy L4 --project P``); otherwise the demonstrator's policies drive it (the same HFAs, the
-    rules in place of learned trees), which is what the page draws either way.
-    """
-    from hitab.scenarios.base import with_policy
-    from hitab.scenarios.swarm_forage import SwarmForageScenario
+    sc = scenario("swarm-forage", hierarchy="L4")
+    lib = oracle_library(sc)
+    with open_scenario_project(path, sc) as p:
+        p.set_meta("basics", sc.library().basics)
+        for lesson in sc.curriculum:
+            p.put_definition(lesson.name, hfa_to_json(lib.hfa(lesson.name)))
+    return path
 
-    trainer = open_trainer(project, scenario="swarm-forage", hierarchy="L4", tps=tps, folder=folder)
-    s = trainer.session
-    if "supervise4" not in s.library:
-        for les in SwarmForageScenario("L4").curriculum:
-            s.library.add(with_policy(les))
-    team = s.team
+
+def running(trainer: Trainer) -> str:
+    """How many units of each level of coordinators run something (not idle), top first."""
+    team = trainer.session.team
     assert team is not None
-    team.assign(4, np.arange(team.size(4)), "supervise4")
-    s.select(4, 0)
-    return trainer
+    out = []
+    for lv in range(team.levels - 1, 0, -1):
+        rt = team.layer(lv)
+        busy = sum(rt.behaviour_of(u) not in (None, "idle") for u in range(rt.n))
+        out.append(f"level {lv} {busy}/{rt.n}")
+    return ", ".join(out)
 
 
 def swarm_row(a: argparse.Namespace) -> None:
+    """The whole L4 field in the trainer, as ``hitab serve P`` opens it: testing, every coordinator running.
+
+    The baseline, in the same run, is the same field with every coordinator idle (3,125 foragers drawn, none
+    running anything): the ratios say what running the learned hierarchy costs the frames a page gets.
+    The project is copied first, so the benchmark writes nothing into the one given.
+    """
+    import shutil
+
     with tempfile.TemporaryDirectory() as d:
-        trainer = prepare_swarm(Path(d), a.tps, a.swarm_project)
-        try:
-            enc = bench_encoding(trainer, repeats=30)
-            tick_ms = bench_tick_cost(trainer, ticks=40)
-            what = "learned" if a.swarm_project else "driven by the demonstrator's policies"
-            print(f"hitab web benchmark: swarm-forage L4, 3,125 foragers under 780 coordinators ({what}), "
-                  f"{a.tps:g} ticks/s asked")
-            print(f"frame encoding     binary {enc['binary_ms']:.3f} ms, {enc['binary_bytes']:,} B   "
-                  f"JSON baseline {enc['json_ms']:.3f} ms, {enc['json_bytes']:,} B   "
-                  f"({enc['json_ms'] / enc['binary_ms']:.1f}x faster, {enc['json_bytes'] / enc['binary_bytes']:.1f}x smaller)")
-            print(f"tick + frame       {tick_ms:.2f} ms on the session's thread "
-                  f"(room for {1000 / tick_ms:.0f} ticks/s; {a.tps:g} asked)")
-            with ServerThread(create_app(trainer)) as url:
-                live = asyncio.run(bench_live_frames(url, a.seconds))
-                print(f"frames received    {live['fps']:.1f} frames/s over {a.seconds:g} s "
-                      f"(ratio to asked {live['fps'] / a.tps:.2f})")
-                if not a.no_browser and os.path.exists(CHROMIUM):
-                    paint = bench_swarm_paint(url, a.seconds)
-                    print(f"browser            page paints {paint:.1f} frames/s of all 3,125 foragers and 161 boxes")
-        finally:
-            trainer.session.close()
+        given = Path(a.swarm_project) if a.swarm_project else ruled_l4_project(Path(d) / "ruled.hitab")
+        what = "learned by the demo" if a.swarm_project else "the lessons' HFAs running the scenario's rules"
+        print(f"hitab web benchmark: swarm-forage L4, the whole field, 3,125 foragers under 780 coordinators "
+              f"({what}), {a.tps:g} ticks/s asked, {os.cpu_count()} cores")
+        rows: dict[str, dict[str, float]] = {}
+        for name, test in (("idle", False), ("testing", True)):
+            path = Path(d) / f"{name}.hitab"
+            shutil.copy(given, path)
+            trainer = open_trainer(path, tps=a.tps, test_taught=test)
+            try:
+                if test:
+                    print(f"opened             {trainer.opening}; running: {running(trainer)}")
+                    enc = bench_encoding(trainer, repeats=30)
+                    print(f"frame encoding     binary {enc['binary_ms']:.3f} ms, {enc['binary_bytes']:,} B   "
+                          f"JSON baseline {enc['json_ms']:.3f} ms, {enc['json_bytes']:,} B   "
+                          f"({enc['json_ms'] / enc['binary_ms']:.1f}x faster, "
+                          f"{enc['json_bytes'] / enc['binary_bytes']:.1f}x smaller)")
+                row = rows[name] = {"tick_ms": bench_tick_cost(trainer, ticks=40)}
+                with ServerThread(create_app(trainer)) as url:
+                    row.update(asyncio.run(bench_live_frames(url, a.seconds)))
+                    if not a.no_browser and os.path.exists(CHROMIUM):
+                        row.update(bench_swarm_paint(url, a.seconds))
+                if test:
+                    print(f"after the run      running: {running(trainer)}; boxes home: "
+                          f"{getattr(trainer.session.world, 'collected', '?')}")
+            finally:
+                trainer.session.close()
+        idle, live = rows["idle"], rows["testing"]
+        for key, label in (("tick_ms", "tick + frame ms"), ("fps", "frames received/s"),
+                           ("page_tps", "ticks/s, page on"), ("page_fps", "page received/s"),
+                           ("paint_fps", "page painted/s")):
+            if key in live:
+                print(f"{label:<19}testing {live[key]:7.2f}   idle field (baseline) {idle[key]:7.2f}   "
+                      f"ratio {live[key] / idle[key]:.2f}" + (f"   (to asked {live[key] / a.tps:.2f})"
+                                                               if key != "tick_ms" else ""))
 
 
 async def bench_live_frames(url: str, seconds: float) -> dict[str, Any]:
@@ -280,20 +310,23 @@ async def bench_live_frames(url: str, seconds: float) -> dict[str, Any]:
                 return {"fps": count / (now - t0), "frames": count}
 
 
-def bench_swarm_paint(url: str, seconds: float) -> float:
+def bench_swarm_paint(url: str, seconds: float) -> dict[str, float]:
+    """Frames per second the page receives and paints (Chromium, headless)."""
     from playwright.sync_api import sync_playwright
 
     with sync_playwright() as p:
         b, page = _open_page(p)
         page.goto(url)
         page.wait_for_function("() => window.hitabPage && window.hitabPage.painted > 0")
-        painted0 = page.evaluate("() => window.hitabPage.painted")
+        read = "() => [window.hitabPage.received, window.hitabPage.painted, window.hitabPage.header.tick]"
+        got0, painted0, tick0 = page.evaluate(read)
         t0 = time.perf_counter()
         time.sleep(seconds)
-        painted = page.evaluate("() => window.hitabPage.painted") - painted0
-        fps = painted / (time.perf_counter() - t0)
+        got, painted, tick = page.evaluate(read)
+        dt = time.perf_counter() - t0
         b.close()
-    return fps
+    # The world's ticks per second meanwhile: a frame goes out after a tick, so they bound the frames.
+    return {"page_fps": (got - got0) / dt, "paint_fps": (painted - painted0) / dt, "page_tps": (tick - tick0) / dt}
 
 
 def main() -> None:
@@ -304,8 +337,13 @@ def main() -> None:
     ap.add_argument("--presses", type=int, default=40)
     ap.add_argument("--no-browser", action="store_true")
     ap.add_argument("--swarm", action="store_true", help="also the swarm-forage L4 row: 3,125 foragers drawn live")
-    ap.add_argument("--swarm-project", help="the learned L4 swarm's project (default: the demonstrator's policies)")
+    ap.add_argument("--swarm-project", help="the learned L4 swarm's project, left by hitab demo swarm-forage "
+                    "--hierarchy L4 --project P (copied, not written to; default: the lessons' rules)")
+    ap.add_argument("--swarm-only", action="store_true", help="only the swarm-forage L4 row")
     a = ap.parse_args()
+    if a.swarm_only:
+        swarm_row(a)
+        return
 
     with tempfile.TemporaryDirectory() as d:
         trainer = prepare(Path(d), a.agents, a.tps)

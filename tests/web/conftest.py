@@ -29,6 +29,34 @@ def free_port() -> int:
         return port
 
 
+def ruled_project(path: Path, name: str, **options: Any) -> Path:
+    """A project of scenario ``name`` as ``hitab demo`` leaves it: the scenario (and ``options``) remembered,
+    every lesson's HFA in the library with the scenario's own rules as its transitions (made in a second,
+    where teaching takes minutes)."""
+    from hitab.model.jsonfmt import hfa_to_json
+    from hitab.scenarios import oracle_library, scenario
+    from hitab.teach.projectlib import open_scenario_project
+
+    sc = scenario(name, **options)
+    lib = oracle_library(sc)
+    with open_scenario_project(path, sc) as p:
+        p.set_meta("basics", sc.library().basics)
+        for lesson in sc.curriculum:
+            p.put_definition(lesson.name, hfa_to_json(lib.hfa(lesson.name)))
+    return path
+
+
+@pytest.fixture
+def taught(tmp_path: Path) -> Callable[..., Path]:
+    """``taught(scenario, **options)``: a project with the whole task taught, as ``hitab demo`` leaves one."""
+
+    def make(name: str, **options: Any) -> Path:
+        suffix = "".join(f"-{v}" for v in options.values())
+        return ruled_project(tmp_path / f"{name}{suffix}.hitab", name, **options)
+
+    return make
+
+
 @pytest.fixture
 def port() -> int:
     """A free port on 127.0.0.1."""

@@ -26,22 +26,6 @@ pytestmark = pytest.mark.browser
 TOPS = 5
 
 
-def l4_project(folder: Path) -> Path:
-    """A swarm-forage L4 project as ``hitab demo`` leaves it, its lessons' HFAs running the scenario's rules."""
-    from hitab.model.jsonfmt import hfa_to_json
-    from hitab.scenarios import oracle_library, scenario
-    from hitab.teach.projectlib import open_scenario_project
-
-    sc = scenario("swarm-forage", hierarchy="L4")
-    lib = oracle_library(sc)
-    path = folder / "swarm-L4.hitab"
-    with open_scenario_project(path, sc) as p:
-        p.set_meta("basics", sc.library().basics)
-        for lesson in sc.curriculum:
-            p.put_definition(lesson.name, hfa_to_json(lib.hfa(lesson.name)))
-    return path
-
-
 SUPERVISE4 = {"work", "lend"}
 """supervise4's states, as a top coordinator's chip names them (an idle one's says idle)."""
 
@@ -58,9 +42,9 @@ def _wait_text(page: Any, selector: str, text: str, timeout: float = 10000) -> N
 
 
 @pytest.fixture
-def l4_page(serve: Callable[..., tuple[Trainer, str]], page: Any, tmp_path: Path) -> Any:
+def l4_page(serve: Callable[..., tuple[Trainer, str]], page: Any, taught: Callable[..., Path]) -> Any:
     """The page over ``hitab serve P`` of the demo-made L4 project (no scenario or hierarchy given)."""
-    trainer, url = serve(None, project=l4_project(tmp_path), tps=20)
+    trainer, url = serve(None, project=taught("swarm-forage", hierarchy="L4"), tps=20)
     assert trainer.scenario.name == "swarm-forage" and trainer.session.agents_runtime.n == 3125
     page.goto(url)
     page.wait_for_selector("#drive-badge:text('driving')")

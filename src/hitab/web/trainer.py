@@ -712,9 +712,9 @@ class Trainer:
         self.spread()
         rt = s.runtime
         running = sum(rt.behaviour_of(u) == t.name for u in range(rt.n))
-        where = (f"every coordinator of level {t.level} runs it ({running} of {rt.n})" if t.level
-                 else f"on agent {s.agent}")
-        self.opening = f"{t.name}, the whole task, is taught: testing it on the whole field, {where}"
+        where = (f"on the whole field, every coordinator of level {t.level} runs it ({running} of {rt.n})"
+                 if t.level else f"on agent {s.agent}")
+        self.opening = f"{t.name}, the whole task, is taught: testing it {where}"
         self._scene = frames.scene(s.world)
         self._last_frame = self._frame()
         return self.opening

@@ -111,6 +111,7 @@ function onFrame(buf) {
   app.objects = new Float32Array(buf, 8 + size + n * RS * 4, m * OS);
   app.header = head;
   app.dirty = true;
+  app.received++;
   onHeader(head);
 }
 
