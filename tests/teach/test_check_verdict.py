@@ -1,6 +1,6 @@
 """How the scripted demonstrator judges a check episode and what a correction sets off: a run measured against the
 policy's own from the same start, no check again for corrections the parent did without, a wrong move corrected
-from where the agent is, and a late press that would change nothing."""
+from where the agent is, a late press that would change nothing, and the parent's world after a child's check again."""
 
 from __future__ import annotations
 
@@ -11,6 +11,7 @@ from typing import Any
 from servo_goto import servo_session
 
 from hitab.model.examples import ExampleKind
+from hitab.model.jsonfmt import hfa_to_json
 from hitab.scenarios import scenario
 from hitab.scenarios.base import lesson_world, oracle_library, with_policy
 from hitab.scenarios.harvest import CAPACITY, harvest_arena
@@ -122,3 +123,27 @@ def test_a_late_press_of_the_state_the_agent_is_in_and_stays_in_records_nothing(
     assert d._correct(s, lesson, replace(seen, state="load", nxt="load", want="done"), res, dm._Episode()) is True
     assert [e.to_state for e in s.project.examples(lesson.name) if e.kind is ExampleKind.CORRECTION] == ["done"]
     s.close()
+
+
+def test_after_checking_a_child_again_the_parent_goes_on_in_a_world_with_its_targets(
+        tmp_path: Path, monkeypatch: Any) -> None:
+    sc = scenario("patrol", "atomic")
+    with Session(Project.open(tmp_path / "p.hitab"), sc.make_world(0), basics=sc.library(), seed=0) as s:
+        for les in sc.curriculum:
+            oracle = with_policy(les)
+            s.library.add(oracle)
+            s.project.put_definition(oracle.name, hfa_to_json(oracle))
+        patrol, capture = sc.curriculum[-1], sc.curriculum[3]
+        s.train(patrol.name)
+        d = Demonstrator(sc, seed=0)
+
+        def rounds(session: Any, lesson: Any, *args: Any, **kwargs: Any) -> dm.Stop:
+            # As a check of goto again, nested in capture's, does: it ends in capture's own world, without a boss.
+            session.use_world(lesson_world(sc, capture, 7), seed=7)
+            return dm.Stop.GOOD_ENOUGH
+
+        monkeypatch.setattr(d, "_entries", lambda *args: ["an entry"])
+        monkeypatch.setattr(d, "_rounds", rounds)
+        res = LessonResult(patrol.name)
+        d._check_again(s, capture, patrol, res)  # it used to fail here: patrol's evade(boss) had no boss
+        assert s.hfa == patrol.name and "boss" in s.world.object_names

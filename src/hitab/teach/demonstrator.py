@@ -652,6 +652,7 @@ class Demonstrator:
         res = self._results.get(child.name) or LessonResult(child.name)
         self._results[child.name] = res
         rounds, passed = res.rounds, res.checks_passed
+        back = session.world.snapshot()
         session.stop_training()
         session.train(child.name, child.bindings)
         stop = self._rounds(session, child, res, phase, entries=entries)
@@ -659,6 +660,9 @@ class Demonstrator:
             session.testing()
         session.save()
         session.stop_training()
+        # Back in the parent's world: a check again nested in this one (of a child of the child, from the entries
+        # the child recorded in its own lesson) may have left a world without the parent's targets.
+        session.use_world(back)
         session.train(parent.name, parent.bindings)
         res.rechecks.append({"after": parent.name, "stopped": stop.value, "rounds": res.rounds - rounds,
                              "checks_passed": res.checks_passed - passed})
