@@ -109,6 +109,8 @@ def cmd_serve(args: argparse.Namespace) -> int:
     info = trainer.info()
     print(f"hitab trainer: scenario {info['scenario']}, project {Path(info['project']).resolve()}")
     print(f"open {url}  (Ctrl+C to stop)", flush=True)
+    if trainer.opening:  # a project whose whole task is taught opens testing it
+        print(trainer.opening, flush=True)
     # C4.5's (and OC1's) compiled code gets ready while the person starts demonstrating (a new install compiles it once).
     import threading
 
