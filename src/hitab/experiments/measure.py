@@ -54,11 +54,15 @@ __all__ = [
     "Headline",
     "Ratio",
     "area",
+    "budget_text",
+    "check_run",
     "grid",
     "headline",
+    "headline_text",
     "held_out",
     "oracle_success",
     "paired_ratio",
+    "ratio_text",
     "relative",
     "stays_from",
 ]
@@ -213,6 +217,37 @@ def paired_ratio(a: Mapping[int, int | None], b: Mapping[int, int | None], *, re
     lo, hi = _bootstrap(r, lambda m: _lower_median(m, axis=1), resamples, seed)
     bounded = sum(1 for x, y in kept if x >= NEVER or y >= NEVER)
     return Ratio(float(_lower_median(r)), lo, hi, len(kept), bounded, neither)
+
+
+def budget_text(x: int | None) -> str:
+    """A budget as a report says it: ``1,448``, or ``never`` (not within the grid)."""
+    return "never" if x is None else f"{x:,}"
+
+
+def headline_text(h: Mapping[str, Any] | None) -> str | None:
+    """``Headline.as_dict()`` as a table cell: median [interval] (seeds that never got there / seeds)."""
+    if h is None:
+        return None
+    lo, hi = h["interval"]
+    return f"{budget_text(h['median'])} [{budget_text(lo)}, {budget_text(hi)}] ({h['never']}/{h['seeds']} never)"
+
+
+def ratio_text(r: Mapping[str, Any] | None) -> str:
+    """``Ratio.as_dict()`` as a table cell: median [interval], or a dash when no seed got there."""
+    if r is None or r["median"] is None:
+        return "–"
+    return f"{r['median']:.3g} [{r['interval'][0]:.3g}, {r['interval'][1]:.3g}]"
+
+
+def check_run(config: Mapping[str, Any], runs: Sequence[str]) -> str:
+    """The method of a run's ``config``, checked to be one of ``runs``, and its budgets to be positive."""
+    method = str(config.get("method"))
+    if method not in runs:
+        raise ExperimentError(f"unknown method {method!r}; expected one of {', '.join(runs)}")
+    budgets = config.get("budgets")
+    if not budgets or min(int(b) for b in budgets) < 1:
+        raise ExperimentError(f"budgets must be a non-empty list of positive numbers. Got {budgets!r}.")
+    return method
 
 
 def held_out(scenario: Any, library: Any, behaviour: str, bindings: Mapping[str, str], *, seed: int,

@@ -238,8 +238,11 @@ def judge(sc: Any, lib: Any, behaviour: str, bindings: Mapping[str, str], config
 
 
 def teach(sc: Any, config: Mapping[str, Any], budget: int, *, share: bool, flat: bool,
-           marks: Sequence[int] = ()) -> dict[str, Any]:
-    """One teaching with ``budget`` in all; what was recorded, and the teaching's state at each of ``marks``."""
+           marks: Sequence[int] = (), carried: Sequence[Any] = ()) -> dict[str, Any]:
+    """One teaching with ``budget`` in all; what was recorded, and the teaching's state at each of ``marks``.
+
+    ``carried``: examples in the project before teaching starts (a warm start); they are not counted as spent.
+    """
     from hitab.store.project import Project
     from hitab.teach.demonstrator import Demonstrator, ErrorModel, Tally
     from hitab.teach.session import Session
@@ -250,6 +253,8 @@ def teach(sc: Any, config: Mapping[str, Any], budget: int, *, share: bool, flat:
     at: dict[int, dict[str, Any]] = {}
     with tempfile.TemporaryDirectory(prefix="hitab-se2-") as tmp:
         session = Session(Project.open(Path(tmp) / "run.hitab"), sc.make_world(seed), basics=sc.library(), seed=seed)
+        if carried:
+            session.project.add_examples(list(carried))
 
         def taught() -> list[str]:
             return [les.name for les in lessons if les.name in session.library]
@@ -313,12 +318,17 @@ def run(config: dict[str, Any]) -> dict[str, Any]:
     return run_on(sc, config, flat_lesson(sc, settle=True) if method == "flat" else None, started=t0)
 
 
-def run_on(sc: Any, config: Mapping[str, Any], flat_lesson: Any = None, *, started: float | None = None
-           ) -> dict[str, Any]:
+def run_on(sc: Any, config: Mapping[str, Any], flat_lesson: Any = None, *, started: float | None = None,
+           carried: Sequence[Any] = (), carried_rows: tuple[Sequence[Mapping[str, float]], Sequence[str]] = ((), ()),
+           kept: dict[str, Any] | None = None) -> dict[str, Any]:
     """One run of ``config["method"]`` on the scenario object ``sc`` (its curriculum, task and world).
 
     ``flat_lesson``: the flat lesson ``flat`` teaches (with its settled demonstrator), required for ``flat``.
     ``started``: the process time the run's CPU seconds count from (default: now).
+    A warm start (``flat`` only): ``carried`` examples are in the project before teaching starts, and bc
+    learns from ``carried_rows`` (feature rows and labels; a column they lack is missing, NaN) before its own
+    labelled ticks; neither is counted on its axis. ``kept``, when given, receives the teaching's examples
+    (``examples``: HFA -> examples) and bc's pool of labelled rows (``rows``, ``labels``), carried ones first.
     """
     t0 = time.process_time() if started is None else started
     method, seed = str(config["method"]), int(config["seed"])
@@ -353,7 +363,9 @@ def run_on(sc: Any, config: Mapping[str, Any], flat_lesson: Any = None, *, start
                 row = {**saturated, "saturated": True}
             points[str(b)] = row
     else:
-        t = teach(sc, config, budgets[-1], share=False, flat=flat, marks=budgets)
+        t = teach(sc, config, budgets[-1], share=False, flat=flat, marks=budgets, carried=carried)
+        if kept is not None:
+            kept["examples"] = t["examples"]
         teachings.append({"budget": budgets[-1], **_about(t)})
         for b in budgets:
             m = t["at"][b] if b < t["used"] else t["final"]
@@ -363,15 +375,22 @@ def run_on(sc: Any, config: Mapping[str, Any], flat_lesson: Any = None, *, start
     if labels is not None:
         bc: dict[str, dict[str, Any]] = {}
         clones: dict[str, float] = {}
+        cols = sorted({c for r in labels.rows for c in r})
+        warm = [{c: float(r.get(c, np.nan)) for c in cols} for r in carried_rows[0]]
         for n in budgets:
             k = min(n, len(labels.rows))
-            lib, bc_name, key = cloned(sc, labels.rows[:k], labels.labels[:k], seed)
+            lib, bc_name, key = cloned(sc, [*warm, *labels.rows[:k]], [*carried_rows[1], *labels.labels[:k]], seed)
             if key not in clones:
                 clones[key] = judge(sc, lib, bc_name, {}, config)
             bc[str(n)] = {"success": clones[key], "labelled": k, "presses": labels.presses(k),
                           "saturated": n > len(labels.rows)}
         out["bc"] = bc
         out["bc_ticks"] = len(labels.rows)
+        if carried_rows[0]:
+            out["bc_carried"] = len(warm)
+        if kept is not None:
+            kept["rows"] = [*warm, *labels.rows]
+            kept["labels"] = [*carried_rows[1], *labels.labels]
     out["cpu_seconds"] = round(time.process_time() - t0, 2)
     return out
 
