@@ -293,3 +293,42 @@ def test_a_lone_flipped_label_inside_a_consistent_region_is_found() -> None:
     assert clf.predict(x[None]).tolist() == [1]
     d = unlearn(clf, X, y, x, 0, kinds=K1, periods=P1)
     assert d.verdict is Verdict.NOISE and d.remove == (5,), d.reasons
+
+
+def test_a_wrong_label_that_does_not_make_the_decision_is_not_taken_out() -> None:
+    # 0 below 10, 1 from 10, a lone 2 at 14 (a wrong label). A correction at 14.3 asks for 0, never shown there.
+    # The 2 is the nearest and looks a mistake, but without it the others still say 1 here: it did not make this
+    # decision (the correction shows a behaviour not demonstrated there), so this correction takes nothing out.
+    y = (LINE[:, 0] >= 10).astype(np.int64)
+    y[14] = 2
+    clf = fitted("knn", LINE, y, K1, P1, n_neighbors=1)
+    x = np.array([14.3])
+    assert clf.predict(x[None]).tolist() == [2]
+    d = unlearn(clf, LINE, y, x, 0, kinds=K1, periods=P1)
+    assert d.remove == () and d.verdict is Verdict.UNDER_SAMPLED, d.reasons
+    assert "do not make this decision" in d.summary
+    assert [f.verdict for f in d.findings] == ["sound"] and "do not make this decision" in d.findings[0].reasons[-1]
+    # Where the others do say 0 without it, the same lone label is a mistake and goes.
+    y2 = y.copy()
+    y2[[13, 15]] = 0
+    clf2 = fitted("knn", LINE, y2, K1, P1, n_neighbors=1)
+    x2 = np.array([14.1])
+    assert clf2.predict(x2[None]).tolist() == [2]
+    d2 = unlearn(clf2, LINE, y2, x2, 0, kinds=K1, periods=P1)
+    assert d2.verdict is Verdict.NOISE and d2.remove == (14,), d2.reasons
+
+
+def test_two_corrections_asking_for_a_behaviour_never_demonstrated_take_nothing_out() -> None:
+    # go (0) is shown from 0 to 9, stay (1) from 20; an earlier correction at 5.3 said done (2), never demonstrated,
+    # and now a second at 5.1 says it again. The go examples there are not an exception to take out: without them
+    # the demonstrations do not say done anywhere; only the corrections do. They stay; the correction is added.
+    X = np.vstack([LINE[:10], LINE[:10] + 20, [[5.3]]])
+    y = np.array([0] * 10 + [1] * 10 + [2])
+    corrections = np.append(np.zeros(20, dtype=bool), True)
+    clf = fitted("knn", X, y, K1, P1, n_neighbors=3)
+    x = np.array([5.1])
+    assert clf.predict(x[None]).tolist() == [0]
+    d = unlearn(clf, X, y, x, 2, kinds=K1, periods=P1, corrections=corrections, class_names=["go", "stay", "done"])
+    assert d.remove == () and d.verdict is Verdict.EXCEPTION, d.reasons
+    assert set(d.exceptions) == {5, 6}
+    assert all("do not make this decision" in " ".join(f.reasons) for f in d.findings if f.index in d.exceptions)

@@ -41,7 +41,16 @@ without the new correction), by what fixes the decision:
    suspect shown in another situation than the correction's is sound (the
    correction says nothing about it: the state was too rarely shown to split
    on that feature yet), and neighbours count within one situation.
-3. **Corrections can be wrong too.** Earlier corrections are examples like
+3. **Caused by them.** What is taken out (mistakes, and an exception on a
+   second correction) must be what made the decision: without it, the
+   other examples, before any correction (the new one or earlier ones: a
+   correction is what is being weighed), already choose the corrected
+   state. Otherwise nothing is taken out and the correction is added: the
+   correction asks for something the demonstrations never showed there
+   (under-sampled), and a wrong label near it that does not make this
+   decision is not this correction's to remove. Only the person's
+   confirmation takes examples out without this test.
+4. **Corrections can be wrong too.** Earlier corrections are examples like
    any other here: a later correction can find one a mistake, and an earlier
    correction in the very same situation (the same features) that says
    otherwise gives way to the newest, unless an identical example backs
@@ -78,6 +87,10 @@ SHARE = 1 / 3
 NEIGHBOURS = 7
 """A suspect's label is backed up by a group when at least ``GROUP`` of its ``NEIGHBOURS`` nearest examples say it."""
 GROUP = 2
+
+
+_NOT_CAUSED = ("but without every example judged to go the other examples (before any correction) still do not "
+               "choose {} here: they do not make this decision")
 
 
 def budget_for(size: float, budget: int = BUDGET, share: float = SHARE) -> int:
@@ -387,6 +400,25 @@ def judge(
                               "confirmation"), "exception"
         findings[i] = Finding(i, verdict != "exception", (*f.reasons, extra), verdict)
         (exceptions if verdict == "exception" else remove).append(i)
+    # 3. Caused by them: the examples taken out must be what made this decision. Without them, the other
+    # examples (no correction among them: a correction is what is being weighed) already decide as the
+    # correction says; else they are not this correction's to take out (no noisy cause within reach).
+    gated = [i for i in remove if i not in sure]
+    uncaused = False
+    if gated:
+        drop = [*gated, n, *np.flatnonzero(earlier).tolist()]
+        if len(set(drop)) > n or refits.says(drop, x) != wanted:
+            for i in gated:
+                f = findings[i]
+                if f.verdict == "mistake" and i in group_of:
+                    findings[i] = Finding(i, False, (*f.reasons[:-1], _NOT_CAUSED.format(name(wanted)),
+                                                     "a legitimate exception, kept"), "exception")
+                    exceptions.append(i)
+                else:
+                    findings[i] = Finding(i, False, (*f.reasons, _NOT_CAUSED.format(name(wanted)) + ": kept"),
+                                          "sound")
+            remove = [i for i in remove if i in sure]
+            mistakes, uncaused = [], True
     for i in sure - set(remove):
         if i in findings:
             f = findings[i]
@@ -405,7 +437,10 @@ def judge(
         head = (f"a legitimate exception: the {len(exceptions)} example{'s' if len(exceptions) > 1 else ''} behind "
                 "this decision are upheld by the evidence; kept until a second correction here or your confirmation")
         return Decision(Verdict.EXCEPTION, (), tuple(out), (head, fix_text), found, tuple(fix), tuple(exceptions))
-    if any(i in findings and i not in mistakes and not among(i) for i in fix):
+    if uncaused:
+        head = (f"under-sampled: without the examples judged mistakes the others still do not choose {name(wanted)} "
+                "here, so they do not make this decision; nothing is taken out, the correction is added")
+    elif any(i in findings and i not in mistakes and not among(i) for i in fix):
         head = ("under-sampled: the correction is not among the examples behind this decision (it is farther from "
                 "them than they are from each other); that situation was never shown, the correction is added")
     else:
