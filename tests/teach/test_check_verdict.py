@@ -147,3 +147,29 @@ def test_after_checking_a_child_again_the_parent_goes_on_in_a_world_with_its_tar
         res = LessonResult(patrol.name)
         d._check_again(s, capture, patrol, res)  # it used to fail here: patrol's evade(boss) had no boss
         assert s.hfa == patrol.name and "boss" in s.world.object_names
+
+
+def test_the_last_check_with_corrections_ends_the_lesson_once_the_behaviour_as_it_is_succeeds_in_it(
+        tmp_path: Path, monkeypatch: Any) -> None:
+    sc, s = servo_session(tmp_path)
+    servo = sc.curriculum[-1]
+    s.train(servo.name)
+    d = Demonstrator(sc, seed=0, rounds=5)
+    monkeypatch.setattr(d, "_check", lambda *args: dm._Episode(corrected=True, succeeded=True))
+    again: list[Any] = []
+
+    def alone(start: dm._Start, lesson: Any, agent: int) -> dm._Run:
+        again.append(start.library)
+        return dm._Run(False, None, len(again) > 1)  # as it is after the third check: fails; after the fourth: succeeds
+
+    monkeypatch.setattr(d, "_alone", alone)
+    res = LessonResult(servo.name)
+    res.allowance = 100
+    assert d._rounds(s, servo, res, res, entries=[]) is dm.Stop.GOOD_ENOUGH and res.rounds == 4
+    assert len(again) == 2 and all(lib is not s.library for lib in again)  # the behaviour as it was then, copied
+    # Every check corrected, and never run again (a team's lesson): the rounds run out.
+    monkeypatch.setattr(d, "_start", lambda *args: None)
+    res = LessonResult(servo.name)
+    res.allowance = 100
+    assert d._rounds(s, servo, res, res, entries=[]) is dm.Stop.OUT_OF_ROUNDS and res.rounds == 5
+    s.close()

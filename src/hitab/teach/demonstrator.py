@@ -313,9 +313,12 @@ class Demonstrator:
        which the policy itself fails the success test is no check (counted
        neither way). (A team's lesson, which cannot be run again alone,
        fails a check on a correction of a failure: a flag taken away or
-       raised for it, or one made at once.) A lesson ends after ``checks`` successes in a row, the
-       last without any correction (the behaviour saved must be one that
-       succeeded as it is). An episode ends as soon as its goal is reached —
+       raised for it, or one made at once.) A lesson ends after ``checks``
+       successes in a row, the behaviour as it is then having succeeded in
+       the last of them (the behaviour saved must be one that succeeded as
+       it is): when that episode had corrections, it is run again once
+       more, with them learned, and judged the same way (a team's lesson
+       needs a last one without any correction). An episode ends as soon as its goal is reached —
        the lesson's HFA raised ``done``, the lesson's success test holds, or
        the whole task is over — once no correction is on its way
        (``linger`` [0]: no ticks are watched after the goal).
@@ -627,12 +630,24 @@ class Demonstrator:
                 self.progress(f"{lesson.name}: round {result.rounds}, {self.tally.examples - phase._start} examples, "
                               f"{verdict}")
             # The behaviour saved must be one that succeeded as it is: corrections change it.
-            if in_row >= self.checks and not ep.corrected:
+            if in_row >= self.checks and (not ep.corrected or self._as_it_is(session, lesson, result, start)):
                 return Stop.GOOD_ENOUGH
             # Corrections below that the behaviour did without, left alone, were of harmless differences.
             if ep.succeeded is False and self._check_below(session, ep.below, lesson, phase):
                 in_row = 0
         return Stop.OUT_OF_BUDGET if self._spent(phase) else Stop.OUT_OF_ROUNDS
+
+    def _as_it_is(self, session: Session, lesson: Lesson, result: LessonResult, start: _Start | None) -> bool:
+        """Whether the behaviour as it is now, its corrections learned, succeeds in the episode ``start`` began.
+
+        A team's lesson, which cannot be run again, does not.
+        """
+        if start is None:
+            return False
+        if session.mode is not Mode.TESTING:
+            self._test(session, result)  # learn the last corrections
+        now = replace(start, library=session.library.copy())
+        return self._verdict(self._alone(now, lesson, session.agent), now, lesson, session.agent) is True
 
     def _check_below(self, session: Session, below: set[str], lesson: Lesson, phase: LessonResult) -> bool:
         """Check again, where ``lesson`` enters them, the sub-behaviours corrected in it (rule 4); any checked?"""
