@@ -331,4 +331,18 @@ def test_two_corrections_asking_for_a_behaviour_never_demonstrated_take_nothing_
     d = unlearn(clf, X, y, x, 2, kinds=K1, periods=P1, corrections=corrections, class_names=["go", "stay", "done"])
     assert d.remove == () and d.verdict is Verdict.EXCEPTION, d.reasons
     assert set(d.exceptions) == {5, 6}
-    assert all("do not make this decision" in " ".join(f.reasons) for f in d.findings if f.index in d.exceptions)
+    assert all("never demonstrated here" in f.reasons[-1] for f in d.findings if f.index in d.exceptions)
+
+
+def test_a_wrong_press_in_a_place_taught_by_corrections_goes() -> None:
+    # go (0) shown from 0 to 9, stay (1) from 20; done (2) was taught around 5 by four corrections only. A press
+    # of stay at 5.05 (a wrong key) now decides 5.12. Without it the examples, those corrections among them, say
+    # done there: it made the decision, and goes, though the demonstrations alone never said done.
+    X = np.vstack([LINE[:10], LINE[:10] + 20, [[4.6], [4.8], [5.2], [5.4], [5.05]]])
+    y = np.array([0] * 10 + [1] * 10 + [2] * 4 + [1])
+    corrections = np.array([False] * 20 + [True] * 4 + [False])
+    clf = fitted("knn", X, y, K1, P1, n_neighbors=1)
+    x = np.array([5.12])
+    assert clf.predict(x[None]).tolist() == [1]
+    d = unlearn(clf, X, y, x, 2, kinds=K1, periods=P1, corrections=corrections)
+    assert d.verdict is Verdict.NOISE and d.remove == (24,), d.reasons

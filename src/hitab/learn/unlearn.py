@@ -41,15 +41,16 @@ without the new correction), by what fixes the decision:
    suspect shown in another situation than the correction's is sound (the
    correction says nothing about it: the state was too rarely shown to split
    on that feature yet), and neighbours count within one situation.
-3. **Caused by them.** What is taken out (mistakes, and an exception on a
-   second correction) must be what made the decision: without it, the
-   other examples, before any correction (the new one or earlier ones: a
-   correction is what is being weighed), already choose the corrected
-   state. Otherwise nothing is taken out and the correction is added: the
-   correction asks for something the demonstrations never showed there
-   (under-sampled), and a wrong label near it that does not make this
-   decision is not this correction's to remove. Only the person's
-   confirmation takes examples out without this test.
+3. **Caused by them.** What is taken out must be what made the decision.
+   Mistakes go only when, without them, the other examples (earlier
+   corrections among them; not the new one, which is what is being weighed)
+   already choose the corrected state: a wrong label near the correction
+   that does not make this decision is not this correction's to remove, and
+   nothing is taken out (under-sampled). A legitimate exception goes on a
+   second correction only when, without it, the demonstrations themselves
+   (no correction at all) choose what the corrections say; else the
+   corrections ask for something never demonstrated there, and it stays.
+   Only the person's confirmation takes examples out without this test.
 4. **Corrections can be wrong too.** Earlier corrections are examples like
    any other here: a later correction can find one a mistake, and an earlier
    correction in the very same situation (the same features) that says
@@ -89,8 +90,11 @@ NEIGHBOURS = 7
 GROUP = 2
 
 
-_NOT_CAUSED = ("but without every example judged to go the other examples (before any correction) still do not "
-               "choose {} here: they do not make this decision")
+_NOT_CAUSED = ("but without every example judged a mistake the other examples still do not choose {} here: they "
+               "do not make this decision")
+_UNSHOWN = ("a legitimate exception: earlier corrections nearby say the same, but without this group the "
+            "demonstrations themselves do not choose {} here (only corrections do: that was never demonstrated "
+            "here); kept")
 
 
 def budget_for(size: float, budget: int = BUDGET, share: float = SHARE) -> int:
@@ -400,25 +404,28 @@ def judge(
                               "confirmation"), "exception"
         findings[i] = Finding(i, verdict != "exception", (*f.reasons, extra), verdict)
         (exceptions if verdict == "exception" else remove).append(i)
-    # 3. Caused by them: the examples taken out must be what made this decision. Without them, the other
-    # examples (no correction among them: a correction is what is being weighed) already decide as the
-    # correction says; else they are not this correction's to take out (no noisy cause within reach).
-    gated = [i for i in remove if i not in sure]
+    # 3. Caused by them: what is taken out must be what made this decision. Without the mistakes, the other
+    # examples (earlier corrections among them, not this one: it is what is being weighed) already decide as the
+    # correction says; else they do not make it (no noisy cause within reach) and stay. A legitimate exception
+    # goes on a second correction only when, without it, the demonstrations themselves (no correction at all)
+    # say what the corrections say: else the corrections ask for something never demonstrated here.
     uncaused = False
-    if gated:
-        drop = [*gated, n, *np.flatnonzero(earlier).tolist()]
-        if len(set(drop)) > n or refits.says(drop, x) != wanted:
-            for i in gated:
+    wrong = [i for i in mistakes if i not in sure]
+    if wrong and (len(wrong) >= n or refits.says([*wrong, n], x) != wanted):
+        for i in wrong:
+            f = findings[i]
+            findings[i] = Finding(i, False, (*f.reasons, _NOT_CAUSED.format(name(wanted)) + ": kept"), "sound")
+        remove = [i for i in remove if i not in wrong]
+        mistakes, uncaused = [i for i in mistakes if i in sure], True
+    overturned = [i for i in remove if i in group_of and i not in sure]
+    if overturned:
+        drop = {*remove, n, *np.flatnonzero(earlier).tolist()}
+        if len(drop) > n or refits.says(sorted(drop), x) != wanted:
+            for i in overturned:
                 f = findings[i]
-                if f.verdict == "mistake" and i in group_of:
-                    findings[i] = Finding(i, False, (*f.reasons[:-1], _NOT_CAUSED.format(name(wanted)),
-                                                     "a legitimate exception, kept"), "exception")
-                    exceptions.append(i)
-                else:
-                    findings[i] = Finding(i, False, (*f.reasons, _NOT_CAUSED.format(name(wanted)) + ": kept"),
-                                          "sound")
-            remove = [i for i in remove if i in sure]
-            mistakes, uncaused = [], True
+                findings[i] = Finding(i, False, (*f.reasons[:-1], _UNSHOWN.format(name(wanted))), "exception")
+                exceptions.append(i)
+            remove = [i for i in remove if i not in overturned]
     for i in sure - set(remove):
         if i in findings:
             f = findings[i]
