@@ -137,7 +137,9 @@ def _per_seed(records: Sequence[Mapping[str, Any]]) -> tuple[dict[str, dict[str,
 
 def _verdict(variant: str, at_top: Mapping[str, Any] | None, at_zero: Mapping[str, Any] | None) -> str:
     beside = f"; at d = 0: {ratio_text(at_zero)}"
-    if at_top is None or at_top["median"] is None:
+    if at_top is None:
+        return f"not decided (d = {DS[-1]} was not run){beside}"
+    if at_top["median"] is None:
         return f"not decided (no seed where either got there at d = {DS[-1]}){beside}"
     lo, hi = at_top["interval"]
     span = f"flat / hierarchical at d = {DS[-1]} = {ratio_text(at_top)} over {at_top['seeds']} seeds{beside}"
