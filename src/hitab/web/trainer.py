@@ -655,10 +655,10 @@ class Trainer:
                 what = f"{s.hfa} has" if s.hfa else "no lesson is trained, so there is"
                 raise HitabError(f"{what} no world of its own here; it is taught in the scenario's world")
             self._enter_world(s.hfa)
-            return f"{s.hfa}'s own world: {s.agents_runtime.n} agents (Whole field goes back)"
+            return f"{s.hfa}'s own world: {_agents(s.agents_runtime.n)} (Whole field goes back)"
         self._enter_world(None)
         going = f"; {s.hfa} goes on" if s.hfa else ""
-        return f"the whole field: {s.agents_runtime.n} agents{going}"
+        return f"the whole field: {_agents(s.agents_runtime.n)}{going}"
 
     def _world_facts(self) -> dict[str, Any]:
         """Which world the page shows (a lesson's own, or the whole one) and whether the trained lesson has its own."""
@@ -777,6 +777,10 @@ class Trainer:
 
     def why_doc(self) -> dict[str, Any]:
         return views.why_doc(self.session)
+
+
+def _agents(n: int) -> str:
+    return f"{n} agent{'s' if n != 1 else ''}"
 
 
 def _team_facts(team: Any, n: int) -> dict[str, Any]:

@@ -64,9 +64,9 @@ function showWorld(w, n) {
   const show = !!w && (w.lesson !== null || w.own !== null);
   bar.hidden = !show;
   if (!show) return;
-  const own = w.lesson !== null;
-  const where = own ? `${w.lesson}'s own world, ${n} agents (a lesson is taught in its own, smaller world)`
-    : `the whole field, ${n} agents`;
+  const own = w.lesson !== null, agents = `${n} agent${n === 1 ? "" : "s"}`;
+  const where = own ? `${w.lesson}'s own world, ${agents} (a lesson is taught in its own, smaller world)`
+    : `the whole field, ${agents}`;
   if ($("#world-where").textContent !== where) $("#world-where").textContent = where;
   const btn = $("#world-switch");
   const label = own ? "Back to the whole field" : `Teach in ${w.own}'s own world`;

@@ -1,0 +1,80 @@
+"""The trainer over a team's whole world, without a browser: what a taught project opens to, the world
+command, and the HFA trained at a level of coordinators running on every coordinator of that level."""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from hitab.errors import HitabError
+from hitab.model.examples import Mode
+from hitab.web.protocol import parse
+from hitab.web.server import Trainer
+
+
+def _do(trainer: Trainer, cmd: str, **fields: Any) -> dict[str, Any]:
+    """Apply one driver command as the page's socket would; the reply."""
+    out, _ = trainer._apply(parse(json.dumps({"cmd": cmd, **fields})))
+    return out
+
+
+def _runs(trainer: Trainer, level: int) -> list[str | None]:
+    team = trainer.session.team
+    assert team is not None
+    rt = team.layer(level)
+    return [rt.behaviour_of(u) for u in range(rt.n)]
+
+
+def test_a_taught_l4_project_opens_testing_its_whole_task_on_every_top_coordinator(
+    make_trainer: Callable[..., Trainer], taught: Callable[..., Path],
+) -> None:
+    trainer = make_trainer(None, project=taught("swarm-forage", hierarchy="L4"))
+    s = trainer.session
+    assert (s.hfa, s.mode, s.level, s.agents_runtime.n) == ("supervise4", Mode.TESTING, 4, 3125)
+    assert _runs(trainer, 4) == ["supervise4"] * 5
+    assert trainer.opening == ("supervise4, the whole task, is taught: testing it on the whole field, every "
+                               "coordinator of level 4 runs it (5 of 5)")
+    for _ in range(3):
+        trainer._tick(False)
+    for level in (1, 2, 3):  # commanded from the top: nobody below stands idle
+        assert "idle" not in _runs(trainer, level), level
+    # Into the lesson's own world and back: the HFA, its mode and its coordinator stay, the whole field runs it.
+    assert _do(trainer, "world", own=True)["text"] == "supervise4's own world: 625 agents (Whole field goes back)"
+    assert (s.hfa, s.mode, s.agents_runtime.n) == ("supervise4", Mode.TESTING, 625)
+    assert _do(trainer, "world", own=False)["text"] == "the whole field: 3125 agents; supervise4 goes on"
+    assert (s.hfa, s.mode, s.agents_runtime.n) == ("supervise4", Mode.TESTING, 3125)
+    assert _runs(trainer, 4) == ["supervise4"] * 5
+    # Another top coordinator: the same HFA goes on being trained there.
+    assert _do(trainer, "select", level=4, index=2)["text"] == "training supervise4 on coordinator 2 of level 4"
+    assert (s.hfa, s.agent) == ("supervise4", 2)
+
+
+def test_the_world_command_needs_a_lesson_with_a_world_of_its_own(make_trainer: Callable[..., Trainer]) -> None:
+    trainer = make_trainer("servo")
+    with pytest.raises(HitabError, match="no lesson is trained, so there is no world of its own here"):
+        _do(trainer, "world", own=True)
+    assert _do(trainer, "world", own=False)["text"] == "the whole field: 1 agent"
+
+
+def test_the_trained_level_runs_it_by_role_and_the_levels_above_stand_idle(
+    make_trainer: Callable[..., Trainer], taught: Callable[..., Path],
+) -> None:
+    # Two rooms side by side: each has a pool, a crew for box0 and a crew for box1 at level 1.
+    trainer = make_trainer(None, project=taught("forage"), agents=2)
+    s = trainer.session
+    assert (s.hfa, s.level) == ("forage", 2) and _runs(trainer, 2) == ["forage", "forage"]
+    for _ in range(3):
+        trainer._tick(False)
+    _do(trainer, "train", name="crew", lesson="crew", bindings={"B": "box0"})
+    assert (s.hfa, s.level, s.agent) == ("crew", 1, 1)
+    team = s.team
+    assert team is not None
+    roles = [team.role_of(1, u) for u in range(6)]
+    assert roles == ["pool", "box0", "box1"] * 2
+    runs = _runs(trainer, 1)
+    assert [u for u in range(6) if runs[u] == "crew"] == [1, 4], runs  # box0's crews only
+    assert _runs(trainer, 2) == ["idle", "idle"]
