@@ -12,6 +12,7 @@ import pytest
 
 from hitab.errors import HitabError
 from hitab.model.examples import Mode
+from hitab.web.frames import decode_frame
 from hitab.web.protocol import parse
 from hitab.web.server import Trainer
 
@@ -42,6 +43,9 @@ def test_a_taught_l4_project_opens_testing_its_whole_task_on_every_top_coordinat
         trainer._tick(False)
     for level in (1, 2, 3):  # commanded from the top: nobody below stands idle
         assert "idle" not in _runs(trainer, level), level
+    # Check episodes are judged for the world's own agents: a coordinator's frame promises none.
+    head = decode_frame(trainer._frame())
+    assert head["hfa"] == "supervise4" and "checks" not in head
     # Into the lesson's own world and back: the HFA, its mode and its coordinator stay, the whole field runs it.
     assert _do(trainer, "world", own=True)["text"] == "supervise4's own world: 625 agents (Whole field goes back)"
     assert (s.hfa, s.mode, s.agents_runtime.n) == ("supervise4", Mode.TESTING, 625)

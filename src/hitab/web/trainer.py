@@ -307,7 +307,9 @@ class Trainer:
             if support is not None:
                 header["support"] = support.to_json()
         header["world"] = self._world_facts()
-        if s.hfa in self.lessons:  # its check episodes: how many in a row, whether one is under way
+        # Its check episodes: how many in a row, whether one is under way (they are judged for the world's own
+        # agents, level 0: a coordinator's lesson has none here, and the page says nothing of them).
+        if s.hfa in self.lessons and s.level == 0:
             header["checks"] = {**self.checks.count(s.hfa).to_json(self.checks.needed),
                                 "running": self.checks.running == s.hfa}
         team = s.team
