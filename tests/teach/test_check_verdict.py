@@ -119,9 +119,13 @@ def test_a_late_press_of_the_state_the_agent_is_in_and_stays_in_records_nothing(
     seen = Seen(0, lesson.name, "go", "load", "load", urgent=False, failure=False)  # meant before it went to load
     assert d._correct(s, lesson, seen, res, dm._Episode()) is False
     assert len(s.project.examples(lesson.name)) == before and res.dropped == 1 and res.corrections == 0
+    # CLASSIC records it, as the first experiments did.
+    assert Demonstrator(sc, seed=0, late_stays=True)._correct(s, lesson, seen, res, dm._Episode()) is True
+    assert [e.to_state for e in s.project.examples(lesson.name) if e.kind is ExampleKind.CORRECTION] == ["load"]
+    s.testing()
     # A press asking for another state is recorded as before.
     assert d._correct(s, lesson, replace(seen, state="load", nxt="load", want="done"), res, dm._Episode()) is True
-    assert [e.to_state for e in s.project.examples(lesson.name) if e.kind is ExampleKind.CORRECTION] == ["done"]
+    assert [e.to_state for e in s.project.examples(lesson.name) if e.kind is ExampleKind.CORRECTION] == ["load", "done"]
     s.close()
 
 

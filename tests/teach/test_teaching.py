@@ -168,8 +168,8 @@ def test_the_budget_is_shared_between_lessons_by_the_rule(tmp_path: Path) -> Non
 def test_classic_settings_keep_the_first_experiments_protocol(tmp_path: Path) -> None:
     sc = scenario("servo")
     d = Demonstrator(sc, **CLASSIC)
-    assert (d.patience, d.at_fault, d.stopping, d.linger, d.share, d.show_through) == (
-        0, False, "clean-rounds", 20, False, False)
+    assert (d.patience, d.at_fault, d.stopping, d.linger, d.share, d.show_through, d.late_stays) == (
+        0, False, "clean-rounds", 20, False, False, True)
     with Session(Project.open(tmp_path / "p.hitab"), sc.make_world(0), basics=sc.library(), seed=0) as s:
         results = Demonstrator(sc, seed=0, total_budget=5, **CLASSIC).teach(s)
     # Without sharing, the first lesson may spend the whole budget and teaching stops there.

@@ -51,7 +51,8 @@ class ErrorModel:
     (a reaction under way is not taken back; a demonstration of the state the
     agent is already in changes nothing and is not recorded, and so, while
     testing, does a late correction asking for the state the agent is in and
-    about to stay in), and nothing new is noticed while a press is on its way. ``wrong_key``: the
+    about to stay in, unless the ``Demonstrator``'s ``late_stays``, as in
+    ``CLASSIC``), and nothing new is noticed while a press is on its way. ``wrong_key``: the
     probability that a press hits the key of another state (never ``start``,
     the current state or the right one). ``missed``: the probability that a
     mistake of the agent seen while testing is let go: it is not corrected
@@ -115,7 +116,8 @@ class Stop(str, Enum):
 
 
 CLASSIC: Mapping[str, Any] = MappingProxyType(
-    {"patience": 0, "at_fault": False, "stopping": "clean-rounds", "linger": 20, "share": False, "show_through": False}
+    {"patience": 0, "at_fault": False, "stopping": "clean-rounds", "linger": 20, "share": False, "show_through": False,
+     "late_stays": True}
 )
 """The protocol of the first committed experiments (see ``Demonstrator``): pass ``**CLASSIC`` to a ``Demonstrator``."""
 
@@ -360,7 +362,9 @@ class Demonstrator:
     (``Demonstrator(sc, **CLASSIC)``): corrections at once and at the trained
     level only, tested again at once, a lesson ending after ``checks`` rounds in a row without any
     correction, 20 ticks watched after the goal, a ``budget`` per lesson,
-    and a ``total_budget`` that ends all teaching once spent.
+    a ``total_budget`` that ends all teaching once spent, and late presses
+    recorded even when they ask for the state the agent is in and stays in
+    (``late_stays``; by default they are not: see ``ErrorModel``).
     """
 
     scenario: Scenario
@@ -383,6 +387,7 @@ class Demonstrator:
     share: bool = True
     recheck: bool = True
     show_through: bool = True
+    late_stays: bool = False
 
     def __post_init__(self) -> None:
         for name in ("budget", "rounds", "checks"):
@@ -422,7 +427,7 @@ class Demonstrator:
         """The settings that make up its teaching protocol, as data (for reports)."""
         return {"patience": self.patience, "at_fault": self.at_fault, "stopping": self.stopping,
                 "checks": self.checks, "linger": self.linger, "share": self.share, "recheck": self.recheck,
-                "show_through": self.show_through,
+                "show_through": self.show_through, "late_stays": self.late_stays,
                 "budget": self.budget, "total_budget": self.total_budget, "rounds": self.rounds,
                 "train_episodes": self.train_episodes, "errors": self.errors.as_dict()}
 
@@ -849,7 +854,7 @@ class Demonstrator:
 
     def _no_change(self, key: str, current: str | None, nxt: str | None, result: LessonResult) -> bool:
         """A late press of the state the agent is in and stays in changes nothing: not recorded (``ErrorModel``)."""
-        if key == current == nxt:
+        if key == current == nxt and not self.late_stays:
             result.dropped += 1
             return True
         return False
