@@ -25,9 +25,10 @@ from hitab.scenarios.flat import FLAT_RULE
 
 __all__ = ["EXPERIMENT", "SEEDS", "configs", "report"]
 
-SEEDS: Mapping[str, int] = {"servo": 6, "harvest": 3, "patrol": 0}
-"""Seeds per scenario in the registered run: what about 30 CPU-minutes hold (servo about 130 CPU-seconds a seed,
-harvest about 350, as measured for v2; patrol about 1,500, so it runs only when asked for with ``--seeds``)."""
+SEEDS: Mapping[str, int] = {"servo": 8, "harvest": 4, "patrol": 0}
+"""Seeds per scenario in the registered run: v2's, so the two compare seed by seed (about 2,200 CPU-seconds: servo
+about 85 a seed, harvest about 373, as v2's records measured them). Patrol runs only when asked for with
+``--seeds`` (``share`` teaches it once per budget, and its held-out episodes run up to 3,000 ticks)."""
 
 RULE = v2.RULE.replace(
     "- Scenarios servo, harvest, patrol from their `atomic` curricula; the scripted `Demonstrator` with the teaching\n"
