@@ -143,3 +143,27 @@ def test_a_sub_hfa_that_raises_done_too_early_is_blamed_not_its_parent(tmp_path:
     for _ in range(4):
         s.step()
     assert s.state() == "to_a" and s.runtime.state_of(0, 1) == "go"
+
+
+def test_two_right_corrections_asking_for_a_flag_never_demonstrated_there_take_no_demonstration_out(
+        tmp_path: Path) -> None:
+    # bounce goes right from 2 to 7 and turns left from 8; done was never demonstrated. A correction at 5.3 said
+    # done, and now a second at 5.35 says it again. The right examples there stay: without them the
+    # demonstrations still never say done; only the corrections do (a region under-sampled, not an exception).
+    s = session(tmp_path / "p.hitab", 5.35)
+    s.new_hfa("bounce", ["left", "right", "done"], ["position"])
+    for x in [2.0, 3.0, 4.0, 5.0, 6.0, 7.0]:
+        add(s, "bounce", "right", "right", {"position": x})
+    for x in [8.0, 8.5, 9.0, 9.5]:
+        add(s, "bounce", "right", "left", {"position": x})
+    s.project.add_examples([Example(hfa="bounce", from_state="right", to_state="done", features={"position": 5.3},
+                                    kind=ExampleKind.CORRECTION)])
+    s.testing()
+    s.runtime.switch([0], "right")
+    assert s.next_state() == "right"
+    s.correct("done", unlearn=True)
+    r = s.last_unlearn
+    assert r is not None and r.unlearned == () and r.decision.verdict is Verdict.EXCEPTION, r.decision.reasons
+    assert s.project.count("bounce", statuses=(ExampleStatus.UNLEARNED,)) == 0
+    kept = [x for x in r.suspects if x["verdict"] == "exception"]
+    assert kept and all(x["to"] == "right" and "never demonstrated here" in x["reasons"][-1] for x in kept)
