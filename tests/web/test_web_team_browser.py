@@ -94,3 +94,7 @@ def test_the_new_hfa_form_offers_what_its_level_can_use(forage_page: Any) -> Non
     assert "recruit" in top[0] and "goto" not in top[0], top[0]  # its own team behaviour, not the robots'
     assert "box_known" in top[1] and "n_pushers" not in top[1] and "visible" not in top[1], top[1]
     assert {"done", "failed"} <= set(top[0])
+    # The level the trainer trains changes: the form follows it.
+    page.locator("#level-select").select_option("1")
+    page.wait_for_function("() => document.querySelector('#new-level').value === '1'")
+    assert "n_pushers" in _options(page, feature) and "box_known" not in _options(page, feature)

@@ -4,6 +4,7 @@ import { app } from "./page.js";
 import { quiet, send } from "./conn.js";
 import { refreshExamples } from "./examples.js";
 import { highlight, refreshHFA } from "./hfa.js";
+import { followLevel } from "./newhfa.js";
 
 export function setControl(youDrive, driver) {
   app.youDrive = youDrive;
@@ -49,6 +50,7 @@ export function onHeader(h) {
   $("#agent-line").textContent = h.hfa ? `on ${who}` : who;
   if (document.activeElement !== $("#agent-select")) $("#agent-select").value = String(h.agent);
   if (Number($("#level-select").value || 0) !== h.level) $("#level-select").value = String(h.level);
+  if (h.level !== app.lastLevel) { app.lastLevel = h.level; followLevel(h.level); }
   highlight(h);
   showChecks(h.checks);
   showSupport(h.support);

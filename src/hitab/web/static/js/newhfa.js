@@ -162,6 +162,14 @@ function refilter() {
 }
 $("#new-level").addEventListener("change", refilter);
 
+/** The level the trainer trains changed: a form not filled from a lesson follows it. */
+export function followLevel(level) {
+  const sel = $("#new-level");
+  if (sel.hidden || $("#new-lesson").value || sel.value === String(level)) return;
+  sel.value = String(level);
+  refilter();
+}
+
 export function fillNewForm() {
   if (form.dataset.ready) return;
   form.dataset.ready = "1";
