@@ -14,6 +14,7 @@ from hitab.errors import DefinitionError, ExperimentError
 from hitab.experiments import Options, get
 from hitab.experiments.library_reuse import (
     CHAINS,
+    FLAT_SEEDS,
     PER_TASK,
     SEEDS,
     TASK_NUMBERS,
@@ -98,7 +99,8 @@ def test_the_grid_and_its_options() -> None:
     full = configs(Options())
     per = [c for c in full if c["method"] in PER_TASK]
     chains = [c for c in full if c["method"] in CHAINS]
-    assert len(per) == len(PER_TASK) * len(TASK_NUMBERS) * SEEDS and len(chains) == len(CHAINS) * SEEDS
+    assert len(per) == len(TASK_NUMBERS) * (2 * SEEDS + FLAT_SEEDS) and len(chains) == 2 * SEEDS + FLAT_SEEDS
+    assert {c["seed"] for c in full if c["method"] == "flat-warm"} == set(range(FLAT_SEEDS)) and FLAT_SEEDS < SEEDS
     assert all(c["budgets"] == list(GRID) and c["worlds"] >= 10 for c in full)
     assert all(c["tasks"] == list(TASK_NUMBERS) for c in chains)
     first_flat = next(i for i, c in enumerate(full) if c["method"] in ("flat", "flat-warm"))

@@ -70,7 +70,10 @@ PER_TASK = ("oracle", "from-scratch", "flat")
 RUNS = (*PER_TASK, *CHAINS)
 METHODS = ("marginal", "marginal-correctable", "from-scratch", "flat", "flat-warm", "bc", "bc-warm")
 """What the report reads: ``bc`` comes with ``flat``, ``bc-warm`` with ``flat-warm`` (on labelled ticks)."""
-SEEDS = 2
+SEEDS = 3
+"""Seeds of the runs the verdict reads (the oracle, both chains, from scratch) in the full grid."""
+FLAT_SEEDS = 1
+"""Seeds of the flat baselines (flat, flat-warm) in the full grid: they cost three times the rest."""
 WORLDS = 10
 """Held-out world seeds a point is judged on, one episode each."""
 ROUNDS = 150
@@ -116,6 +119,7 @@ def configs(options: Options) -> list[dict[str, Any]]:
     The runs behind the verdict come first for every seed, the flat baselines after them."""
     tasks, budgets, seeds = ((1, 2), BUDGETS[2:11:2], options.seeds_or(1)) if options.quick else (
         TASK_NUMBERS, BUDGETS, options.seeds_or(SEEDS))
+    flat_seeds = seeds if options.seeds is not None or options.quick else min(seeds, FLAT_SEEDS)
     base = {"errors": "novice" if options.novice else "none", "budgets": list(budgets), "episodes": WORLDS,
             "worlds": WORLDS, "rounds": ROUNDS, "ticks": TICKS}
     out: list[dict[str, Any]] = []
@@ -126,7 +130,7 @@ def configs(options: Options) -> list[dict[str, Any]]:
         out.append({"method": "marginal", "tasks": list(tasks), "seed": s, **base})
         out += [{"method": "from-scratch", "task": n, "seed": s, **base} for n in tasks]
         out.append({"method": "marginal-correctable", "tasks": list(tasks), "seed": s, **base})
-    for s in range(seeds):
+    for s in range(flat_seeds):
         out += [{"method": "flat", "task": n, "seed": s, **base} for n in tasks]
         out.append({"method": "flat-warm", "tasks": list(tasks), "seed": s, **base})
     return out
