@@ -55,6 +55,20 @@ def test_labels_are_shared_by_agents_in_the_same_states(patrol: Runtime) -> None
         assert table[index[a]] == "/".join(s for _, s in patrol.stack(a)[-3:])
 
 
+@pytest.mark.parametrize("high", [3, 40, 2**20])
+def test_agents_in_the_same_states_are_found_as_numpy_finds_equal_rows(high: int) -> None:
+    """The packed rows (one int64 an agent) give np.unique(axis=0)'s order, first indices and places; rows too
+    wide to pack (2**20 in each of 8 columns) take np.unique's own way, with the same answer."""
+    from hitab.web.frames import _distinct_rows
+
+    rng = np.random.default_rng(high)
+    key = rng.integers(-1, high, size=(3000, 8))
+    key[::7] = key[0]  # many agents in the same states
+    _, first, inverse = np.unique(key, axis=0, return_index=True, return_inverse=True)
+    got_first, got_inverse = _distinct_rows(key)
+    assert got_first.tolist() == first.tolist() and got_inverse.tolist() == inverse.reshape(-1).tolist()
+
+
 def test_a_scene_is_json_and_says_what_is_fixed(patrol: Runtime) -> None:
     s = scene(patrol.world)
     assert json.loads(json.dumps(s)) == s

@@ -99,12 +99,33 @@ def labels(runtime: Runtime, depth: int = 3) -> tuple[list[str], np.ndarray]:
     n = runtime.n
     node, state = runtime.node, runtime.state
     key = np.concatenate([node, state], axis=0).T  # (n, 2 * levels)
-    _, first, inverse = np.unique(key, axis=0, return_index=True, return_inverse=True)
+    first, inverse = _distinct_rows(key)
     table = []
     for a in first:
         parts = [_shown(h, s) for h, s in runtime.stack(int(a))]
         table.append("/".join(parts[-depth:]))
     return table, np.asarray(inverse, dtype=np.int64).reshape(n)
+
+
+def _distinct_rows(key: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``np.unique(key, axis=0)``'s first index of each distinct row and each row's place among them.
+
+    Rows of small non-negative numbers (ids from -1) are packed into one int64 each, first column
+    highest, which keeps ``np.unique``'s order; a row too wide for 63 bits falls back to it. For a swarm's
+    thousands of agents the packed form is several times faster (a frame is made for every tick drawn).
+    """
+    key = np.asarray(key, dtype=np.int64)
+    if key.size and key.min() >= -1:
+        widths = [int(c.max()) + 1 for c in key.T]  # values from -1, shifted to start at 0
+        bits = [max(1, w.bit_length()) for w in widths]
+        if sum(bits) <= 63:
+            packed = np.zeros(key.shape[0], dtype=np.int64)
+            for col, b in zip(key.T, bits, strict=True):
+                packed = (packed << b) | (col + 1)
+            _, first, inverse = np.unique(packed, return_index=True, return_inverse=True)
+            return first, np.asarray(inverse).reshape(-1)
+    _, first, inverse = np.unique(key, axis=0, return_index=True, return_inverse=True)
+    return first, np.asarray(inverse).reshape(-1)
 
 
 def _tables(world: World, label_index: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
