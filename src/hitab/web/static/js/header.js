@@ -67,7 +67,7 @@ function showWorld(w, n) {
   bar.hidden = !show;
   if (!show) return;
   const own = w.lesson !== null, agents = `${n} agent${n === 1 ? "" : "s"}`;
-  const where = own ? `${w.lesson}'s own world, ${agents} (a lesson is taught in its own, smaller world)`
+  const where = own ? `${w.lesson}'s own world, ${agents} (a lesson is taught in a world of its own)`
     : `the whole field, ${agents}`;
   if ($("#world-where").textContent !== where) $("#world-where").textContent = where;
   const btn = $("#world-switch");
