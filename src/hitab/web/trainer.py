@@ -236,6 +236,7 @@ class Trainer:
                     due = min(due, last_tick + 1.0 / self.tps)
                     continue
             want_frame = loop.time() - last_frame >= 1.0 / self.max_fps - 0.002
+            ticks = self.ticks
             try:
                 data = await self.call(self._tick, want_frame)
             except Exception as e:
@@ -264,6 +265,12 @@ class Trainer:
             due += interval
             if due < last_tick - interval:
                 due = last_tick  # fell behind (a slow relearn, a loaded machine): no burst to catch up
+            if data is None and self.ticks != ticks and last_frame + 1.0 / self.max_fps - 0.002 <= due:
+                # A tick run without a frame (it came soon after the last one, catching up) and the world now
+                # waits for the next: the pages see where it stands, within the frame rate, not a tick behind.
+                data = await self.call(self._frame)
+                last_frame = loop.time()
+                self._broadcast_frame(data)
 
     def _next_after(self, ended: Verdict) -> bytes | None:
         """Start the episode after a check episode's end, unless the person already did or stopped testing."""
