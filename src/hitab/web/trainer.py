@@ -652,9 +652,10 @@ class Trainer:
         if make is None:
             return
         seed = self._next_seed()
+        world = make(seed)
         # Said on the page with the scene that follows (the number of agents before and after).
         self._world_lesson = lesson
-        self.session.use_world(make(seed), seed=seed)
+        self.session.use_world(world, seed=seed)
 
     def _switch_world(self, own: bool) -> str:
         """The ``world`` command: into the trained lesson's own world, or back to the whole world."""
