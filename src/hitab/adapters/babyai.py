@@ -13,13 +13,26 @@ grid of object, colour and state codes in front of it) and the mission:
   of the agent to the nearest matching object in view; -1 and 0 when none
   is seen), ``facing(T)`` (it is in the cell in front), ``way(T)`` and
   ``steps(T)`` (the first turn and the length of the shortest walk, through
-  the free cells of the view, to a cell beside a T), ``holding(T)``
+  the free cells seen so far this episode, to a cell beside a T seen so far,
+  as BabyAI's bot plans its walks; the turn counted in
+  quarter turns to the right, 0 straight on to 3 a quarter turn left, so
+  that "straight on" and "turn" are one threshold apart), ``holding(T)``
   (the agent carries it), ``is_open(T)`` (the nearest seen one is an open
-  door);
+  door); ``drop_way(T)`` and ``drop_steps(T)`` (the same walk, to face an
+  empty cell beside a T, where a thing dropped lies next to it),
+  ``front_beside(T)`` (the cell in front is such a cell);
+* for two targets ``A`` and ``B``: ``next_to(A, B)`` (an A lies beside a B);
 * of the cells around the agent: ``front_free``, ``front_wall``,
   ``front_closed``, ``front_locked`` (the cell in front), ``left_free``,
   ``right_free``, ``free_ahead`` (free cells straight ahead, up to 6), and
-  ``carrying`` (the agent holds anything).
+  ``carrying`` (the agent holds anything);
+* of what the agent has seen so far this episode (the map BabyAI's bot keeps
+  too, made of the cells each view showed): ``explore_way`` and
+  ``explore_steps`` (the first turn and length of the shortest walk, through
+  the free cells seen, to face the nearest cell not yet seen; once every
+  reachable cell is seen, the nearest closed door);
+* of the mission: ``mission_steps`` (how many steps it has) and
+  ``steps_done`` (how many of them, in their order, are done so far).
 
 Targets are object descriptions as BabyAI's missions say them, written
 ``[colour_]type`` or ``location([colour_]type)``: ``red_ball``, ``ball``,
@@ -27,8 +40,10 @@ Targets are object descriptions as BabyAI's missions say them, written
 key, door, object; locations left, right, front, behind, relative to where
 the agent started). ``mission(T)`` (and ``mission(D)``, ``mission(A)``,
 ``mission(B)``) is the object the episode's own mission names for that
-parameter: the mission text is parsed (``parse_mission``) when the episode
-starts. A mission outside the grammar is refused with its text.
+parameter in its first step, ``mission2(T)`` … ``mission4(T)`` in its later
+steps (in the order they are to be done): the mission text is parsed
+(``parse_mission``) when the episode starts. A mission outside the grammar
+is refused with its text.
 
 ``bot_action(agent)`` is what BabyAI's own bot
 (``minigrid.utils.baby_ai_bot.BabyAIBot``) would do now in that agent's
@@ -50,7 +65,7 @@ from typing import Any
 import gymnasium
 import minigrid  # noqa: F401  (registers the BabyAI-* environments with Gymnasium)
 import numpy as np
-from minigrid.core.constants import COLORS, OBJECT_TO_IDX, STATE_TO_IDX
+from minigrid.core.constants import COLORS, DIR_TO_VEC, OBJECT_TO_IDX, STATE_TO_IDX
 from minigrid.utils.baby_ai_bot import BabyAIBot
 from minigrid.wrappers import ImgObsWrapper
 
@@ -62,11 +77,14 @@ from hitab.model.world import World
 
 __all__ = [
     "ACTIONS",
+    "CIRCLE",
     "COLOURS",
     "FEATURES",
     "KINDS",
     "LOCATIONS",
+    "MAX_STEPS",
     "MISSION_TARGETS",
+    "NO_WAY",
     "BabyAIWorld",
     "Mission",
     "Step",
@@ -78,8 +96,13 @@ __all__ = [
 COLOURS = ("red", "green", "blue", "purple", "yellow", "grey")
 KINDS = ("ball", "box", "key", "door", "object")
 LOCATIONS = ("left", "right", "front", "behind")
-MISSION_TARGETS = ("mission(T)", "mission(D)", "mission(A)", "mission(B)")
-"""The selectors of the objects the episode's mission names, one per parameter of its verbs."""
+MAX_STEPS = 4
+"""The most steps a BabyAI mission has (two pairs joined by ', then' or 'after you', as in GoToSeq)."""
+MISSION_TARGETS = ("mission(T)", "mission(D)", "mission(A)", "mission(B)",
+                   *(f"mission{k}({p})" for k in range(2, MAX_STEPS + 1) for p in "TDAB"))
+"""The selectors of the objects the episode's mission names, one per parameter of its verbs: ``mission(T)`` of
+its first step, ``mission2(T)`` … ``mission4(T)`` of its later steps (in the order they are to be done)."""
+_MISSION_SELECTOR = re.compile(r"mission(\d?)\(([TDAB])\)")
 
 VIEW = 7
 """The agent's view is VIEW x VIEW cells; it stands at the middle of the bottom row, looking up."""
@@ -110,12 +133,26 @@ FEATURES = (
              doc="Cells to the right of the agent to the nearest T in view (negative: left; 0 when none is seen)."),
     Observed("facing", _none, _B, ("T",), doc="A T is in the cell in front of the agent."),
     Observed("way", _none, parameters=("T",),
-             doc="The turn the shortest walk in view to a cell beside T starts with (or, beside it already, the "
-                 "turn that faces it): -1 left, 0 straight on, 1 right, 2 behind; 3 when no way is seen."),
+             doc="The turn the shortest walk (through the free cells seen so far this episode) to a cell beside a "
+                 "T seen so far starts with (or, beside it already, the "
+                 "turn that faces it), in quarter turns to the right: 0 straight on, 1 right, 2 behind, 3 left; "
+                 "4 when no way is seen."),
     Observed("steps", _none, parameters=("T",),
-             doc="Cells to walk in view to a cell beside the nearest T (0: beside it; -1: no way seen)."),
+             doc="Cells to walk, through the free cells seen so far, to a cell beside the nearest T seen so far "
+                 "(0: beside it; -1: no way seen)."),
     Observed("holding", _none, _B, ("T",), doc="The agent carries a T."),
     Observed("is_open", _none, _B, ("T",), doc="The nearest T in view is an open door."),
+    Observed("drop_way", _none, parameters=("T",),
+             doc="The turn the shortest walk (over the cells seen so far) to face an empty cell beside a T starts "
+                 "with (or, beside "
+                 "such a cell already, the turn that faces it), as for way: 0 straight on, 1 right, 2 behind, 3 "
+                 "left; 4 when none is seen."),
+    Observed("drop_steps", _none, parameters=("T",),
+             doc="Cells to walk (over the cells seen so far) to stand beside an empty cell beside a T (0: there; "
+                 "-1: none seen)."),
+    Observed("front_beside", _none, _B, ("T",),
+             doc="The cell in front is empty and beside a T: what is dropped now lies next to it."),
+    Observed("next_to", _none, _B, ("A", "B"), doc="An A lies (not carried) in a cell beside a B."),
     Observed("front_free", _none, _B, doc="The cell in front can be walked into (empty, or an open door)."),
     Observed("front_wall", _none, _B, doc="The cell in front is a wall."),
     Observed("front_closed", _none, _B, doc="The cell in front is a closed door (not locked)."),
@@ -124,6 +161,17 @@ FEATURES = (
     Observed("right_free", _none, _B, doc="The cell to the agent's right can be walked into."),
     Observed("free_ahead", _none, doc="Free cells straight ahead before something blocks the way (0 to 6)."),
     Observed("carrying", _none, _B, doc="The agent carries an object."),
+    Observed("mission_steps", _none, doc="The number of steps of the episode's mission (1 to 4)."),
+    Observed("steps_done", _none,
+             doc="The mission's steps done so far, in their order (a go-to step is done once its target is in "
+                 "front, a pick-up once it is held, an open once the door is open, a put-next once A lies by B)."),
+    Observed("explore_way", _none,
+             doc="The turn the shortest walk, through the free cells seen so far this episode, to face the nearest "
+                 "cell not yet seen starts with, as for way (0 straight on, 1 right, 2 behind, 3 left); with every "
+                 "reachable cell seen, toward the nearest closed door; 4 when there is neither."),
+    Observed("explore_steps", _none,
+             doc="Cells to walk (through free cells seen so far) to beside the nearest cell not yet seen, or with "
+                 "none, the nearest closed door (0: beside it; -1: neither)."),
 )
 
 
@@ -169,6 +217,18 @@ class Mission:
     def bindings(self) -> dict[str, str]:
         """The targets of its first step by parameter (``{"T": "red_ball"}``): what ``mission(T)`` names."""
         return dict(self.steps[0].bindings)
+
+    def target(self, step: int, parameter: str) -> str | None:
+        """What parameter ``parameter`` of step ``step`` (from 1) names; None past its steps or its verb's parameters."""
+        return self.steps[step - 1].bindings.get(parameter) if 1 <= step <= len(self.steps) else None
+
+    def only(self, verbs: tuple[str, ...], what: str) -> Mission:
+        """Itself, when every step's verb is one of ``verbs``; else WorldError naming the mission and ``what`` reads it."""
+        bad = [s.verb for s in self.steps if s.verb not in verbs]
+        if bad or len(self.steps) > MAX_STEPS:
+            raise WorldError(f"BabyAI mission {self.text!r} is not one {what} can do: its steps are "
+                             f"{[s.verb for s in self.steps]}; it does {list(verbs)}, at most {MAX_STEPS} steps")
+        return self
 
 
 _LOC_WORDS = {"in front of you": "front", "behind you": "behind", "on your left": "left", "on your right": "right"}
@@ -247,22 +307,37 @@ def _walkable(img: np.ndarray) -> np.ndarray:
 
 _STEPS = ((0, -1), (1, 0), (0, 1), (-1, 0))
 """Moves in view coordinates: straight on, right, back, left (the agent looks toward -y)."""
-_TURN = {0: 0.0, 1: 1.0, 2: 2.0, 3: -1.0}
+CIRCLE = 8
+"""Actions in a row on one spot (turns, bumps, toggles) after which the world reports the agent in trouble: two
+full turns, a door opened and shut four times (``trouble``). BabyAI's bot takes at most six in its own runs (looking
+round a small room, opening its door)."""
+NO_WAY = 4.0
+"""The value of ``way``, ``drop_way`` and ``explore_way`` when no walk is seen."""
 
 
-def _walk(free: np.ndarray, goal: np.ndarray) -> tuple[float, float]:
-    """The first turn and length of the shortest walk from the agent through ``free`` cells to beside a ``goal``."""
-    beside = np.zeros_like(goal)
-    beside[1:, :] |= goal[:-1, :]
-    beside[:-1, :] |= goal[1:, :]
-    beside[:, 1:] |= goal[:, :-1]
-    beside[:, :-1] |= goal[:, 1:]
-    start = (_AX, _AY)
+def _beside(cells: np.ndarray) -> np.ndarray:
+    """The cells beside (one of the four neighbours of) a marked cell, over the last two axes."""
+    out = np.zeros_like(cells)
+    out[..., 1:, :] |= cells[..., :-1, :]
+    out[..., :-1, :] |= cells[..., 1:, :]
+    out[..., :, 1:] |= cells[..., :, :-1]
+    out[..., :, :-1] |= cells[..., :, 1:]
+    return out
+
+
+def _walk(free: np.ndarray, goal: np.ndarray, start: tuple[int, int] = (_AX, _AY),
+          moves: tuple[tuple[int, int], ...] = _STEPS) -> tuple[float, float]:
+    """The first turn and length of the shortest walk from the agent through ``free`` cells to beside a ``goal``.
+
+    In view coordinates by default; ``start`` and ``moves`` (straight on, right, back, left) give another frame.
+    """
+    beside = _beside(goal)
+    wide, high = free.shape
     if beside[start]:
-        for d, (dx, dy) in enumerate(_STEPS):
-            x, y = _AX + dx, _AY + dy
-            if 0 <= x < VIEW and 0 <= y < VIEW and goal[x, y]:
-                return _TURN[d], 0.0
+        for d, (dx, dy) in enumerate(moves):
+            x, y = start[0] + dx, start[1] + dy
+            if 0 <= x < wide and 0 <= y < high and goal[x, y]:
+                return float(d), 0.0
     first: dict[tuple[int, int], int] = {start: -1}
     frontier = [start]
     k = 0
@@ -270,16 +345,16 @@ def _walk(free: np.ndarray, goal: np.ndarray) -> tuple[float, float]:
         k += 1
         nxt = []
         for x0, y0 in frontier:
-            for d, (dx, dy) in enumerate(_STEPS):
+            for d, (dx, dy) in enumerate(moves):
                 x, y = x0 + dx, y0 + dy
-                if not (0 <= x < VIEW and 0 <= y < VIEW) or (x, y) in first or not free[x, y]:
+                if not (0 <= x < wide and 0 <= y < high) or (x, y) in first or not free[x, y]:
                     continue
                 first[(x, y)] = d if (x0, y0) == start else first[(x0, y0)]
                 if beside[x, y]:
-                    return _TURN[first[(x, y)]], float(k)
+                    return float(first[(x, y)]), float(k)
                 nxt.append((x, y))
         frontier = nxt
-    return 3.0, -1.0
+    return NO_WAY, -1.0
 
 
 def _quiet_reset(env: Any, seed: int | None) -> Any:
@@ -310,10 +385,16 @@ class _Bot:
 
 
 class BabyAIWorld(GymWorld):
-    """``copies`` episodes of one BabyAI level side by side (``level`` such as ``"GoToLocal"``); see the module."""
+    """``copies`` episodes of one BabyAI level side by side (``level`` such as ``"GoToLocal"``); see the module.
 
-    def __init__(self, level: str, *, copies: int = 1, render: bool = False) -> None:
+    ``verbs``: the verbs its missions may have (``("goto",)``); a mission with another is refused on reset.
+    """
+
+    def __init__(self, level: str, *, copies: int = 1, render: bool = False,
+                 verbs: tuple[str, ...] | None = None) -> None:
         self.level = level
+        self.verbs = verbs
+        """The verbs its missions may have (None: any the grammar reads); another is refused by name on reset."""
         self.env_id = f"BabyAI-{level}-v0"
         if self.env_id not in gymnasium.registry:
             known = sorted(k[len("BabyAI-"):-3] for k in gymnasium.registry if k.startswith("BabyAI-"))
@@ -347,18 +428,70 @@ class BabyAIWorld(GymWorld):
         self.terminated[:] = False
         self.truncated[:] = False
         self.missions = [parse_mission(str(env.unwrapped.mission)) for env in self.envs]
+        if self.verbs is not None:
+            for m in self.missions:
+                m.only(self.verbs, f"hitab's {self.level} curriculum")
         self._objects: dict[tuple[int, str], list[Any]] = {}
         self._cache_things = {}
         self._start = [(tuple(int(v) for v in e.unwrapped.agent_pos), int(e.unwrapped.agent_dir)) for e in self.envs]
         self._bots = {}
+        self._turns = np.zeros(self.copies, dtype=np.int64)
+        self._seen_map = [np.zeros((int(e.unwrapped.width), int(e.unwrapped.height)), dtype=bool) for e in self.envs]
+        self._see(range(self.copies))
         self._changed()
+        self._done_steps = np.zeros(self.copies, dtype=np.int64)
+        self._count_steps()
+
+    def _count_steps(self) -> None:
+        """Move each copy's count of steps done past every step, in order, whose goal now holds."""
+        for c in range(self.copies):
+            steps = self.missions[c].steps
+            while self._done_steps[c] < len(steps) and self._step_holds(c, int(self._done_steps[c]) + 1):
+                self._done_steps[c] += 1
+
+    def _step_holds(self, c: int, k: int) -> bool:
+        """Whether the goal of step ``k`` (from 1) of copy ``c``'s mission holds now."""
+        verb = self.missions[c].steps[k - 1].verb
+        sel = "mission" if k == 1 else f"mission{k}"
+        a = np.array([c])
+        if verb == "goto":
+            return bool(self._facing(a, f"{sel}(T)")[0])
+        if verb == "pickup":
+            u = self.envs[c].unwrapped
+            return any(o is u.carrying for o in self._matching(c, f"{sel}(T)"))
+        if verb == "open":
+            return any(bool(o.is_open) for o in self._matching(c, f"{sel}(D)"))
+        return bool(self._next_to(a, f"{sel}(A)", f"{sel}(B)")[0])
+
+    def _see(self, copies: Any) -> None:
+        """Mark the cells each copy's current view shows as seen (its own cell included)."""
+        for c in copies:
+            u = self.envs[c].unwrapped
+            img = self.obs[c].reshape(VIEW, VIEW, 3)
+            f = np.array(DIR_TO_VEC[int(u.agent_dir)])
+            r = np.array((-f[1], f[0]))
+            top = np.asarray(u.agent_pos) + f * (VIEW - 1) - r * (VIEW // 2)
+            vi, vj = np.nonzero(img[..., 0] != OBJECT_TO_IDX["unseen"])
+            ij = top[None, :] - f[None, :] * vj[:, None] + r[None, :] * vi[:, None]
+            m = self._seen_map[c]
+            ok = (ij[:, 0] >= 0) & (ij[:, 0] < m.shape[0]) & (ij[:, 1] >= 0) & (ij[:, 1] < m.shape[1])
+            m[ij[ok, 0], ij[ok, 1]] = True
+            m[tuple(int(v) for v in u.agent_pos)] = True
 
     def apply(self, actions: np.ndarray) -> None:
+        over = self.terminated | self.truncated
+        before = [tuple(e.unwrapped.agent_pos) for e in self.envs]
         super().apply(actions)
+        # Turns, bumps into what is in front and toggles since the agent last moved, picked up or dropped.
+        stayed = np.array([int(self.env_action(actions[c])) in (0, 1, 2, 5) and tuple(e.unwrapped.agent_pos) == before[c]
+                           for c, e in enumerate(self.envs)])
+        self._turns = np.where(over, self._turns, np.where(stayed, self._turns + 1, 0))
         for c, bot in self._bots.items():
             if not (self.terminated[c] or self.truncated[c]):
                 bot.taken(int(self.env_action(actions[c])), self.tick)
+        self._see(range(self.copies))
         self._changed()
+        self._count_steps()
 
     def snapshot(self, *, fresh: bool = False) -> World:
         """A deep copy (MiniGrid's envs are plain Python objects: copied, not replayed); its bots start afresh."""
@@ -384,9 +517,13 @@ class BabyAIWorld(GymWorld):
         return np.asarray(self.returns > 0)
 
     def trouble(self, agents: np.ndarray) -> np.ndarray:
-        """An episode that BabyAI ended without success (a wrong object picked up in a strict level)."""
+        """An episode that BabyAI ended without success (a wrong object picked up in a strict level), or an
+        agent going round in circles: ``CIRCLE`` turns, bumps into what is in front or toggles in a row on one
+        spot (turning round and round, a door opened and shut again and again).
+        """
         a = np.asarray(agents, dtype=np.int64)
-        return np.asarray(self.terminated[a] & ~(self.returns[a] > 0))
+        c = self.copy_of[a]
+        return np.asarray((self.terminated[c] & ~(self.returns[c] > 0)) | (self._turns[c] >= CIRCLE))
 
     # ------------------------------------------------------------------ the bot
 
@@ -413,7 +550,9 @@ class BabyAIWorld(GymWorld):
         None when the mission names nothing for that parameter (``mission(D)`` in a go-to mission): no object.
         """
         if target in MISSION_TARGETS:
-            return self.missions[int(agent)].bindings.get(target[len("mission("):-1])
+            m = _MISSION_SELECTOR.fullmatch(target)
+            assert m is not None
+            return self.missions[int(self.copy_of[int(agent)])].target(int(m.group(1) or 1), m.group(2))
         self.check_target(target)
         return target
 
@@ -515,9 +654,17 @@ class BabyAIWorld(GymWorld):
         if missing:
             raise WorldError(f"feature {feature!r} needs {missing} bound")
         if params:
+            for p in params:
+                if args[p] not in MISSION_TARGETS:
+                    self.check_target(args[p])
             t = args[params[0]]
-            if t not in MISSION_TARGETS:
-                self.check_target(t)
+            if feature == "next_to":
+                return self._next_to(agents, args["A"], args["B"]).astype(float)
+            if feature == "front_beside":
+                return self._front_beside(agents, t).astype(float)
+            if feature in ("drop_way", "drop_steps"):
+                way, steps = self._ways(agents, t, drop=True)
+                return way if feature == "drop_way" else steps
             if feature == "holding":
                 return np.array([float(any(o is self.envs[int(c)].unwrapped.carrying for o in self._matching(int(c), t)))
                                  for c in agents])
@@ -528,6 +675,13 @@ class BabyAIWorld(GymWorld):
                 return way if feature == "way" else steps
             seen, ahead, side, opened = self._nearest(agents, t)
             return {"seen": seen.astype(float), "ahead": ahead, "side": side, "is_open": opened.astype(float)}[feature]
+        if feature == "mission_steps":
+            return np.array([float(len(self.missions[int(c)].steps)) for c in agents])
+        if feature == "steps_done":
+            return self._done_steps[agents].astype(float)
+        if feature in ("explore_way", "explore_steps"):
+            way, steps = self._explore(agents)
+            return way if feature == "explore_way" else steps
         img = self._views(agents)
         front = img[:, _AX, _AY - 1]
         kind, state = front[:, 0], front[:, 2]
@@ -550,33 +704,85 @@ class BabyAIWorld(GymWorld):
         assert feature == "carrying"
         return np.array([float(self.envs[int(c)].unwrapped.carrying is not None) for c in agents])
 
-    def _ways(self, agents: np.ndarray, target: str) -> tuple[np.ndarray, np.ndarray]:
-        """Per agent: the first turn and the length of the shortest walk in view to a cell beside a seen T."""
-        key = ("ways", target, agents.tobytes())
+    def _ways(self, agents: np.ndarray, target: str, *, drop: bool = False) -> tuple[np.ndarray, np.ndarray]:
+        """Per agent: the first turn and the length of the shortest walk, over the map seen so far, to beside a T.
+
+        ``drop``: to beside an empty cell that is beside a T (the agent's own cell is not one). The walk goes
+        through the free cells seen so far this episode, to a T whose cell has been seen, as BabyAI's bot plans.
+        """
+        key = ("ways", target, drop, agents.tobytes())
         if key in self._cache:
             return self._cache[key]
         n = len(agents)
-        seen_cells = self._seen_cells(agents, target)
-        img = self._views(agents)
-        free = _walkable(img)
-        way = np.full(n, 3.0)
-        steps = np.full(n, -1.0)
-        for r in range(n):
-            goal = seen_cells[r]
-            if not goal.any():
-                continue
-            w, k = _walk(free[r], goal)
+        way, steps = np.full(n, NO_WAY), np.full(n, -1.0)
+        for r, c in enumerate(agents.tolist()):
+            grid, free, start, moves = self._map(c)
+            seen = self._seen_map[c]
+            goal = np.zeros_like(seen)
+            for i, j in self._placed(c, target):
+                goal[i, j] = seen[i, j]
+            if drop:
+                goal = _beside(goal) & seen & (grid[..., 0] == OBJECT_TO_IDX["empty"])
+                goal[start] = False
+            if goal.any():
+                way[r], steps[r] = _walk(free, goal, start, moves)
+        self._cache[key] = (way, steps)
+        return way, steps
+
+    def _map(self, c: int) -> tuple[np.ndarray, np.ndarray, tuple[int, int], tuple[tuple[int, int], ...]]:
+        """Copy ``c``'s grid encoded, its free cells seen so far, the agent's cell and its moves (straight on,
+        right, back, left) in grid coordinates."""
+        key = ("map", c)
+        if key not in self._cache:
+            u = self.envs[c].unwrapped
+            grid = u.grid.encode()
+            free = _walkable(grid) & self._seen_map[c]
+            start = (int(u.agent_pos[0]), int(u.agent_pos[1]))
+            free[start] = True
+            f = tuple(int(v) for v in DIR_TO_VEC[int(u.agent_dir)])
+            self._cache[key] = (grid, free, start, (f, (-f[1], f[0]), (-f[0], -f[1]), (f[1], -f[0])))
+        return self._cache[key]
+
+    def _explore(self, agents: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Per agent: the first turn and length of the walk, over the map seen so far, to face the unseen (see FEATURES)."""
+        key = ("explore", agents.tobytes())
+        if key in self._cache:
+            return self._cache[key]
+        n = len(agents)
+        way, steps = np.full(n, NO_WAY), np.full(n, -1.0)
+        for r, c in enumerate(agents.tolist()):
+            grid, free, start, moves = self._map(c)
+            seen = self._seen_map[c]
+            w, k = _walk(free, ~seen, start, moves)
+            if k < 0:
+                closed = seen & (grid[..., 0] == OBJECT_TO_IDX["door"]) & (grid[..., 2] == STATE_TO_IDX["closed"])
+                if closed.any():
+                    w, k = _walk(free, closed, start, moves)
             way[r], steps[r] = w, k
         self._cache[key] = (way, steps)
         return way, steps
 
-    def _seen_cells(self, agents: np.ndarray, target: str) -> np.ndarray:
-        """(n, VIEW, VIEW): the cells of each agent's view where a T is seen."""
-        n = len(agents)
-        vx, vy, seen = self._view_coords(agents, target)
-        out = np.zeros((n, VIEW, VIEW), dtype=bool)
-        r, k = np.nonzero(seen)
-        out[r, vx[r, k], vy[r, k]] = True
+    def _placed(self, c: int, target: str) -> list[tuple[int, int]]:
+        """The cells where the objects of copy ``c`` a target describes lie (those carried lie nowhere)."""
+        u = self.envs[c].unwrapped
+        return [(int(o.cur_pos[0]), int(o.cur_pos[1])) for o in self._matching(c, target)
+                if o is not u.carrying and o.cur_pos is not None and o.cur_pos[0] >= 0]
+
+    def _next_to(self, agents: np.ndarray, a: str, b: str) -> np.ndarray:
+        out = np.zeros(len(agents), dtype=bool)
+        for r, c in enumerate(agents.tolist()):
+            bs = self._placed(c, b)
+            out[r] = any(abs(i - k) + abs(j - m) == 1 for i, j in self._placed(c, a) for k, m in bs)
+        return out
+
+    def _front_beside(self, agents: np.ndarray, target: str) -> np.ndarray:
+        out = np.zeros(len(agents), dtype=bool)
+        for r, c in enumerate(agents.tolist()):
+            u = self.envs[c].unwrapped
+            i, j = (int(v) for v in u.front_pos)
+            if not (0 <= i < u.width and 0 <= j < u.height) or u.grid.get(i, j) is not None:
+                continue
+            out[r] = any(abs(i - k) + abs(j - m) == 1 for k, m in self._placed(c, target))
         return out
 
     def _facing(self, agents: np.ndarray, target: str) -> np.ndarray:

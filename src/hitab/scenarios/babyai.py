@@ -13,9 +13,19 @@ that exercises it:
   action), ``done`` once it holds T;
 * ``open(D)`` on ``OpenDoor``: ``goto(D)``, then ``toggle``, ``done`` once D
   is open;
+* ``put_next(A, B)`` on ``PutNextLocal``: ``pick_up(A)`` (the lesson above,
+  reused with A), then ``left``, ``right``, ``forward`` to face an empty
+  cell beside B, ``drop``; ``done`` once A lies next to B;
 * for the other go-to levels (``GoToRedBall``, ``GoToLocal``, ``GoToDoor``),
   ``mission``: ``goto(mission(T))`` in the level itself, so the ``goto``
-  taught alone is corrected where distractors stand in its way.
+  taught alone is corrected where distractors stand in its way;
+* for ``GoToSeq`` and ``GoToSeqS5R2`` (missions such as "go to a ball, then
+  go to the red box and go to a door"), ``sequence``: one state a step,
+  ``goto(mission(T))``, ``goto(mission2(T))`` … ``goto(mission4(T))``, each
+  moving to the next on ``done`` (``done`` after the last, by
+  ``mission_steps`` and ``steps_done``), so one ``goto`` is reused with each
+  step's target. A mission of these levels with another verb is refused by
+  name.
 
 The demonstrator of every lesson is BabyAI's bot
 (``BabyAIWorld.bot_action``): its action each tick is the state chosen
@@ -26,7 +36,8 @@ Where there is no world to ask the bot (the oracle of
 ``oracle_library``, which decides from features alone), the same states
 are chosen by the rules of ``_by_features``: turn toward T when it is seen,
 follow the shortest walk to it through the free cells in view, and when
-no way to it is seen walk on while the way is free, else turn left.
+no way to it is seen follow the walk to the nearest cell not yet seen
+(``explore_way``), as the bot explores.
 
 Success is BabyAI's own: the mission accomplished (a positive reward).
 """
@@ -37,7 +48,7 @@ from collections.abc import Callable, Mapping
 
 import numpy as np
 
-from hitab.adapters.babyai import BabyAIWorld, level_names
+from hitab.adapters.babyai import MAX_STEPS, NO_WAY, BabyAIWorld, level_names
 from hitab.errors import DefinitionError
 from hitab.model.features import FeatureUse
 from hitab.model.hfa import HFA, State
@@ -47,14 +58,17 @@ from hitab.model.world import World
 from hitab.scenarios.base import Lesson, PolicyView
 from hitab.scenarios.envs import EnvScenario
 
-__all__ = ["LESSON_LEVELS", "TAUGHT", "BabyAIScenario", "BotPolicy", "babyai_scenario", "babyai_scenarios", "is_babyai", "level_of"]
+__all__ = ["LESSON_LEVELS", "TAUGHT", "VERBS", "BabyAIScenario", "BotPolicy", "babyai_scenario", "babyai_scenarios", "is_babyai", "level_of"]
 
-LESSON_LEVELS = {"goto": "GoToObj", "pick_up": "PickupLoc", "open": "OpenDoor"}
+LESSON_LEVELS = {"goto": "GoToObj", "pick_up": "PickupLoc", "open": "OpenDoor", "put_next": "PutNextLocal"}
 """The BabyAI level each sub-behaviour is taught in."""
 
 _GOTO_LEVELS = ("GoToRedBallGrey", "GoToRedBall", "GoToObj", "GoToLocal", "GoToDoor", "GoToObjDoor")
-TAUGHT = (*_GOTO_LEVELS, "PickupLoc", "OpenDoor")
+_SEQ_LEVELS = ("GoToSeq", "GoToSeqS5R2")
+TAUGHT = (*_GOTO_LEVELS, "PickupLoc", "OpenDoor", "PutNextLocal", *_SEQ_LEVELS)
 """The levels with a curriculum."""
+VERBS = dict.fromkeys(_SEQ_LEVELS, ("goto",))
+"""The verbs a level's missions may have, where its curriculum does only some (the others are refused by name)."""
 
 
 def is_babyai(spec: str) -> bool:
@@ -76,24 +90,49 @@ def _t(name: str = "T") -> dict[str, Param]:
 
 def _by_features(hfa: str, f: Mapping[str, float], p: str) -> str:
     """The rules the oracle decides by without a bot (see the module)."""
+    if hfa == "sequence":  # go to the target of the first step not done yet; done after the last
+        k = int(f.get("steps_done", 0.0))
+        return "done" if k >= f.get("mission_steps", 1.0) else f"go{k + 1}"
     facing = f.get(f"facing({p})", 0.0) > 0.5
     if hfa == "goto":
         if facing:
             return "done"
-        way = f.get(f"way({p})", 3.0)
+        way = f.get(f"way({p})", NO_WAY)
         if way == 0:
             return "toggle" if f.get("front_closed", 0.0) > 0.5 else "forward"
-        if way in (-1, 1, 2):
-            return "left" if way == -1 else "right"
-        # No way to T seen: walk on while the way is free, else turn to look around.
-        return "forward" if f.get("front_free", 0.0) > 0.5 and f.get("free_ahead", 0.0) > 1 else "left"
+        if way in (1, 2, 3):
+            return "left" if way == 3 else "right"
+        return _explore(f)
     if hfa == "pick_up":
         return "done" if f.get(f"holding({p})", 0.0) > 0.5 else "pickup" if facing else "goto"
     if hfa == "open":
         if f.get(f"is_open({p})", 0.0) > 0.5 and facing:
             return "done"
         return "toggle" if facing else "goto"
+    if hfa == "put_next":
+        if f.get("next_to(A, B)", 0.0) > 0.5:
+            return "done"
+        if f.get("holding(A)", 0.0) < 0.5:
+            return "pick_up"
+        if f.get("front_beside(B)", 0.0) > 0.5:
+            return "drop"
+        way = f.get("drop_way(B)", NO_WAY)
+        if way in (1, 2, 3):
+            return "left" if way == 3 else "right"
+        if way == 0:
+            return "forward"
+        return _explore(f)
     return "done" if f.get("done", 0.0) > 0.5 else "goto"
+
+
+def _explore(f: Mapping[str, float]) -> str:
+    """No way to the target seen: walk to face the nearest cell not yet seen (opening a closed door in front)."""
+    way = f.get("explore_way", NO_WAY)
+    if way == 0:
+        return "toggle" if f.get("front_closed", 0.0) > 0.5 else "forward"
+    if way in (1, 2, 3):
+        return "left" if way == 3 else "right"
+    return "forward" if f.get("front_free", 0.0) > 0.5 and f.get("free_ahead", 0.0) > 1 else "left"
 
 
 class BotPolicy:
@@ -105,8 +144,8 @@ class BotPolicy:
 
     def __call__(self, view: PolicyView) -> str:
         f, p = view.features, self.p
-        if self.hfa == "mission":
-            return "done" if f.get("done", 0.0) > 0.5 else "goto"
+        if self.hfa in ("mission", "sequence"):
+            return _by_features(self.hfa, f, p)
         ask = getattr(view.world, "bot_action_at", None)  # a world with BabyAI's bot beside it
         act = ask(view.agent, view.tick) if ask is not None else None
         if act is None:
@@ -125,12 +164,21 @@ class BotPolicy:
             if f.get(f"is_open({p})", 0.0) > 0.5 and facing:
                 return "done"
             return "toggle" if act == "toggle" and facing else "goto"
+        if self.hfa == "put_next":
+            if f.get("next_to(A, B)", 0.0) > 0.5:
+                return "done"
+            if f.get("holding(A)", 0.0) < 0.5:
+                return "pick_up"
+            return act if act in ("left", "right", "forward", "drop") else view.state \
+                if view.state not in ("start", "pick_up") else _by_features("put_next", f, p)
         raise DefinitionError(f"no bot policy for {self.hfa!r}")  # pragma: no cover - built below
 
 
 def _world(level: str) -> Callable[..., BabyAIWorld]:
+    verbs = VERBS.get(level)
+
     def make(seed: int, *, copies: int = 1) -> BabyAIWorld:
-        w = BabyAIWorld(level, copies=copies)
+        w = BabyAIWorld(level, copies=copies, verbs=verbs)
         w.reset(seed)
         return w
 
@@ -166,11 +214,13 @@ def _goto(level: str) -> Lesson:
         hfa=HFA("goto", (State("left", "left"), State("right", "right"), State("forward", "forward"),
                          State("toggle", "toggle"), State("done", "done")),
                 (FeatureUse("seen", _t()), FeatureUse("ahead", _t()), FeatureUse("side", _t()),
-                 FeatureUse("facing", _t()), FeatureUse("way", _t()), FeatureUse("steps", _t()), FeatureUse("front_free"), FeatureUse("front_closed"),
-                 FeatureUse("left_free"), FeatureUse("right_free"), FeatureUse("free_ahead")),
+                 FeatureUse("facing", _t()), FeatureUse("way", _t()), FeatureUse("steps", _t()), FeatureUse("front_free"),
+                 FeatureUse("front_closed"),
+                 FeatureUse("left_free"), FeatureUse("right_free"), FeatureUse("free_ahead"),
+                 FeatureUse("explore_way"), FeatureUse("explore_steps")),
                 parameters=("T",),
-                doc="Go next to T and face it: turn toward it when seen, walk where the way is free, look around "
-                    "for it otherwise; done when T is in the cell in front."),
+                doc="Go next to T and face it: follow the walk to it over what has been seen, else walk to face "
+                    "what has not been seen yet (opening doors); done when T is in the cell in front."),
         policy=BotPolicy("goto"), episode_ticks=64, bindings={"T": "mission(T)"}, success=_reached("facing", "T"),
         make_world=_world(level),
     )
@@ -196,6 +246,41 @@ def _open() -> Lesson:
         policy=BotPolicy("open", "D"), episode_ticks=200, bindings={"D": "mission(D)"},
         success=_reached("is_open", "D"),
         make_world=_world(LESSON_LEVELS["open"]),
+    )
+
+
+def _put_next_done(world: World, runtime: Runtime, agent: int) -> bool:
+    """``put_next``'s success: the level's mission accomplished, or the mission's A lies next to its B."""
+    if _succeeded(world, runtime, agent):
+        return True
+    return bool(world.compute("next_to", np.array([agent]), {"A": "mission(A)", "B": "mission(B)"})[0])
+
+
+def _put_next() -> Lesson:
+    a, b, ab = {"T": Param("A")}, {"T": Param("B")}, {"A": Param("A"), "B": Param("B")}
+    return Lesson(
+        hfa=HFA("put_next", (State("pick_up", "pick_up", a), State("left", "left"), State("right", "right"),
+                             State("forward", "forward"), State("drop", "drop"), State("done", "done")),
+                (FeatureUse("holding", a), FeatureUse("next_to", ab), FeatureUse("front_beside", b),
+                 FeatureUse("drop_way", b), FeatureUse("drop_steps", b), FeatureUse("front_free"),
+                 FeatureUse("free_ahead"), FeatureUse("explore_way"), FeatureUse("done")),
+                parameters=("A", "B"),
+                doc="Put A next to B: pick A up, walk to face an empty cell beside B, drop A there; done when A "
+                    "lies next to B."),
+        policy=BotPolicy("put_next", "A"), episode_ticks=128, bindings={"A": "mission(A)", "B": "mission(B)"},
+        success=_put_next_done, make_world=_world(LESSON_LEVELS["put_next"]),
+    )
+
+
+def _sequence(level: str, ticks: int) -> Lesson:
+    steps = tuple(State(f"go{k}", "goto", {"T": "mission(T)" if k == 1 else f"mission{k}(T)"})
+                  for k in range(1, MAX_STEPS + 1))
+    return Lesson(
+        hfa=HFA("sequence", (*steps, State("done", "done")),
+                (FeatureUse("done"), FeatureUse("mission_steps"), FeatureUse("steps_done")),
+                doc=f"Do the episode's mission, go to one target after another: goto reused with the target of "
+                    f"each of its steps (1 to {MAX_STEPS}) in turn; done after the last."),
+        policy=BotPolicy("sequence"), episode_ticks=ticks, success=_succeeded, make_world=_world(level),
     )
 
 
@@ -232,11 +317,15 @@ class BabyAIScenario(EnvScenario):
             curriculum = (_goto("GoToObj"), _mission(level, ticks))
         elif level == "PickupLoc":
             curriculum = (_goto("GoToObj"), _pickup())
+        elif level == "PutNextLocal":
+            curriculum = (_goto("GoToObj"), _pickup(), _put_next())
+        elif level in _SEQ_LEVELS:
+            curriculum = (_goto("GoToObj"), _sequence(level, ticks))
         else:
             curriculum = (_goto("GoToObj"), _open())
         # The task is the level itself: its last lesson runs in the scenario's own world.
         spec = f"gymnasium:BabyAI-{level}-v0"
-        super().__init__(spec, lambda copies, render=False: BabyAIWorld(level, copies=copies),
+        super().__init__(spec, lambda copies, render=False: BabyAIWorld(level, copies=copies, verbs=VERBS.get(level)),
                          curriculum=curriculum, success=lambda w, a: bool(w.succeeded[int(w.copy_of[a])]),  # type: ignore[attr-defined]
                          max_ticks=ticks,
                          description=f"BabyAI's {level}: follow the mission shown above the grid "
