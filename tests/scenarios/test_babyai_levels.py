@@ -60,7 +60,7 @@ def test_way_is_in_quarter_turns_right_and_remembers_what_was_seen() -> None:
     t = {"T": "mission(T)"}
     checked = 0
     for _ in range(30):
-        way, seen, facing = (w.compute(f, a, t) for f in ("way", "seen", "facing"))
+        way, facing = (w.compute(f, a, t) for f in ("way", "facing"))
         acts = [w.bot_action(c) for c in range(8)]
         for c in range(8):
             if w.episode_over[c] or facing[c] or way[c] == NO_WAY:
