@@ -146,9 +146,11 @@ def test_a_sequence_binds_each_step_and_counts_the_steps_done() -> None:
 
 def test_put_next_and_sequence_are_taught_from_the_lessons_below() -> None:
     sc = scenario("gymnasium:BabyAI-PutNextLocal-v0")
-    assert isinstance(sc, BabyAIScenario) and [les.name for les in sc.curriculum] == ["goto", "pick_up", "put_next"]
+    assert isinstance(sc, BabyAIScenario)
+    assert [les.name for les in sc.curriculum] == ["goto", "pick_up", "approach", "put_next"]
     put = sc.curriculum[-1].hfa
     assert put.state("pick_up").behaviour == "pick_up" and put.state("pick_up").bindings == {"T": Param("A")}
+    assert put.state("approach").behaviour == "approach" and put.state("approach").bindings == {"T": Param("B")}
     assert put.parameters == ("A", "B") and sc.curriculum[-1].bindings == {"A": "mission(A)", "B": "mission(B)"}
     for spec in ("gymnasium:BabyAI-GoToSeq-v0", "gymnasium:BabyAI-GoToSeqS5R2-v0"):
         seq = scenario(spec)
@@ -157,3 +159,21 @@ def test_put_next_and_sequence_are_taught_from_the_lessons_below() -> None:
         assert [str(h.state(f"go{k}").bindings["T"]) for k in range(1, 5)] == [
             "mission(T)", "mission2(T)", "mission3(T)", "mission4(T)"]
         assert {h.state(f"go{k}").behaviour for k in range(1, 5)} == {"goto"}
+
+
+def test_the_approach_lesson_asks_the_bot_for_that_part_of_its_plan_only() -> None:
+    w = BabyAIWorld("PutNextLocal", copies=4, bot_goal="approach")
+    w.reset(12)
+    a = np.arange(4)
+    b = {"T": "mission(B)"}
+    for _ in range(40):
+        there = w.compute("front_beside", a, b).astype(bool)
+        acts = [w.bot_action(c) for c in range(4)]
+        assert all(x == "wait" for x, t in zip(acts, there, strict=True) if t)  # there: the bot is done
+        if there.all():
+            break
+        assert all(x in ("left", "right", "forward") for x, t in zip(acts, there, strict=True) if not t)
+        w.apply(np.array([[_INDEX[x]] for x in acts]))
+    assert there.all() and not w.compute("carrying", a, {}).any()
+    with pytest.raises(WorldError, match="a BabyAI bot's goal is one of"):
+        BabyAIWorld("GoToLocal", bot_goal="approach")

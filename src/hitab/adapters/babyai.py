@@ -66,7 +66,7 @@ import gymnasium
 import minigrid  # noqa: F401  (registers the BabyAI-* environments with Gymnasium)
 import numpy as np
 from minigrid.core.constants import COLORS, DIR_TO_VEC, OBJECT_TO_IDX, STATE_TO_IDX
-from minigrid.utils.baby_ai_bot import BabyAIBot
+from minigrid.utils.baby_ai_bot import BabyAIBot, GoNextToSubgoal
 from minigrid.wrappers import ImgObsWrapper
 
 from hitab.adapters.worlds import Action, GymWorld, Observed
@@ -77,6 +77,7 @@ from hitab.model.world import World
 
 __all__ = [
     "ACTIONS",
+    "BOT_GOALS",
     "CIRCLE",
     "COLOURS",
     "FEATURES",
@@ -363,20 +364,32 @@ def _quiet_reset(env: Any, seed: int | None) -> Any:
         return env.reset(seed=seed)
 
 
+BOT_GOALS = ("approach",)
+"""What a bot may be asked to plan instead of the whole mission: ``approach``, to face an empty cell beside the
+put-next mission's B (the part of its plan that carries A there)."""
+
+
 class _Bot:
     """BabyAI's bot for one episode, told every action taken there; its suggestion for the current tick."""
 
-    def __init__(self, env: Any, tick: int) -> None:
+    def __init__(self, env: Any, tick: int, goal: str | None = None) -> None:
         self.env = env
-        self.bot = BabyAIBot(env)
+        self.goal = goal
+        self.bot = self._new()
         self.tick = tick
         self.action = self._plan(None)
+
+    def _new(self) -> BabyAIBot:
+        bot = BabyAIBot(self.env)
+        if self.goal == "approach":
+            bot.stack = [GoNextToSubgoal(bot, self.env.unwrapped.instrs.desc_fixed, reason="PutNext")]
+        return bot
 
     def _plan(self, taken: int | None) -> int:
         try:
             return int(self.bot.replan(taken))
         except Exception:  # the bot lost track (an object it relied on moved): a new one plans from here
-            self.bot = BabyAIBot(self.env)
+            self.bot = self._new()
             return int(self.bot.replan(None))
 
     def taken(self, action: int, tick: int) -> None:
@@ -388,13 +401,19 @@ class BabyAIWorld(GymWorld):
     """``copies`` episodes of one BabyAI level side by side (``level`` such as ``"GoToLocal"``); see the module.
 
     ``verbs``: the verbs its missions may have (``("goto",)``); a mission with another is refused on reset.
+    ``bot_goal``: what its bots plan instead of the whole mission (``"approach"``, see ``BOT_GOALS``).
     """
 
     def __init__(self, level: str, *, copies: int = 1, render: bool = False,
-                 verbs: tuple[str, ...] | None = None) -> None:
+                 verbs: tuple[str, ...] | None = None, bot_goal: str | None = None) -> None:
         self.level = level
         self.verbs = verbs
         """The verbs its missions may have (None: any the grammar reads); another is refused by name on reset."""
+        if bot_goal is not None and (bot_goal not in BOT_GOALS or not level.startswith("PutNext")):
+            raise WorldError(f"a BabyAI bot's goal is one of {list(BOT_GOALS)}, in a PutNext level. "
+                             f"Got {bot_goal!r} in {level!r}.")
+        self.bot_goal = bot_goal
+        """What its bots plan (None: the whole mission; see ``BOT_GOALS``)."""
         self.env_id = f"BabyAI-{level}-v0"
         if self.env_id not in gymnasium.registry:
             known = sorted(k[len("BabyAI-"):-3] for k in gymnasium.registry if k.startswith("BabyAI-"))
@@ -532,7 +551,7 @@ class BabyAIWorld(GymWorld):
         c = int(agent)
         bot = self._bots.get(c)
         if bot is None:
-            bot = self._bots[c] = _Bot(self.envs[c], self.tick)
+            bot = self._bots[c] = _Bot(self.envs[c], self.tick, self.bot_goal)
         return _ACTION_NAMES[bot.action] if 0 <= bot.action < len(_ACTION_NAMES) else "wait"
 
     def bot_action_at(self, agent: int, tick: int) -> str | None:

@@ -13,9 +13,11 @@ that exercises it:
   action), ``done`` once it holds T;
 * ``open(D)`` on ``OpenDoor``: ``goto(D)``, then ``toggle``, ``done`` once D
   is open;
+* ``approach(T)`` on ``PutNextLocal``, the bot planning only that part of
+  its plan: ``left``, ``right``, ``forward`` to face an empty cell beside
+  the mission's B, ``done`` there;
 * ``put_next(A, B)`` on ``PutNextLocal``: ``pick_up(A)`` (the lesson above,
-  reused with A), then ``left``, ``right``, ``forward`` to face an empty
-  cell beside B, ``drop``; ``done`` once A lies next to B;
+  reused with A), ``approach(B)``, ``drop``; ``done`` once A lies next to B;
 * for the other go-to levels (``GoToRedBall``, ``GoToLocal``, ``GoToDoor``),
   ``mission``: ``goto(mission(T))`` in the level itself, so the ``goto``
   taught alone is corrected where distractors stand in its way;
@@ -60,7 +62,8 @@ from hitab.scenarios.envs import EnvScenario
 
 __all__ = ["LESSON_LEVELS", "TAUGHT", "VERBS", "BabyAIScenario", "BotPolicy", "babyai_scenario", "babyai_scenarios", "is_babyai", "level_of"]
 
-LESSON_LEVELS = {"goto": "GoToObj", "pick_up": "PickupLoc", "open": "OpenDoor", "put_next": "PutNextLocal"}
+LESSON_LEVELS = {"goto": "GoToObj", "pick_up": "PickupLoc", "open": "OpenDoor", "approach": "PutNextLocal",
+                 "put_next": "PutNextLocal"}
 """The BabyAI level each sub-behaviour is taught in."""
 
 _GOTO_LEVELS = ("GoToRedBallGrey", "GoToRedBall", "GoToObj", "GoToLocal", "GoToDoor", "GoToObjDoor")
@@ -114,9 +117,11 @@ def _by_features(hfa: str, f: Mapping[str, float], p: str) -> str:
             return "done"
         if f.get("holding(A)", 0.0) < 0.5:
             return "pick_up"
-        if f.get("front_beside(B)", 0.0) > 0.5:
-            return "drop"
-        way = f.get("drop_way(B)", NO_WAY)
+        return "drop" if f.get("front_beside(B)", 0.0) > 0.5 else "approach"
+    if hfa == "approach":
+        if f.get(f"front_beside({p})", 0.0) > 0.5:
+            return "done"
+        way = f.get(f"drop_way({p})", NO_WAY)
         if way in (1, 2, 3):
             return "left" if way == 3 else "right"
         if way == 0:
@@ -164,21 +169,21 @@ class BotPolicy:
             if f.get(f"is_open({p})", 0.0) > 0.5 and facing:
                 return "done"
             return "toggle" if act == "toggle" and facing else "goto"
-        if self.hfa == "put_next":
-            if f.get("next_to(A, B)", 0.0) > 0.5:
+        if self.hfa == "put_next":  # the bot drops A only where front_beside(B) says; its moves are approach's
+            return _by_features("put_next", f, p)
+        if self.hfa == "approach":
+            if f.get(f"front_beside({p})", 0.0) > 0.5:
                 return "done"
-            if f.get("holding(A)", 0.0) < 0.5:
-                return "pick_up"
-            return act if act in ("left", "right", "forward", "drop") else view.state \
-                if view.state not in ("start", "pick_up") else _by_features("put_next", f, p)
+            return act if act in ("left", "right", "forward") else view.state if view.state != "start" \
+                else _by_features("approach", f, p)
         raise DefinitionError(f"no bot policy for {self.hfa!r}")  # pragma: no cover - built below
 
 
-def _world(level: str) -> Callable[..., BabyAIWorld]:
+def _world(level: str, bot_goal: str | None = None) -> Callable[..., BabyAIWorld]:
     verbs = VERBS.get(level)
 
     def make(seed: int, *, copies: int = 1) -> BabyAIWorld:
-        w = BabyAIWorld(level, copies=copies, verbs=verbs)
+        w = BabyAIWorld(level, copies=copies, verbs=verbs, bot_goal=bot_goal)
         w.reset(seed)
         return w
 
@@ -256,17 +261,30 @@ def _put_next_done(world: World, runtime: Runtime, agent: int) -> bool:
     return bool(world.compute("next_to", np.array([agent]), {"A": "mission(A)", "B": "mission(B)"})[0])
 
 
+def _approach() -> Lesson:
+    return Lesson(
+        hfa=HFA("approach", (State("left", "left"), State("right", "right"), State("forward", "forward"),
+                             State("done", "done")),
+                (FeatureUse("front_beside", _t()), FeatureUse("drop_way", _t()), FeatureUse("drop_steps", _t()),
+                 FeatureUse("front_free"), FeatureUse("free_ahead"), FeatureUse("explore_way")),
+                parameters=("T",),
+                doc="Go next to T: walk to face an empty cell beside a T (where a thing dropped lies next to it); "
+                    "done when in front."),
+        policy=BotPolicy("approach"), episode_ticks=64, bindings={"T": "mission(B)"},
+        success=_reached("front_beside", "B"), make_world=_world(LESSON_LEVELS["approach"], "approach"),
+    )
+
+
 def _put_next() -> Lesson:
     a, b, ab = {"T": Param("A")}, {"T": Param("B")}, {"A": Param("A"), "B": Param("B")}
     return Lesson(
-        hfa=HFA("put_next", (State("pick_up", "pick_up", a), State("left", "left"), State("right", "right"),
-                             State("forward", "forward"), State("drop", "drop"), State("done", "done")),
+        hfa=HFA("put_next", (State("pick_up", "pick_up", a), State("approach", "approach", b),
+                             State("drop", "drop"), State("done", "done")),
                 (FeatureUse("holding", a), FeatureUse("next_to", ab), FeatureUse("front_beside", b),
-                 FeatureUse("drop_way", b), FeatureUse("drop_steps", b), FeatureUse("front_free"),
-                 FeatureUse("free_ahead"), FeatureUse("explore_way"), FeatureUse("done")),
+                 FeatureUse("done")),
                 parameters=("A", "B"),
-                doc="Put A next to B: pick A up, walk to face an empty cell beside B, drop A there; done when A "
-                    "lies next to B."),
+                doc="Put A next to B: pick A up, go next to B (facing an empty cell beside it), drop A there; done "
+                    "when A lies next to B."),
         policy=BotPolicy("put_next", "A"), episode_ticks=128, bindings={"A": "mission(A)", "B": "mission(B)"},
         success=_put_next_done, make_world=_world(LESSON_LEVELS["put_next"]),
     )
@@ -318,7 +336,7 @@ class BabyAIScenario(EnvScenario):
         elif level == "PickupLoc":
             curriculum = (_goto("GoToObj"), _pickup())
         elif level == "PutNextLocal":
-            curriculum = (_goto("GoToObj"), _pickup(), _put_next())
+            curriculum = (_goto("GoToObj"), _pickup(), _approach(), _put_next())
         elif level in _SEQ_LEVELS:
             curriculum = (_goto("GoToObj"), _sequence(level, ticks))
         else:
