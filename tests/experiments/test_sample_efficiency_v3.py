@@ -42,3 +42,12 @@ def test_the_report_is_headed_and_ruled_as_v3(tmp_path: Path) -> None:
     assert text.startswith("# Sample efficiency v3:") and RULE in text
     assert summary["servo"]["hierarchical"]["examples_to_95_of_oracle"]["median"] == 8
     json.dumps(summary)
+
+
+def test_the_patrol_run_is_v3s_patrol_grid() -> None:
+    from hitab.experiments import sample_efficiency_v3_patrol as patrol
+
+    full = patrol.configs(Options())
+    assert {c["scenario"] for c in full} == {"patrol"} and len(full) == len(v2.RUNS) * patrol.SEEDS
+    assert full == [c for c in configs(Options(seeds=patrol.SEEDS)) if c["scenario"] == "patrol"]
+    assert get("sample-efficiency-v3-patrol").rule == get("sample-efficiency-v3").rule
