@@ -3,15 +3,19 @@ from pick_up, a sequence reusing goto per step, the map of what the agent has se
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
 from hitab.adapters.babyai import ACTIONS, CIRCLE, NO_WAY, BabyAIWorld, parse_mission
+from hitab.cli import main
 from hitab.errors import WorldError
 from hitab.model.params import Param
 from hitab.scenarios import scenario
 from hitab.scenarios.babyai import BabyAIScenario
 from hitab.scenarios.base import evaluate
+from hitab.teach.demo import run_demo
 
 _INDEX = {a.name: float(a.action) for a in ACTIONS}  # type: ignore[arg-type]
 
@@ -177,3 +181,11 @@ def test_the_approach_lesson_asks_the_bot_for_that_part_of_its_plan_only() -> No
     assert there.all() and not w.compute("carrying", a, {}).any()
     with pytest.raises(WorldError, match="a BabyAI bot's goal is one of"):
         BabyAIWorld("GoToLocal", bot_goal="approach")
+
+
+def test_hitab_run_runs_a_taught_task_bound_as_it_was_taught(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    # pick_up(T) is the task of PickupLoc, taught with T bound to mission(T); hitab run binds it the same way.
+    project = tmp_path / "pickup.hitab"
+    run_demo("gymnasium:BabyAI-PickupLoc-v0", episodes=2, project=project, rounds=4)
+    assert main(["run", str(project), "--episodes", "4", "--quiet"]) == 0
+    assert "success" in capsys.readouterr().out

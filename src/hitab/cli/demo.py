@@ -129,6 +129,8 @@ def cmd_run(args: argparse.Namespace) -> int:
             f"{args.behaviour!r} is the coordinator of the {name} team: it runs with the scenario's own "
             "team and time limit, without --bind, --ticks or --render"
         )
+    if args.behaviour == sc.task.name and not team_task:  # the task runs bound as it was taught (--bind overrides)
+        bindings = {**dict(sc.task.bindings), **bindings}
     # The episodes run side by side as copies of one world per hundred, vectorised; each one's end is said.
     bar = tqdm(total=args.episodes, desc=f"running {args.behaviour}", unit=" episode",
                disable=args.episodes < 5 or args.quiet)
