@@ -56,7 +56,7 @@ from hitab.model.library import Library
 from hitab.model.params import Param
 from hitab.model.runtime import Runtime
 from hitab.model.world import World
-from hitab.scenarios.base import Evaluation, Lesson, RulePolicy, Scenario, TeamLesson
+from hitab.scenarios.base import Evaluation, Lesson, RulePolicy, Scenario, TeamLesson, raised_done
 from hitab.scenarios.swarm_baseline import run_baseline
 from hitab.scenarios.swarm_logic import PER_GROUP, displaced, give_back, help_state, lend
 from hitab.scenarios.swarm_task import (
@@ -223,13 +223,38 @@ def _delivered(need: int) -> Any:
     return ok
 
 
-def _lesson_field(n: int, size: float, boxes: list[int], *, levels: int, **kw: Any) -> Any:
+def _done_and(ok: Any) -> Any:
+    """A lesson's success: its HFA raised ``done`` (the episode goes on to show it) and ``ok`` holds."""
+    def both(world: World, runtime: Runtime, agent: int) -> bool:
+        return raised_done(world, runtime, agent) and bool(ok(world, runtime, agent))
+
+    return both
+
+
+class _TurnField(SwarmField):
+    """``goto``'s lesson field: the forager starts with home well off to one side, left on even seeds, right on odd.
+
+    Each episode then begins with a long turn, and the demonstrator's two training episodes (consecutive
+    seeds) show both turns held while the target is far off; after that every turn is a single tick (a turn
+    step is wider than ``TURN_AT``), so a side not shown from the start is left to a tie in its state.
+    """
+
+    def reset(self, seed: int | None = None) -> None:
+        super().reset(seed)
+        side = 1.0 if self.seed % 2 == 0 else -1.0
+        off = side * self.rng.uniform(0.6, 1.6, self.n_agents)
+        toward = np.arctan2(self.home[1] - self.y, self.home[0] - self.x)
+        self.heading = (toward - off + math.pi) % (2 * math.pi) - math.pi
+
+
+def _lesson_field(n: int, size: float, boxes: list[int], *, levels: int, field: type[SwarmField] = SwarmField,
+                  **kw: Any) -> Any:
     # Every lesson's field has all the scenario's levels (one coordinator each above the lesson's own
     # level), so the session can select any level in any lesson's world.
     def make(seed: int, copies: int = 1) -> SwarmField:
         if copies != 1:
             raise WorldError("a swarm field holds one episode; run copies as separate fields")
-        return SwarmField(n, size=size, boxes=boxes, seed=seed, levels=levels, **kw)
+        return field(n, size=size, boxes=boxes, seed=seed, levels=levels, **kw)
 
     return make
 
@@ -279,7 +304,7 @@ def curriculum(levels: int) -> tuple[Lesson, ...]:
         episode_ticks=300,
         bindings={"X": "home"},
         success=_near_home,
-        make_world=_lesson_field(1, 120.0, [1], start="anywhere", levels=levels),
+        make_world=_lesson_field(1, 120.0, [1], start="anywhere", levels=levels, field=_TurnField),
     )
     dbox, dhome, att = "distance_to(nearest_box)", "distance_to(home)", "attached"
     return_with_box = Lesson(
@@ -301,7 +326,7 @@ def curriculum(levels: int) -> tuple[Lesson, ...]:
                             ({"not": {"feature": att}}, "approach")]),
         }),
         episode_ticks=500,
-        success=_collected(1),
+        success=_done_and(_collected(1)),
         make_world=_lesson_field(1, 120.0, [1, 1], start="near_box", levels=levels),
     )
     dx, see = "distance_to(X)", "can_see_box"
@@ -321,7 +346,7 @@ def curriculum(levels: int) -> tuple[Lesson, ...]:
         }),
         episode_ticks=600,
         bindings={"X": "call"},
-        success=_collected(1),
+        success=_done_and(_collected(1)),
         make_world=_lesson_field(1, 120.0, [1] * 6, calls={0: 0}, levels=levels),
     )
     forage = Lesson(
@@ -337,7 +362,7 @@ def curriculum(levels: int) -> tuple[Lesson, ...]:
             "collect": Rules([("done", "done"), ("failed", "search")]),
         }),
         episode_ticks=800,
-        success=_collected(1),
+        success=_done_and(_collected(1)),
         make_world=_lesson_field(1, 100.0, [1, 1, 1, 1], levels=levels),
     )
     sa, sd = "someone_attached", "someone_done"
