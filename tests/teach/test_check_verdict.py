@@ -19,13 +19,14 @@ from hitab.store.project import Project
 from hitab.teach import demonstrator as dm
 from hitab.teach.demonstrator import Demonstrator, LessonResult
 from hitab.teach.judge import Follow, Ghost, Judge, Seen
+from hitab.teach.referee import EpisodeStart, Run
 from hitab.teach.session import Session
 
 
-def _explore_start(library: Any, seed: int) -> tuple[Any, Any, dm._Start]:
+def _explore_start(library: Any, seed: int) -> tuple[Any, Any, EpisodeStart]:
     sc = scenario("patrol", "atomic")
     lesson = next(les for les in sc.curriculum if les.name == "explore")
-    return sc, lesson, dm._Start(lesson_world(sc, lesson, seed), library, seed, {})
+    return sc, lesson, EpisodeStart(lesson_world(sc, lesson, seed), library, seed, {})
 
 
 def test_trouble_the_policy_itself_gets_into_as_soon_fails_no_check_and_sooner_does() -> None:
@@ -49,12 +50,12 @@ def test_trouble_the_policy_itself_gets_into_as_soon_fails_no_check_and_sooner_d
 def test_a_start_the_policy_itself_fails_from_is_no_check() -> None:
     sc = scenario("patrol", "atomic")
     goto = replace(sc.curriculum[0], episode_ticks=3)  # nobody reaches home in 3 ticks
-    start = dm._Start(lesson_world(sc, goto, 1), oracle_library(sc, monolithic=False), 1, dict(goto.bindings))
+    start = EpisodeStart(lesson_world(sc, goto, 1), oracle_library(sc, monolithic=False), 1, dict(goto.bindings))
     d = Demonstrator(sc, seed=0)
     run = d._alone(start, goto, 0)
     assert not run.ok
     assert d._verdict(run, start, goto, 0) is None
-    assert d._verdict(dm._Run(True, None, False), start, goto, 0) is False  # a flag raised wrongly always fails
+    assert d._verdict(Run(True, None, False), start, goto, 0) is False  # a flag raised wrongly always fails
 
 
 def test_corrections_below_in_a_check_the_parent_passed_set_off_no_check_again(
@@ -162,9 +163,9 @@ def test_the_last_check_with_corrections_ends_the_lesson_once_the_behaviour_as_i
     monkeypatch.setattr(d, "_check", lambda *args: dm._Episode(corrected=True, succeeded=True))
     again: list[Any] = []
 
-    def alone(start: dm._Start, lesson: Any, agent: int) -> dm._Run:
+    def alone(start: EpisodeStart, lesson: Any, agent: int) -> Run:
         again.append(start.library)
-        return dm._Run(False, None, len(again) > 1)  # as it is after the third check: fails; after the fourth: succeeds
+        return Run(False, None, len(again) > 1)  # as it is after the third check: fails; after the fourth: succeeds
 
     monkeypatch.setattr(d, "_alone", alone)
     res = LessonResult(servo.name)

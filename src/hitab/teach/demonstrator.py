@@ -32,64 +32,15 @@ import numpy as np
 
 from hitab.model.examples import ExampleKind
 from hitab.model.runtime import Runtime
-from hitab.scenarios.base import Lesson, PolicyView, Scenario, oracle_library
+from hitab.scenarios.base import Lesson, Scenario
 from hitab.teach.entries import Entry
+from hitab.teach.error_model import NOVICE, ErrorModel
 from hitab.teach.judge import Follow, Judge, Seen
 from hitab.teach.levels import started_here
+from hitab.teach.referee import EpisodeStart, Referee, Run
 from hitab.teach.session import Mode, Session
 
 __all__ = ["CLASSIC", "NOVICE", "Demonstrator", "ErrorModel", "LessonResult", "Stop", "Tally"]
-
-
-@dataclass(frozen=True)
-class ErrorModel:
-    """How a simulated demonstrator errs; the default errs never.
-
-    ``delay``: each press comes ``d`` ticks after the moment it was needed,
-    ``d`` drawn uniformly from ``delay[0]..delay[1]`` (inclusive) per press:
-    the key meant then is pressed then, whatever the agent does by that time
-    (a reaction under way is not taken back; a demonstration of the state the
-    agent is already in changes nothing and is not recorded, and so, while
-    testing, does a late correction asking for the state the agent is in and
-    about to stay in, unless the ``Demonstrator``'s ``late_stays``, as in
-    ``CLASSIC``), and nothing new is noticed while a press is on its way. ``wrong_key``: the
-    probability that a press hits the key of another state (never ``start``,
-    the current state or the right one). ``missed``: the probability that a
-    mistake of the agent seen while testing is let go: it is not corrected
-    until the agent or the wanted state changes.
-    """
-
-    delay: tuple[int, int] = (0, 0)
-    wrong_key: float = 0.0
-    missed: float = 0.0
-
-    def __post_init__(self) -> None:
-        lo, hi = self.delay
-        if not (isinstance(lo, int) and isinstance(hi, int)) or lo < 0 or hi < lo:
-            raise ValueError(f"an ErrorModel's delay must be two ticks 0 <= lo <= hi. Got {self.delay!r}.")
-        for name in ("wrong_key", "missed"):
-            v = getattr(self, name)
-            if not 0.0 <= v <= 1.0:
-                raise ValueError(f"an ErrorModel's {name!r} must be a probability in [0, 1]. Got {v!r}.")
-
-    @property
-    def errs(self) -> bool:
-        return self != ErrorModel()
-
-    @classmethod
-    def named(cls, name: str) -> ErrorModel:
-        """``"none"`` or ``"novice"``."""
-        known = {"none": cls(), "novice": NOVICE}
-        if name not in known:
-            raise ValueError(f"unknown error model {name!r}; known: {sorted(known)}")
-        return known[name]
-
-    def as_dict(self) -> dict[str, Any]:
-        return {"delay": list(self.delay), "wrong_key": self.wrong_key, "missed": self.missed}
-
-
-NOVICE = ErrorModel(delay=(2, 8), wrong_key=0.05, missed=0.1)
-"""A new user: presses 0.2-0.8 s late at 10 ticks/s, one press in 20 on a wrong key, one mistake in 10 let go."""
 
 
 @dataclass
@@ -181,19 +132,6 @@ class _Press:
     seen: Seen
 
 
-@dataclass(frozen=True)
-class _Start:
-    """A check episode as it began: enough to run it again, the behaviour left alone."""
-
-    world: Any
-    """A snapshot of the world at its first tick."""
-    library: Any
-    """The behaviours as they were then."""
-    seed: int
-    """The runtime's seed."""
-    bindings: dict[str, str]
-
-
 @dataclass
 class _Watch:
     """What the demonstrator keeps in mind while it watches an episode."""
@@ -246,18 +184,6 @@ class _Episode:
     @property
     def passed(self) -> bool:
         return self.succeeded is True
-
-
-@dataclass(frozen=True)
-class _Run:
-    """How one run of a check episode went, left alone: what its verdict rests on (rule 3)."""
-
-    flag: bool
-    """A level raised a flag its policy did not want."""
-    trouble: int | None
-    """The first tick, from the episode's first, the world reported the agent in trouble (None: never)."""
-    ok: bool
-    """The lesson's success test held at its end."""
 
 
 @dataclass
@@ -416,8 +342,8 @@ class Demonstrator:
         self._results: dict[str, LessonResult] = {}
         self._lesson_of = {les.name: les for les in self.lessons()}
         self._judge = Judge(self._lesson_of, self.patience, self.at_fault)
-        self._oracle: Any = None
-        """Every lesson's HFA run by its policy: the demonstrator's own run of a check episode (rule 3)."""
+        self._referee = Referee(self.scenario, self._judge, monolithic=self.monolithic)
+        """How it runs a check episode again and judges it (rule 3)."""
         """How it judges what the agent is about to do (rules 1 and 2)."""
 
     def lessons(self) -> Sequence[Lesson]:
@@ -642,7 +568,7 @@ class Demonstrator:
                 in_row = 0
         return Stop.OUT_OF_BUDGET if self._spent(phase) else Stop.OUT_OF_ROUNDS
 
-    def _as_it_is(self, session: Session, lesson: Lesson, result: LessonResult, start: _Start | None) -> bool:
+    def _as_it_is(self, session: Session, lesson: Lesson, result: LessonResult, start: EpisodeStart | None) -> bool:
         """Whether the behaviour as it is now, its corrections learned, succeeds in the episode ``start`` began.
 
         A team's lesson, which cannot be run again, does not.
@@ -691,7 +617,7 @@ class Demonstrator:
     # ------------------------------------------------------------------ a check episode
 
     def _check(self, session: Session, lesson: Lesson, result: LessonResult, phase: LessonResult,
-               start: _Start | None) -> _Episode:
+               start: EpisodeStart | None) -> _Episode:
         """One testing episode: watch, correct by the rules, and judge it (rule 3)."""
         ep = _Episode()
         over = -1  # ticks watched since the goal was reached
@@ -728,7 +654,7 @@ class Demonstrator:
         if self.stopping == "clean-rounds":
             ep.succeeded = not ep.corrected
         elif not ep.corrected:
-            run = _Run(ep.flag, ep.trouble, self._succeeded(session.world, session.agents_runtime, judged, lesson))
+            run = Run(ep.flag, ep.trouble, self._succeeded(session.world, session.agents_runtime, judged, lesson))
             ep.succeeded = self._verdict(run, start, lesson, session.agent)
         elif start is not None:
             ep.succeeded = self._verdict(self._alone(start, lesson, session.agent), start, lesson, session.agent)
@@ -736,81 +662,23 @@ class Demonstrator:
             ep.succeeded = not ep.failed and self._succeeded(session.world, session.agents_runtime, judged, lesson)
         return ep
 
-    def _verdict(self, run: _Run, start: _Start | None, lesson: Lesson, agent: int) -> bool | None:
-        """A check episode's verdict from the behaviour's run, measured against the policy's own (rule 3).
+    def _verdict(self, run: Run, start: EpisodeStart | None, lesson: Lesson, agent: int) -> bool | None:
+        return self._referee.verdict(run, start, lesson, agent)
 
-        It succeeds when nothing went wrong. It fails on a flag raised
-        wrongly. Otherwise it fails only where the policy, driving every level
-        from the same start, does not: a start from which the policy itself
-        fails the success test is no check (None), and trouble counts only
-        when it comes before the policy's own (an arena's robot that
-        touches an obstacle its teacher would have touched sooner has
-        done no worse).
-        """
-        if not run.flag and run.trouble is None and run.ok:
-            return True
-        if run.flag or start is None:
-            return False
-        teacher = self._teacher(start, lesson, agent)
-        if not teacher.ok:
-            return None
-        if not run.ok:
-            return False
-        assert run.trouble is not None
-        return teacher.trouble is not None and run.trouble >= teacher.trouble
+    def _teacher(self, start: EpisodeStart, lesson: Lesson, agent: int) -> Run:
+        return self._referee.teacher(start, lesson, agent)
 
-    def _teacher(self, start: _Start, lesson: Lesson, agent: int) -> _Run:
-        """The policy's own run of a check episode: every level driven by its lesson's policy, from its start.
-
-        The lesson's HFA is driven by its policy tick by tick, as in training (a flat lesson's policy needs the
-        world); the behaviours below run their lessons' policies.
-        """
-        if self._oracle is None:
-            self._oracle = oracle_library(self.scenario, monolithic=False)
-            if self.monolithic:
-                self._oracle.add(self.scenario.monolithic.hfa)
-        return self._run(start, self._oracle, lesson, agent, judge=False, drive=True)
-
-    def _start(self, session: Session, seed: int) -> _Start | None:
+    def _start(self, session: Session, seed: int) -> EpisodeStart | None:
         """The episode as it begins, to run it again without the demonstrator (None: it cannot be).
 
         A lesson of a team, or one whose other agents a team drives, is not run again.
         """
         if session.level != 0 or session.team is not None or session.team_factory is not None:
             return None
-        return _Start(session.world.snapshot(), session.library.copy(), seed, session.bindings)
+        return EpisodeStart(session.world.snapshot(), session.library.copy(), seed, session.bindings)
 
-    def _alone(self, start: _Start, lesson: Lesson, agent: int) -> _Run:
-        """How the behaviour, as it was when the episode began and left alone, does in it (rule 3)."""
-        return self._run(start, start.library, lesson, agent, judge=True)
-
-    def _run(self, start: _Start, library: Any, lesson: Lesson, agent: int, *, judge: bool,
-             drive: bool = False) -> _Run:
-        """Run the episode ``start`` began with ``library``'s behaviours.
-
-        ``judge``: watch for flags raised wrongly; ``drive``: the lesson's policy moves its HFA.
-        """
-        world = start.world.snapshot()
-        rt = Runtime(library, world, behaviour="idle", seed=start.seed)
-        rt.assign([agent], lesson.name, start.bindings)
-        if drive:
-            rt.hold([agent])
-        trouble: int | None = None
-        for tick in range(lesson.episode_ticks):
-            if judge and self._judge.raises_wrongly(rt, world, agent, lesson, library):
-                return _Run(True, trouble, False)
-            if trouble is None and bool(world.trouble(np.array([agent]))[0]):
-                trouble = tick
-            if drive:
-                state = rt.state_of(agent, 0)
-                want = str(lesson.policy(PolicyView(hfa=lesson.name, state=str(state), features=rt.features(agent),
-                                                    world=world, agent=agent, tick=rt.tick)))
-                if want != state:
-                    rt.switch([agent], want)
-            rt.step()
-            if self._finished_in(world, rt, agent, lesson):
-                break
-        return _Run(False, trouble, self._succeeded(world, rt, agent, lesson))
+    def _alone(self, start: EpisodeStart, lesson: Lesson, agent: int) -> Run:
+        return self._referee.alone(start, lesson, agent)
 
     def _correct(self, session: Session, lesson: Lesson, seen: Seen, result: LessonResult, ep: _Episode, *,
                  testing: bool = True) -> bool:
@@ -904,21 +772,9 @@ class Demonstrator:
         session.use_entry(entries[int(self._entry_rng.integers(len(entries)))])
         return session.seed
 
-    def _whole(self, lesson: Lesson) -> bool:
-        return lesson is self.scenario.monolithic or bool(
-            self.scenario.curriculum and lesson is self.scenario.curriculum[-1])
-
     def _finished(self, session: Session, lesson: Lesson) -> bool:
         """Whether this episode of the lesson is over: the whole task is, or the lesson succeeded."""
-        return self._finished_in(session.world, session.agents_runtime, session.agent, lesson)
-
-    def _finished_in(self, world: Any, runtime: Runtime, agent: int, lesson: Lesson) -> bool:
-        if self._whole(lesson):
-            return bool(self.scenario.step_done(world))
-        ok = lesson.success
-        return bool(ok is not None and ok(world, runtime, agent))
+        return self._referee.finished(session.world, session.agents_runtime, session.agent, lesson)
 
     def _succeeded(self, world: Any, runtime: Runtime, agent: int, lesson: Lesson) -> bool:
-        """The lesson's success test at the end of an episode (the scenario's for the whole task; none: yes)."""
-        ok = getattr(self.scenario, "success", None) if self._whole(lesson) else lesson.success
-        return True if ok is None else bool(ok(world, runtime, agent))
+        return self._referee.succeeded(world, runtime, agent, lesson)
