@@ -203,6 +203,7 @@ def report(records: list[dict[str, Any]], out: Path) -> dict[str, Any]:
 def _plot(path: Path, summary: Mapping[str, Any]) -> None:
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
+    from matplotlib.ticker import ScalarFormatter
 
     fig = Figure(figsize=(6.8, 4.2), dpi=120)
     FigureCanvasAgg(fig)
@@ -224,6 +225,7 @@ def _plot(path: Path, summary: Mapping[str, Any]) -> None:
     ax.axhline(NEVER, color="0.5", linestyle=":", linewidth=1)
     ax.set_xscale("log", base=2)
     ax.set_yscale("log", base=2)
+    ax.yaxis.set_major_formatter(ScalarFormatter())
     ax.set_xticks([d + 1 for d in DS], [str(d) for d in DS])
     ax.set_xlabel("distractor features d")
     ax.set_ylabel(f"budget until success stays at {LEVEL:.0%} of the oracle's")

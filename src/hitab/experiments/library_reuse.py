@@ -393,6 +393,7 @@ def _verdict(n: int, r: Mapping[str, Any] | None) -> str:
 def _plot(path: Path, summary: Mapping[str, Any], ns: Sequence[int]) -> None:
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
+    from matplotlib.ticker import ScalarFormatter
 
     fig = Figure(figsize=(6.8, 4.2), dpi=120)
     FigureCanvasAgg(fig)
@@ -412,6 +413,7 @@ def _plot(path: Path, summary: Mapping[str, Any], ns: Sequence[int]) -> None:
                     label=m)
     ax.axhline(NEVER, color="0.5", linestyle=":", linewidth=1)
     ax.set_yscale("log", base=2)
+    ax.yaxis.set_major_formatter(ScalarFormatter())
     ax.set_xticks(list(ns))
     ax.set_xlabel("task N (the library holds what tasks 1..N-1 taught)")
     ax.set_ylabel(f"examples until success stays at {LEVEL:.0%} of the oracle's")
