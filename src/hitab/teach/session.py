@@ -26,7 +26,7 @@ import math
 import threading
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any, Protocol
+from typing import Any
 
 from hitab.errors import SessionError
 from hitab.learn.classifiers import DEFAULT_CLASSIFIER, ClassifierChoice
@@ -64,6 +64,7 @@ from hitab.teach.projectlib import (
     save_with_parameters,
 )
 from hitab.teach.recorder import EpisodeRecorder, replayed_examples
+from hitab.teach.teamlike import TeamLike
 from hitab.teach.unlearning import Trace, UnlearnReport, Why
 
 __all__ = [
@@ -80,34 +81,6 @@ __all__ = [
     "SessionEvent",
     "Ticking",
 ]
-
-
-class TeamLike(Protocol):
-    """What a session needs of an agent hierarchy (``hitab.team.Team`` is one)."""
-
-    def layer(self, level: int) -> Runtime:
-        """The runtime of one level: 0 is the world's agents, 1 their coordinators, and so on."""
-        ...
-
-    @property
-    def levels(self) -> int: ...
-
-    def step(self, n: int = 1) -> None: ...
-
-    def reset(self, seed: int | None = None) -> None: ...
-
-    def parent(self, level: int) -> Any:
-        """For each unit of ``level``, its coordinator's index at ``level + 1`` (-1: none)."""
-        ...
-
-    def role_of(self, level: int, unit: int) -> str | None:
-        """The role of ``unit`` of ``level`` (None: none)."""
-        ...
-
-    def assign(self, level: int, units: Iterable[int], behaviour: str,
-               bindings: Mapping[str, str] | None = None) -> None:
-        """Give ``units`` of ``level`` their own top-level behaviour, free of any command."""
-        ...
 
 
 @dataclass

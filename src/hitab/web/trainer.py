@@ -16,10 +16,8 @@ from __future__ import annotations
 import asyncio
 import concurrent.futures
 import contextlib
-import json
 import logging
 import math
-from collections import deque
 from collections.abc import Callable, Iterable, Mapping
 from typing import Any, TypeVar
 
@@ -48,6 +46,7 @@ from hitab.teach.session import (
 from hitab.teach.support import decision_support
 from hitab.web import frames, views
 from hitab.web import protocol as P
+from hitab.web.page import Page
 from hitab.web.protocol import (
     MAX_MESSAGE_BYTES,
     PROTOCOL_VERSION,
@@ -64,62 +63,11 @@ __all__ = ["Trainer"]
 log = logging.getLogger("hitab.web")
 T = TypeVar("T")
 
-_MAX_QUEUED = 2000
-
 TEAM_DRAWN = 64
 """With at most this many agents in a team, each frame says every agent's role and coordinator (the page draws them)."""
 
 NEXT_EPISODE_AFTER = 1.5
 """Seconds the world holds still on a check episode's end before the next episode starts by itself."""
-
-
-class _Page:
-    """One connected page: its protocol state and its own sender (ordered messages, latest frame only)."""
-
-    def __init__(self, ws: WebSocket, peer: Peer) -> None:
-        self.ws = ws
-        self.peer = peer
-        self.texts: deque[str] = deque()
-        self.frame: bytes | None = None
-        self.wake = asyncio.Event()
-        self.closed = False
-        self.frames_sent = 0
-        self.task = asyncio.create_task(self._sender(), name=f"hitab-page-{peer.id}")
-
-    def send(self, message: Mapping[str, Any]) -> None:
-        if self.closed:
-            return
-        if len(self.texts) >= _MAX_QUEUED:
-            # A page that reads nothing must not hold the server's memory: it gets dropped.
-            log.warning("page %s is not reading its messages; closing it", self.peer.id)
-            self.closed = True
-            self.wake.set()
-            return
-        self.texts.append(json.dumps(message, allow_nan=False, default=str))
-        self.wake.set()
-
-    def send_frame(self, data: bytes) -> None:
-        if self.closed or self.peer.phase is Phase.NEW:
-            return
-        self.frame = data
-        self.wake.set()
-
-    async def _sender(self) -> None:
-        try:
-            while not self.closed:
-                await self.wake.wait()
-                self.wake.clear()
-                while self.texts and not self.closed:
-                    await self.ws.send_text(self.texts.popleft())
-                if self.frame is not None and not self.closed:
-                    data, self.frame = self.frame, None
-                    await self.ws.send_bytes(data)
-                    self.frames_sent += 1
-        except Exception:  # the socket went away; the receiving side notices and cleans up
-            self.closed = True
-        if self.closed:
-            with contextlib.suppress(Exception):
-                await self.ws.close(code=1008)
 
 
 class Trainer:
@@ -151,7 +99,7 @@ class Trainer:
         self.make_world = make_world
         self._seed = seed
         self._pool = concurrent.futures.ThreadPoolExecutor(max_workers=1, thread_name_prefix="hitab-session")
-        self._pages: dict[int, _Page] = {}
+        self._pages: dict[int, Page] = {}
         self._next_peer = 1
         self.driver: int | None = None
         self._loop: asyncio.AbstractEventLoop | None = None
@@ -417,14 +365,14 @@ class Trainer:
 
     # ------------------------------------------------------------------ pages
 
-    def connect(self, ws: WebSocket) -> _Page:
+    def connect(self, ws: WebSocket) -> Page:
         peer = Peer(self._next_peer)
         self._next_peer += 1
-        page = _Page(ws, peer)
+        page = Page(ws, peer)
         self._pages[peer.id] = page
         return page
 
-    def disconnect(self, page: _Page) -> None:
+    def disconnect(self, page: Page) -> None:
         page.closed = True
         page.wake.set()
         self._pages.pop(page.peer.id, None)
@@ -442,7 +390,7 @@ class Trainer:
                 p.send({"type": "control", "you_drive": p.peer.phase is Phase.DRIVING,
                         "driver": self.driver is not None})
 
-    def _take(self, page: _Page, force: bool) -> None:
+    def _take(self, page: Page, force: bool) -> None:
         if self.driver is not None and self.driver != page.peer.id:
             if not force:
                 raise ProtocolError("expected no other page driving, got one: send take_control with force to take over",
@@ -455,7 +403,7 @@ class Trainer:
         page.peer.phase = Phase.DRIVING
         self._control_changed()
 
-    async def handle(self, page: _Page, raw: str | bytes) -> None:
+    async def handle(self, page: Page, raw: str | bytes) -> None:
         """Answer one message from ``page``."""
         try:
             cmd = parse(raw)
