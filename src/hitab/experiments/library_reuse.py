@@ -195,7 +195,7 @@ def _chain(config: Mapping[str, Any], tasks: Sequence[int], *, frozen: bool) -> 
 def _teach_task(session: Any, sc: Any, config: Mapping[str, Any], taught: set[str], *, frozen: bool
                 ) -> dict[str, Any]:
     """Teach ``sc``'s lessons not in ``taught`` in ``session``, marking every budget; judge it at each."""
-    from hitab.experiments.sample_efficiency_v2 import _Capped, _Caps, point
+    from hitab.experiments.sample_efficiency_v2 import Capped, Caps, point
     from hitab.teach.demonstrator import ErrorModel, Tally
 
     seed = int(config["seed"])
@@ -204,7 +204,7 @@ def _teach_task(session: Any, sc: Any, config: Mapping[str, Any], taught: set[st
     reused = [les.name for les in sc.curriculum if les.name in taught]
     names = [les.name for les in sc.curriculum]
     start = max((e.id or 0 for n in names if n in session.library for e in session.project.examples(n)), default=0)
-    caps = _Caps(int(config["rounds"]), int(config["ticks"]))
+    caps = Caps(int(config["rounds"]), int(config["ticks"]))
     at: dict[int, dict[str, Any]] = {}
 
     def present() -> list[str]:
@@ -221,7 +221,7 @@ def _teach_task(session: Any, sc: Any, config: Mapping[str, Any], taught: set[st
                        judged=tuple(les.name for les in new) if frozen else None)
     caps.teacher = teacher
     results: list[Any] = []
-    with contextlib.suppress(_Capped):
+    with contextlib.suppress(Capped):
         for lesson in new:
             if teacher.tally.examples >= budgets[-1]:
                 break

@@ -63,7 +63,7 @@ from hitab.experiments.report import fmt, line_plot, markdown_table, mean_ci
 from hitab.model.behaviours import RAISING_FLAGS
 from hitab.scenarios.flat import FLAT_RULE
 
-__all__ = ["EXPERIMENT", "METHODS", "RUNS", "SCENARIOS", "Labels", "cloned", "configs", "judge", "learned", "point",
+__all__ = ["EXPERIMENT", "METHODS", "RUNS", "SCENARIOS", "Capped", "Caps", "Labels", "cloned", "configs", "judge", "learned", "point",
            "report", "run", "run_on", "teach"]
 
 SCENARIOS = ("servo", "harvest", "patrol")
@@ -134,11 +134,11 @@ def configs(options: Options, seeds_per_scenario: Mapping[str, int] = SEEDS) -> 
             for k in range(max(seeds.values())) for s in SCENARIOS if k < seeds.get(s, 0) for m in RUNS]
 
 
-class _Capped(Exception):
+class Capped(Exception):
     """A teaching reached its total rounds or ticks."""
 
 
-class _Caps:
+class Caps:
     """The total caps of one teaching: the demonstrator reports each round; past a cap, teaching stops."""
 
     def __init__(self, rounds: int, ticks: int) -> None:
@@ -154,7 +154,7 @@ class _Caps:
         elif self.teacher is not None and self.teacher.tally.ticks >= self.ticks:
             self.hit = "ticks"
         if self.hit:
-            raise _Capped(self.hit)
+            raise Capped(self.hit)
 
 
 class Labels:
@@ -249,7 +249,7 @@ def teach(sc: Any, config: Mapping[str, Any], budget: int, *, share: bool, flat:
 
     seed = int(config["seed"])
     lessons = [sc.monolithic] if flat else list(sc.curriculum)
-    caps = _Caps(int(config["rounds"]), int(config["ticks"]))
+    caps = Caps(int(config["rounds"]), int(config["ticks"]))
     at: dict[int, dict[str, Any]] = {}
     with tempfile.TemporaryDirectory(prefix="hitab-se2-") as tmp:
         session = Session(Project.open(Path(tmp) / "run.hitab"), sc.make_world(seed), basics=sc.library(), seed=seed)
@@ -270,7 +270,7 @@ def teach(sc: Any, config: Mapping[str, Any], budget: int, *, share: bool, flat:
                                on_example=mark, progress=caps)
         caps.teacher = teacher
         results: list[Any] = []  # the lessons that ended (a cap stops the one under way, which is not in it)
-        with contextlib.suppress(_Capped):  # a cap reached: judged as it is
+        with contextlib.suppress(Capped):  # a cap reached: judged as it is
             for lesson in teacher.lessons():
                 if teacher.tally.examples >= budget:
                     break  # sequential: the lessons not reached stay untaught (shared: nothing is left)

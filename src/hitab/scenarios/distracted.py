@@ -36,7 +36,7 @@ from hitab.model.features import Feature, FeatureKind, FeatureUse
 from hitab.model.hfa import HFA
 from hitab.model.library import Library
 from hitab.scenarios.base import Lesson
-from hitab.scenarios.visit import _ROBOT, VisitArena, VisitScenario, visit_basics
+from hitab.scenarios.visit import ROBOT, VisitArena, VisitScenario, visit_basics
 from hitab.world.arena import ObjectSpec
 
 __all__ = ["DS", "HELD_OUT", "VARIANTS", "DistractedVisit", "DistractorArena", "distractor_features",
@@ -140,7 +140,7 @@ class DistractedVisit(VisitScenario):
         order = tuple(f"wp{i}" for i in range(self.k))
         objects = [ObjectSpec(w, "waypoint", radius=0.15) for w in order]
         objects += [ObjectSpec(f"decoy{j}", "decoy", radius=0.15) for j in range(n)]
-        return DistractorArena(copies, size=(8.0, 8.0), robots=_ROBOT, objects=objects, copies=copies, seed=seed,
+        return DistractorArena(copies, size=(8.0, 8.0), robots=ROBOT, objects=objects, copies=copies, seed=seed,
                                order=order, n=n)
 
     def flat(self, *, settle: bool = True) -> Lesson:

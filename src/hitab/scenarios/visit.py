@@ -34,13 +34,14 @@ from hitab.model.world import World
 from hitab.scenarios.base import Lesson, RulePolicy, Scenario, raised_done
 from hitab.world.arena import Arena, ObjectSpec, RobotSpec
 
-__all__ = ["ARRIVE", "MAX_K", "REACHED", "VisitArena", "VisitScenario", "flat_visit", "visit_arena"]
+__all__ = ["ARRIVE", "MAX_K", "REACHED", "ROBOT", "VisitArena", "VisitScenario", "flat_visit", "visit_arena"]
 
 ARRIVE = 0.5
 """Metres, centre to centre: where ``goto`` is done and a waypoint counts as reached."""
 MAX_K = 16
 """The most waypoints a field holds (each is placed clear of the others and of the robot)."""
-_ROBOT = RobotSpec(kind="rover", radius=0.25, max_speed=0.5, max_turn=1.5, camera_range=12.0, sonar_range=3.0)
+ROBOT = RobotSpec(kind="rover", radius=0.25, max_speed=0.5, max_turn=1.5, camera_range=12.0, sonar_range=3.0)
+"""The robot of every visit field (and of the fields built on it, ``hitab.scenarios.distracted``)."""
 REACHED = Feature("reached", FeatureKind.CONTINUOUS, doc="Waypoints reached so far, in their order.")
 
 
@@ -86,7 +87,7 @@ def visit_arena(seed: int, k: int, *, copies: int = 1) -> VisitArena:
         raise DefinitionError(f"a visit field holds 1 to {MAX_K} waypoints. Got k={k!r}.")
     order = tuple(f"wp{i}" for i in range(k))
     objects = [ObjectSpec(n, "waypoint", radius=0.15) for n in order]
-    return VisitArena(copies, size=(8.0, 8.0), robots=_ROBOT, objects=objects, copies=copies, seed=seed, order=order)
+    return VisitArena(copies, size=(8.0, 8.0), robots=ROBOT, objects=objects, copies=copies, seed=seed, order=order)
 
 
 def visit_basics() -> Library:
