@@ -46,7 +46,10 @@ from hitab.teach.swarm_demo import teach_swarm
 
 def learned_library(project: str | None) -> tuple[object, str]:
     if project:
-        p = Project.open(project)
+        if not Path(project).is_file():
+            raise SystemExit(f"benchmarks/swarm.py: --project {project}: no such project file (make one with "
+                             f"hitab demo swarm-forage --hierarchy L4 --project {project})")
+        p = Project.open(project, create=False, readonly=True)
         lib = load_project_library(p, swarm_forage_basics())
         p.close()
         return lib, f"read from {project}"
