@@ -22,7 +22,7 @@ from typing import Any
 from hitab.experiments import unlearning_v2 as v2
 from hitab.experiments.registry import Experiment, Options, register
 
-__all__ = ["EXPERIMENT", "configs", "report", "run"]
+__all__ = ["EXPERIMENT", "configs", "grid", "report", "run"]
 
 DECISION_SEEDS = (3, 4)  # consecutive: --seeds N runs 3, 4, ..., N + 2
 """Per decision: never looked at while the judge's rules were revised (those were seeds 0 and 1, and 99)."""
@@ -46,6 +46,18 @@ per-decision part two, not three."""
 
 def configs(options: Options) -> list[dict[str, Any]]:
     """``unlearning-v2``'s grid on other seeds; patrol's loop on the default protocol (see the module's docstring)."""
+    return grid(options, DECISION_SEEDS, LOOP_SEEDS, LOOP_SCENARIOS, v2.ERRORS, LOOP_EPISODES)
+
+
+def grid(options: Options, decision_seeds: tuple[int, ...], loop_seeds: tuple[int, ...], scenarios: tuple[str, ...],
+         errors: tuple[str, ...], episodes: int) -> list[dict[str, Any]]:
+    """The per-decision grid of ``unlearning-v2`` on ``decision_seeds`` and the loop of ``scenarios`` x ``errors``
+    on ``loop_seeds`` (the default protocol, ``episodes`` fresh episodes), as v3 and v4 run them.
+
+    ``--quick``: iris with C4.5 and k-NN, servo's loop, 3 queries and 3 episodes; ``--seeds N``: the first N of each
+    part's own seeds (the per-decision ones stay clear of the seeds the judge's rules were revised on);
+    ``--novice``: the loop with the novice model only.
+    """
     if options.quick:
         seeds = list(range(options.seeds_or(1)))
         decision = [{"part": "decision", "dataset": "iris", "sparsity": 0.25, "noise": 0.1, "classifier": c, "seed": k,
@@ -55,17 +67,16 @@ def configs(options: Options) -> list[dict[str, Any]]:
                  "protocol": "default"}
                 for k in seeds for u in (False, True)]
         return loop + decision
-    # --seeds N: the first N of each part's own seeds (the per-decision ones stay clear of the diagnosed 0 and 1)
-    dseeds = tuple(range(DECISION_SEEDS[0], DECISION_SEEDS[0] + options.seeds_or(len(DECISION_SEEDS))))
-    lseeds = tuple(range(options.seeds_or(len(LOOP_SEEDS))))
+    dseeds = tuple(range(decision_seeds[0], decision_seeds[0] + options.seeds_or(len(decision_seeds))))
+    lseeds = tuple(range(options.seeds_or(len(loop_seeds))))
     decision = [{"part": "decision", "dataset": d, "sparsity": s, "noise": z, "classifier": c, "seed": k,
                  "queries": v2.QUERIES}
                 for k in dseeds for z in (0.1, 0.0) for d in v2.DATASETS for s in v2.SPARSITY for c in v2.CLASSIFIERS
                 if c != "oc1" or s in v2.OC1_SPARSITY]
-    errors = ("novice",) if options.novice else v2.ERRORS
-    loop = [{"part": "loop", "scenario": sc, "errors": e, "unlearn": u, "episodes": LOOP_EPISODES, "seed": k,
+    wanted = ("novice",) if options.novice else errors
+    loop = [{"part": "loop", "scenario": sc, "errors": e, "unlearn": u, "episodes": episodes, "seed": k,
              "protocol": "default"}
-            for k in lseeds for e in errors for sc in LOOP_SCENARIOS for u in (False, True)]
+            for k in lseeds for e in wanted for sc in scenarios for u in (False, True)]
     return decision + loop
 
 

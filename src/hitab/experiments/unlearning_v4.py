@@ -22,6 +22,7 @@ from pathlib import Path
 from typing import Any
 
 from hitab.experiments import unlearning_v2 as v2
+from hitab.experiments import unlearning_v3 as v3
 from hitab.experiments.registry import Experiment, Options, register
 
 __all__ = ["EXPERIMENT", "configs", "report", "run"]
@@ -51,27 +52,7 @@ stopped and reported with the runs it has."""
 
 def configs(options: Options) -> list[dict[str, Any]]:
     """``unlearning-v2``'s per-decision grid on fresh seeds; its loop on the default protocol, seed by seed."""
-    if options.quick:
-        seeds = list(range(options.seeds_or(1)))
-        decision = [{"part": "decision", "dataset": "iris", "sparsity": 0.25, "noise": 0.1, "classifier": c, "seed": k,
-                     "queries": 3}
-                    for k in seeds for c in ("c45", "knn")]
-        loop = [{"part": "loop", "scenario": "servo", "errors": "wrong-keys", "unlearn": u, "episodes": 3, "seed": k,
-                 "protocol": "default"}
-                for k in seeds for u in (False, True)]
-        return loop + decision
-    # --seeds N: the first N of each part's own seeds (the per-decision ones stay clear of the diagnosed ones)
-    dseeds = tuple(range(DECISION_SEEDS[0], DECISION_SEEDS[0] + options.seeds_or(len(DECISION_SEEDS))))
-    lseeds = tuple(range(options.seeds_or(len(LOOP_SEEDS))))
-    decision = [{"part": "decision", "dataset": d, "sparsity": s, "noise": z, "classifier": c, "seed": k,
-                 "queries": v2.QUERIES}
-                for k in dseeds for z in (0.1, 0.0) for d in v2.DATASETS for s in v2.SPARSITY for c in v2.CLASSIFIERS
-                if c != "oc1" or s in v2.OC1_SPARSITY]
-    errors = ("novice",) if options.novice else LOOP_ERRORS
-    loop = [{"part": "loop", "scenario": sc, "errors": e, "unlearn": u, "episodes": LOOP_EPISODES, "seed": k,
-             "protocol": "default"}
-            for k in lseeds for e in errors for sc in LOOP_SCENARIOS for u in (False, True)]
-    return decision + loop
+    return v3.grid(options, DECISION_SEEDS, LOOP_SEEDS, LOOP_SCENARIOS, LOOP_ERRORS, LOOP_EPISODES)
 
 
 def run(config: dict[str, Any]) -> dict[str, Any]:
