@@ -220,17 +220,10 @@ def bench_browser(url: str, seconds: float, presses: int) -> dict[str, Any] | No
 
 def ruled_l4_project(path: Path) -> Path:
     """A swarm-forage L4 project as ``hitab demo`` leaves it, its lessons' HFAs running the scenario's rules."""
-    from hitab.model.jsonfmt import hfa_to_json
-    from hitab.scenarios import oracle_library, scenario
-    from hitab.teach.projectlib import open_scenario_project
+    from hitab.scenarios import scenario
+    from hitab.teach.projectlib import ruled_project
 
-    sc = scenario("swarm-forage", hierarchy="L4")
-    lib = oracle_library(sc)
-    with open_scenario_project(path, sc) as p:
-        p.set_meta("basics", sc.library().basics)
-        for lesson in sc.curriculum:
-            p.put_definition(lesson.name, hfa_to_json(lib.hfa(lesson.name)))
-    return path
+    return ruled_project(path, scenario("swarm-forage", hierarchy="L4"))
 
 
 def running(trainer: Trainer) -> str:

@@ -33,17 +33,10 @@ def ruled_project(path: Path, name: str, **options: Any) -> Path:
     """A project of scenario ``name`` as ``hitab demo`` leaves it: the scenario (and ``options``) remembered,
     every lesson's HFA in the library with the scenario's own rules as its transitions (made in a second,
     where teaching takes minutes)."""
-    from hitab.model.jsonfmt import hfa_to_json
-    from hitab.scenarios import oracle_library, scenario
-    from hitab.teach.projectlib import open_scenario_project
+    from hitab.scenarios import scenario
+    from hitab.teach.projectlib import ruled_project as made
 
-    sc = scenario(name, **options)
-    lib = oracle_library(sc)
-    with open_scenario_project(path, sc) as p:
-        p.set_meta("basics", sc.library().basics)
-        for lesson in sc.curriculum:
-            p.put_definition(lesson.name, hfa_to_json(lib.hfa(lesson.name)))
-    return path
+    return made(path, scenario(name, **options))
 
 
 @pytest.fixture

@@ -23,18 +23,10 @@ pytestmark = pytest.mark.browser
 
 def _ruled_swarm(folder: Path) -> Path:
     """A swarm-forage L2 project whose every lesson's HFA has the scenario's own rules as its transitions."""
-    from hitab.model.jsonfmt import hfa_to_json
-    from hitab.scenarios import oracle_library, scenario
-    from hitab.teach.projectlib import open_scenario_project
+    from hitab.scenarios import scenario
+    from hitab.teach.projectlib import ruled_project
 
-    sc = scenario("swarm-forage", hierarchy="L2")
-    lib = oracle_library(sc)
-    path = folder / "swarm-L2.hitab"
-    with open_scenario_project(path, sc) as p:
-        p.set_meta("basics", sc.library().basics)
-        for lesson in sc.curriculum:
-            p.put_definition(lesson.name, hfa_to_json(lib.hfa(lesson.name)))
-    return path
+    return ruled_project(folder / "swarm-L2.hitab", scenario("swarm-forage", hierarchy="L2"))
 
 
 @pytest.fixture

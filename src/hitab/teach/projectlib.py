@@ -41,6 +41,7 @@ __all__ = [
     "project_scenario",
     "relearn",
     "remember_scenario",
+    "ruled_project",
     "save_with_parameters",
     "scenario_for",
 ]
@@ -337,3 +338,21 @@ def open_scenario_project(path: str | Path, sc: Scenario) -> Project:
         project.close()
         raise
     return project
+
+
+def ruled_project(path: str | Path, sc: Scenario) -> Path:
+    """A project of ``sc`` as ``hitab demo`` leaves one, made in a second: the scenario remembered and every
+    lesson's HFA in its library with the scenario's own rules (its oracle) as transitions.
+
+    For a page, a benchmark or a test that needs a taught task without the minutes teaching takes.
+    """
+    from hitab.scenarios.base import oracle_library
+
+    lib = oracle_library(sc)
+    basics = sc.library().basics
+    with open_scenario_project(path, sc) as p:
+        if basics is not None:
+            p.set_meta("basics", basics)
+        for lesson in sc.curriculum:
+            p.put_definition(lesson.name, hfa_to_json(lib.hfa(lesson.name)))
+    return Path(path)
