@@ -62,7 +62,7 @@ def test_goto_taught_by_keys_on_babyai(serve: Callable[..., tuple[Trainer, str]]
     page.keyboard.press(" ")  # pause: one tick at a time from here
     page.wait_for_selector("#pause-label:text('Run')")
     page.click(".tab[data-tab=library]")
-    page.click('.lib-item.lesson[data-name="goto"] button:text("Start lesson")')
+    page.click('.lib-item.lesson[data-name="goto"] button:text("Start in its own world")')
     page.wait_for_selector('#state-buttons .state-btn[data-state="forward"]')
     keys = {s: page.locator(f'#state-buttons .state-btn[data-state="{s}"] kbd').inner_text()
             for s in ("left", "right", "forward", "toggle", "done")}

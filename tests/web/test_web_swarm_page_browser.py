@@ -38,7 +38,7 @@ def swarm_page(serve: Callable[..., tuple[Trainer, str]], page: Any, tmp_path: P
     page.locator("#level-select").select_option("2")
     page.wait_for_function("() => document.querySelector('#agent-line').textContent.includes('level 2')")
     page.click(".tab[data-tab=library]")
-    page.click('.lib-item.lesson[data-name="supervise2"] button:text("Train again")')
+    page.click('.lib-item.lesson[data-name="supervise2"] button:text("Train in its own world")')
     page.wait_for_function("() => document.querySelector('#hfa-name').textContent === 'supervise2'")
     page.keyboard.press("t")
     page.wait_for_selector("#mode-testing.on")
@@ -112,7 +112,7 @@ def test_what_the_page_says_of_the_classifier_and_the_keys(swarm_page: Any) -> N
 
 def test_a_team_lesson_card_names_the_level_it_trains(swarm_page: Any) -> None:
     page = swarm_page
-    # Starting the lesson swapped the whole field (50 foragers) for the lesson's own world, and the page said so.
+    # Training the lesson in its own world swapped the whole field (50 foragers) for it, and the page said so.
     assert "the world changed: 25 agents now, 50 before: supervise2 is taught in its own world" in (
         page.locator("#log").inner_text())
     page.click(".tab[data-tab=library]")

@@ -1,7 +1,7 @@
 """A team in the trainer, in real Chromium: forage's two scouts and four pushers under their coordinators.
 
 Every robot is drawn with its role and a link to its coordinator, and a card under the pointer says who it
-is; every lesson card names the level it trains; the New HFA form offers, for each level, only what that
+is; every lesson card names the level it trains, and a lesson's own world is entered only when asked; the New HFA form offers, for each level, only what that
 level can use (the robots' behaviours and sensors at level 0; at a level of coordinators, its children's
 behaviours, its own team behaviours and its team features).
 """
@@ -69,6 +69,37 @@ def test_lesson_cards_name_their_level(forage_page: Any) -> None:
     assert level == {"search": "trains the robots (level 0)", "reach": "trains the robots (level 0)",
                      "explore": "trains the coordinators of level 1", "crew": "trains the coordinators of level 1",
                      "forage": "trains the coordinators of level 2"}
+
+
+def _where(page: Any, text: str) -> None:
+    page.wait_for_function("t => document.querySelector('#world-where').textContent.startsWith(t)", arg=text)
+
+
+def test_a_lesson_s_own_world_is_a_step_of_its_own(forage_page: Any) -> None:
+    page = forage_page
+    page.click(".tab[data-tab=library]")
+    card = '.lib-item.lesson[data-name="search"]'
+    assert page.locator('.lib-item.lesson[data-name="explore"] button.own-world').count() == 0  # none of its own
+    page.click(f'{card} button:text("Start lesson")')
+    page.wait_for_function("() => document.querySelector('#hfa-name').textContent === 'search'")
+    # Started where the page is: the whole room, with the way into the lesson's own world offered.
+    _where(page, "the whole field, 6 agents")
+    assert page.locator("#world-switch").inner_text() == "Teach in search's own world"
+    page.click("#world-switch")
+    _where(page, "search's own world, 1 agent")
+    page.wait_for_function("() => document.querySelector('#log').textContent.includes("
+                           "'the world changed: 1 agent now, 6 before: search is taught in its own world')")
+    page.click("#world-switch:text('Back to the whole field')")
+    _where(page, "the whole field, 6 agents")
+    # Once started, its card trains it again where it is, or in its own world.
+    page.click(".tab[data-tab=library]")
+    page.click(f'{card} button:text("Train again")')
+    page.wait_for_function("() => document.querySelector('#status').textContent.includes('training search')")
+    _where(page, "the whole field, 6 agents")
+    page.click(".tab[data-tab=library]")
+    page.click(f'{card} button:text("Train in its own world")')
+    _where(page, "search's own world, 1 agent")
+    assert page.locator("#hfa-name").inner_text() == "search"
 
 
 def _options(page: Any, selector: str) -> list[str]:

@@ -82,3 +82,31 @@ def test_the_trained_level_runs_it_by_role_and_the_levels_above_stand_idle(
     runs = _runs(trainer, 1)
     assert [u for u in range(6) if runs[u] == "crew"] == [1, 4], runs  # box0's crews only
     assert _runs(trainer, 2) == ["idle", "idle"]
+
+
+def test_a_lesson_s_own_world_is_entered_only_when_asked(make_trainer: Callable[..., Trainer]) -> None:
+    # forage: six robots in one room; search's lesson has a world of its own (one scout), explore's none.
+    trainer = make_trainer("forage")
+    s = trainer.session
+    cards = {t["name"]: t["own_world"] for t in trainer.library_doc()["templates"]}
+    assert cards == {"search": True, "reach": True, "explore": False, "crew": True, "forage": False}
+    search = next(t for t in trainer.library_doc()["templates"] if t["name"] == "search")
+    spec = {k: search[k] for k in ("name", "parameters", "bindings")}
+    spec["states"] = [{k: st[k] for k in ("name", "behaviour", "bindings")}
+                      for st in search["states"] if st["name"] != "start"]
+    spec["features"] = search["features"]
+    _do(trainer, "new_hfa", **spec, lesson="search")
+    assert (s.hfa, s.agents_runtime.n, trainer._world_facts()) == ("search", 6, {"lesson": None, "own": "search"})
+    # Asked for: into its own world, the HFA trained staying.
+    _do(trainer, "train", name="search", lesson="search", own_world=True)
+    assert (s.hfa, s.agents_runtime.n, trainer._world_facts()["lesson"]) == ("search", 1, "search")
+    # Trained again without asking: it stays where it is taught.
+    _do(trainer, "train", name="search", lesson="search")
+    assert (s.agents_runtime.n, trainer._world_facts()["lesson"]) == (1, "search")
+    # A lesson with no world of its own is refused one, and nothing changes.
+    with pytest.raises(HitabError, match="explore has no world of its own here"):
+        _do(trainer, "train", name="search", lesson="explore", own_world=True)
+    assert (s.hfa, s.level, s.agents_runtime.n) == ("search", 0, 1)
+    # Another lesson, not asked into its own world, leaves search's for the whole one.
+    _do(trainer, "train", name="search", lesson="reach")
+    assert (s.agents_runtime.n, trainer._world_facts()["lesson"]) == (6, None)

@@ -227,7 +227,10 @@ class NewHFA(_Message):
     bindings: Annotated[dict[Name, TargetName], Field(max_length=16)] = {}
     doc: Annotated[str, Field(max_length=2000)] = ""
     lesson: Name | None = None
-    """The scenario lesson this HFA comes from: its own world is used when it has one."""
+    """The scenario lesson this HFA comes from (its level, its bindings)."""
+    own_world: bool = False
+    """Teach it in the lesson's own world (it must have one); else in the world shown, or the whole world
+    when the world shown is another lesson's own."""
 
 
 class Train(_Message):
@@ -235,6 +238,8 @@ class Train(_Message):
     name: Name
     bindings: Annotated[dict[Name, TargetName], Field(max_length=16)] = {}
     lesson: Name | None = None
+    own_world: bool = False
+    """As ``NewHFA.own_world``."""
 
 
 class Save(_Message):

@@ -545,8 +545,8 @@ class Trainer:
             case P.NewHFA():
                 self._new_hfa(cmd)
                 out["text"] = f"new HFA {cmd.name}: choose its states"
-            case P.Train(name=name, bindings=bindings, lesson=lesson):
-                self._use_lesson(lesson or name)
+            case P.Train(name=name, bindings=bindings, lesson=lesson, own_world=own_world):
+                self._use_lesson(lesson or name, own_world)
                 s.train(name, dict(bindings) or self._bindings_for(lesson or name))
                 out["text"] = f"training {name}"
             case P.Save(name=name, parameters=parameters):
@@ -578,13 +578,23 @@ class Trainer:
         t = self.lessons.get(name)
         return dict(t.bindings) if t is not None else {}
 
-    def _use_lesson(self, name: str | None) -> None:
-        """Go to the level a lesson trains, and to the world it is taught in (its own, or the scenario's)."""
+    def _use_lesson(self, name: str | None, own_world: bool = False) -> None:
+        """Go to the level a lesson trains, and to the world it is taught in.
+
+        A lesson's own world is entered only when asked (``own_world``: the card's "in its own world", the
+        world line's button); otherwise the lesson is taught in the world shown, unless that is another
+        lesson's own world, which is left for the scenario's whole world.
+        """
         s = self.session
+        if own_world and not self._own_world(name):
+            raise HitabError(f"{name or 'this HFA'} has no world of its own here; it is taught in the scenario's world")
         t = self.lessons.get(name) if name else None
         if t is not None and (t.level or s.level):
             s.select(t.level, t.agent)
-        self._enter_world(name if self._own_world(name) else None)
+        if own_world:
+            self._enter_world(name)
+        elif self._world_lesson not in (None, name):
+            self._enter_world(None)
 
     def _own_world(self, name: str | None) -> bool:
         """Whether lesson ``name`` has a world of its own to be taught in here."""
@@ -687,7 +697,7 @@ class Trainer:
             for st in cmd.states
         ]
         feats = [FeatureUse(f.feature, _bindings(f.bindings)) for f in cmd.features]
-        self._use_lesson(cmd.lesson)
+        self._use_lesson(cmd.lesson, cmd.own_world)
         bindings = dict(cmd.bindings) or (self._bindings_for(cmd.lesson) if cmd.lesson else {})
         s.new_hfa(cmd.name, states, feats, parameters=list(cmd.parameters), bindings=bindings, doc=cmd.doc)
 
@@ -709,7 +719,10 @@ class Trainer:
         }
 
     def library_doc(self) -> dict[str, Any]:
-        return views.library_doc(self.session, self.lessons)
+        doc = views.library_doc(self.session, self.lessons)
+        for t in doc["templates"]:  # whether its card offers to teach it in a world of its own
+            t["own_world"] = self._own_world(t["name"])
+        return doc
 
     def hfa_doc(self, name: str) -> dict[str, Any]:
         return views.hfa_doc(self.session, name)

@@ -21,9 +21,14 @@ export function drawLibrary() {
   const lessons = lib.templates.map((t) => {
     // A lesson opens once the behaviours it runs are in the library and taught (an untaught HFA never leaves start).
     const ready = !t.missing.length && !t.untaught.length;
-    const btn = t.exists
-      ? el("button", { class: "small primary", onclick: () => trainLesson(t) }, "Train again")
-      : el("button", { class: "small primary", disabled: !ready, onclick: () => startLesson(t) }, "Start lesson");
+    const go = (own) => (t.exists ? trainLesson(t, own) : startLesson(t, own));
+    const btn = el("button", { class: "small primary", disabled: !t.exists && !ready, onclick: () => go(false) },
+      t.exists ? "Train again" : "Start lesson");
+    // A lesson with a smaller world of its own is taught there only when asked: this button, or the world line's.
+    const own = t.own_world ? el("button", {
+      class: "small own-world", disabled: !t.exists && !ready, onclick: () => go(true),
+      title: "teach it in the lesson's own world (Back to the whole field, over the world, returns)",
+    }, t.exists ? "Train in its own world" : "Start in its own world") : null;
     return el("div", { class: "lib-item lesson", dataset: { name: t.name } },
       el("div", { class: "nm" }, t.name + (t.parameters.length ? `(${t.parameters.join(", ")})` : ""),
         t.checks.ready ? el("span", { class: "chip ready", title: checksTitle(t.checks), text: "ready" }) : null),
@@ -33,7 +38,7 @@ export function drawLibrary() {
       el("div", { class: "meta" }, el("b", { text: "features" }), ...chipLinks(t.features.map(sig))),
       t.missing.length ? el("div", { class: "doc needs", text: `needs ${t.missing.join(", ")} in the library first` })
         : t.untaught.length ? el("div", { class: "doc needs", text: `needs ${t.untaught.join(", ")} taught first (no learned transition yet)` }) : null,
-      el("div", { class: "btns" }, btn, el("button", { class: "small", onclick: () => prefillNew(t) }, "Edit as new HFA…")));
+      el("div", { class: "btns" }, btn, own, el("button", { class: "small", onclick: () => prefillNew(t) }, "Edit as new HFA…")));
   });
   const hfas = lib.hfas.map((h) => el("div", { class: "lib-item", dataset: { name: h.name } },
     el("div", { class: "nm", text: h.name + (h.parameters.length ? `(${h.parameters.join(", ")})` : "") }),
@@ -107,11 +112,11 @@ function templateSpec(t) {
   };
 }
 
-function startLesson(t) {
-  const spec = templateSpec(t);
+function startLesson(t, own) {
+  const spec = { ...templateSpec(t), own_world: own };
   quiet(send("new_hfa", spec).then(() => { refreshLibrary(); showTab("diagram"); }));
 }
 
-function trainLesson(t) {
-  quiet(send("train", { name: t.name, lesson: t.name, bindings: t.bindings }).then(() => showTab("diagram")));
+function trainLesson(t, own) {
+  quiet(send("train", { name: t.name, lesson: t.name, bindings: t.bindings, own_world: own }).then(() => showTab("diagram")));
 }
