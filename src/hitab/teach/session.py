@@ -606,7 +606,10 @@ class Session:
             report = relearn(self.project, self.library, name, classifier=self._classifier(name),
                              seed=self.seed, force=force, cache=self._examples)
             if report.learned or report.staying:
-                self.runtime.refresh([name])
+                # Every level runs the new version at once: a coordinator's children may run the HFA relearned.
+                layers = [self.team.layer(k) for k in range(self.team.levels)] if self.team is not None else []
+                for rt in {id(r): r for r in [self.runtime, *layers]}.values():
+                    rt.refresh([name])
             self._emit(Learned(report))
             return report
 

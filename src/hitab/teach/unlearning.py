@@ -223,10 +223,13 @@ class Fault:
     why: str
     agent: int | None = None
     """For ``child-flag``: the child."""
+    level: int = 0
+    """The level of the team the agent running ``hfa`` is at: 0 for the world's agents, 1 and up for coordinators."""
 
     def to_json(self) -> dict[str, Any]:
         return {"kind": self.kind, "hfa": self.hfa, "state": self.state, "features": self.features,
-                "wanted": self.wanted, "depth": self.depth, "why": self.why, "agent": self.agent}
+                "wanted": self.wanted, "depth": self.depth, "why": self.why, "agent": self.agent,
+                "level": self.level}
 
 
 @dataclass
@@ -279,7 +282,7 @@ def find_fault(session: Context, hfa: str, state: str, features: dict[str, float
     """The decision to blame for the correction ⟨hfa, state, features → wanted⟩ (module docstring)."""
     h = session.library.hfa(hfa)
     own = Fault("own-transition", hfa, state, dict(features), wanted, 0,
-                f"{hfa}'s own transition from {state} chose otherwise at these features")
+                f"{hfa}'s own transition from {state} chose otherwise at these features", level=session.level)
     flag_cols = [fu.column(()) for fu in h.features if session.library.feature(fu.feature).builtin]
     chosen = _choice(session, hfa, state, features, exclude)
     if chosen == wanted:
@@ -301,7 +304,7 @@ def find_fault(session: Context, hfa: str, state: str, features: dict[str, float
                             feats = t.features[1] if len(t.features) > 1 and t.stack[1][0] == sub else {}
                             return Fault("flag-too-early", sub, old, dict(feats), old, 1,
                                          f"{sub} raised {col} at tick {t.tick} (from {old}); {hfa} would have "
-                                         f"chosen {wanted} had it not", session.agent)
+                                         f"chosen {wanted} had it not", session.agent, session.level)
                 return own
             flag_states = [s.name for s in g.states if s.behaviour == col]
             if session.runtime is None:
@@ -311,7 +314,7 @@ def find_fault(session: Context, hfa: str, state: str, features: dict[str, float
                 feats = session.runtime.features(session.agent, 1)
                 return Fault("flag-missing", sub, now[1][1], feats, flag_states[0], 1,
                              f"{sub} did not raise {col} from {now[1][1]}; {hfa} would have chosen {wanted} "
-                             "had it", session.agent)
+                             "had it", session.agent, session.level)
     if session.level > 0:
         # A coordinator: did its decision turn on a feature its children's flags feed?
         child_flags = [t for t in trace if t.children]
@@ -324,7 +327,7 @@ def find_fault(session: Context, hfa: str, state: str, features: dict[str, float
                 child, name, old, flag, feats = t.children[-1]
                 return Fault("child-flag", name, old, dict(feats), old, -1,
                              f"{hfa} acted on {col}, fed by child {child} of level {session.level - 1}, whose "
-                             f"{name} raised {flag} at tick {t.tick} (from {old})", child)
+                             f"{name} raised {flag} at tick {t.tick} (from {old})", child, session.level - 1)
     return own
 
 
@@ -370,7 +373,7 @@ def _suspect_rows(d: _StateData, found: Blame, decision: Decision | None, fault:
         rows.append({"id": e.id, "hfa": e.hfa, "from": e.from_state, "to": e.to_state, "kind": e.kind.value,
                      "tick": e.tick, "episode": e.episode, "features": dict(e.features),
                      "distance": round(s.distance, 6), "weight": round(s.weight, 6), "why": s.why,
-                     "depth": fault.depth, "level_kind": fault.kind,
+                     "depth": fault.depth, "level_kind": fault.kind, "level": fault.level, "agent": fault.agent,
                      "noise": bool(f.noise) if f else False, "verdict": f.verdict if f else "",
                      "reasons": list(f.reasons) if f else []})
     return rows
@@ -495,7 +498,8 @@ def why(session: Context, *, hfa: str, state: str, features: dict[str, float], s
                          "tick": e.tick, "episode": e.episode, "features": dict(e.features),
                          "distance": round(float(dist[i]), 6), "weight": round(1 / len(d.examples), 6),
                          "why": f"one of the {len(d.examples)} examples of {state}, all saying stay",
-                         "depth": 0, "level_kind": "own-transition", "noise": False, "reasons": []})
+                         "depth": 0, "level_kind": "own-transition", "level": session.level, "agent": None,
+                         "noise": False, "reasons": []})
         return Why(hfa, state, state, dict(features), "stays", "every example of this state says stay",
                    tuple(rows), tuple(stack))
     clf = _fit(session, hfa, d)
@@ -504,7 +508,7 @@ def why(session: Context, *, hfa: str, state: str, features: dict[str, float], s
     nobody = len(d.present)  # a label no example has: every responsible example is listed
     found = clf.blame(d.X, d.y, x, nobody, kinds=d.kinds, periods=d.periods, seed=session.seed,
                       feature_names=d.cols, class_names=[*d.present, "(none)"])
-    fault = Fault("own-transition", hfa, state, dict(features), choice, 0, "")
+    fault = Fault("own-transition", hfa, state, dict(features), choice, 0, "", level=session.level)
     rows = _suspect_rows(d, found, None, fault)
     for r in rows:
         r["why"] = r["why"].replace("(none)", choice)
