@@ -64,7 +64,7 @@ from hitab.model.behaviours import RAISING_FLAGS
 from hitab.scenarios.flat import FLAT_RULE
 
 __all__ = ["EXPERIMENT", "METHODS", "RUNS", "SCENARIOS", "Capped", "Caps", "Labels", "cloned", "configs", "judge", "learned", "point",
-           "report", "run", "run_on", "teach"]
+           "report", "run", "run_on", "teach", "verdict"]
 
 SCENARIOS = ("servo", "harvest", "patrol")
 METHODS = ("hierarchical", "share", "flat", "bc")
@@ -426,11 +426,12 @@ def _curves(records: Sequence[Mapping[str, Any]]) -> tuple[dict[str, dict[str, d
 
 
 def report(records: list[dict[str, Any]], out: Path, *, title: str = "Sample efficiency v2",
-           rule: str = RULE) -> dict[str, Any]:
+           rule: str = RULE, min_seeds: int = 1) -> dict[str, Any]:
     """``report.md``, a plot per scenario with intervals, and the summary (per scenario and method).
 
     ``title`` and ``rule``: the report's heading and the registered rules it ends with (another run of this
-    measure, ``sample_efficiency_v3``, gives its own).
+    measure, ``sample_efficiency_v3``, gives its own). ``min_seeds``: the fewest seeds a ratio may rest on for
+    its verdict to be decided (v2's rule: 1, any; ``sample_efficiency_v4``'s: 3).
     """
     data, oracle = _curves(records)
     errors = sorted({r["config"].get("errors", "none") for r in records}) or ["none"]
@@ -478,7 +479,7 @@ def report(records: list[dict[str, Any]], out: Path, *, title: str = "Sample eff
              "## Headline", "",
              markdown_table(["scenario", "hierarchical", "share", "flat", "bc (labelled ticks)",
                              "flat / hierarchical", "flat / share", "oracle success", "seeds"], head_rows), "",
-             *[_verdict(sc, summary[sc]) for sc in summary], "",
+             *[_verdict(sc, summary[sc], min_seeds) for sc in summary], "",
              f"{len(records)} runs, {cpu / 60:.1f} CPU-minutes in all.", "", *sections,
              "## Rules", "", rule, "", f"> {FLAT_RULE}", ""]
     (out / "report.md").write_text("\n".join(lines))
@@ -540,7 +541,18 @@ def _headline_cell(m: Mapping[str, Any]) -> str:
     return f"{said(h['median'])} [{said(h['interval'][0])}, {said(h['interval'][1])}] ({h['never']} of {h['seeds']} never)"
 
 
-def _verdict(sc: str, s: Mapping[str, Any]) -> str:
+def verdict(r: Mapping[str, Any] | None, min_seeds: int = 1) -> str:
+    """The verdict rule on one ``ratio_flat_to_hierarchical``: ``held``, ``did not hold`` or ``not decided``.
+
+    ``min_seeds``: the fewest seeds the ratio may rest on for a decision (1: any, the rule of v2 and v3).
+    """
+    if r is None or r["median"] is None or r["seeds"] < min_seeds:
+        return "not decided"
+    lo, hi = r["interval"]
+    return "held" if lo > 1 else "did not hold" if hi < 1 else "not decided"
+
+
+def _verdict(sc: str, s: Mapping[str, Any], min_seeds: int = 1) -> str:
     parts = []
     for h in HIERARCHIES:
         r = s["ratio_flat_to_hierarchical"].get(h)
@@ -548,13 +560,15 @@ def _verdict(sc: str, s: Mapping[str, Any]) -> str:
             parts.append(f"{h}: not decided (no seed where either got there)")
             continue
         lo, hi = r["interval"]
-        if lo > 1:
-            said = "the claim held (the flat HFA needed more examples)"
-        elif hi < 1:
-            said = "the claim did not hold (the flat HFA needed fewer examples)"
-        else:
-            said = "not decided (the interval contains 1)"
-        parts.append(f"{h}: {said}, flat / {h} = {r['median']:.3g} [{lo:.3g}, {hi:.3g}]")
+        said = {"held": "the claim held (the flat HFA needed more examples)",
+                "did not hold": "the claim did not hold (the flat HFA needed fewer examples)",
+                "not decided": "not decided (the interval contains 1)"}[verdict(r, min_seeds)]
+        if r["seeds"] < min_seeds:
+            # One seed's bootstrap interval is that seed's ratio: a verdict on it says nothing of the spread.
+            said = (f"not decided (the ratio rests on {r['seeds']} seed{'' if r['seeds'] == 1 else 's'}; the rule "
+                    f"asks at least {min_seeds})")
+        on = f", on {r['seeds']} of {r['seeds'] + r['neither']} seeds" if min_seeds > 1 else ""
+        parts.append(f"{h}: {said}, flat / {h} = {r['median']:.3g} [{lo:.3g}, {hi:.3g}]{on}")
     return f"- **{sc}:** " + "; ".join(parts) + "."
 
 
