@@ -63,8 +63,8 @@ from hitab.experiments.report import fmt, line_plot, markdown_table, mean_ci
 from hitab.model.behaviours import RAISING_FLAGS
 from hitab.scenarios.flat import FLAT_RULE
 
-__all__ = ["EXPERIMENT", "METHODS", "RUNS", "SCENARIOS", "Capped", "Caps", "Labels", "cloned", "configs", "judge", "learned", "point",
-           "report", "run", "run_on", "teach", "verdict"]
+__all__ = ["EXPERIMENT", "METHODS", "RUNS", "SCENARIOS", "Capped", "Caps", "Labels", "classifier_of", "cloned", "configs",
+           "judge", "learned", "point", "report", "run", "run_on", "teach", "verdict"]
 
 SCENARIOS = ("servo", "harvest", "patrol")
 METHODS = ("hierarchical", "share", "flat", "bc")
@@ -184,10 +184,17 @@ class Labels:
         return sum(1 for i in range(len(lab)) if i == 0 or ep[i] != ep[i - 1] or lab[i] != lab[i - 1])
 
 
-def learned(sc: Any, names: Sequence[str], examples: Mapping[str, Sequence[Any]], seed: int) -> tuple[Any, str]:
+def classifier_of(config: Mapping[str, Any]) -> str:
+    """The classifier a run's teaching learns every state with: ``config["classifier"]``, C4.5 when it names none."""
+    return str(config.get("classifier", "c45"))
+
+
+def learned(sc: Any, names: Sequence[str], examples: Mapping[str, Sequence[Any]], seed: int, *,
+            classifier: str = "c45") -> tuple[Any, str]:
     """The scenario's library with each of ``names``'s HFAs learned from ``examples`` as a session learns them.
 
-    Also what was learned, as JSON text: two libraries that learned the same run the same.
+    Also what was learned, as JSON text: two libraries that learned the same run the same. ``classifier``:
+    the registered classifier that learns every state (the teaching's own).
     """
     from hitab.learn.classifiers import make_classifier
     from hitab.learn.trainer import learn_state
@@ -201,7 +208,7 @@ def learned(sc: Any, names: Sequence[str], examples: Mapping[str, Sequence[Any]]
         for s in h.states:
             if s.behaviour in RAISING_FLAGS:
                 continue
-            fn = learn_state(lib, h, s.name, examples.get(name, []), lambda: make_classifier("c45"), seed=seed)
+            fn = learn_state(lib, h, s.name, examples.get(name, []), lambda: make_classifier(classifier), seed=seed)
             if fn is not None:
                 trans[s.name] = fn
         lib.add(h.with_transitions(trans))
@@ -252,7 +259,8 @@ def teach(sc: Any, config: Mapping[str, Any], budget: int, *, share: bool, flat:
     caps = Caps(int(config["rounds"]), int(config["ticks"]))
     at: dict[int, dict[str, Any]] = {}
     with tempfile.TemporaryDirectory(prefix="hitab-se2-") as tmp:
-        session = Session(Project.open(Path(tmp) / "run.hitab"), sc.make_world(seed), basics=sc.library(), seed=seed)
+        session = Session(Project.open(Path(tmp) / "run.hitab"), sc.make_world(seed), basics=sc.library(), seed=seed,
+                          classifier=classifier_of(config))
         if carried:
             session.project.add_examples(list(carried))
 
@@ -296,7 +304,7 @@ def point(sc: Any, config: Mapping[str, Any], t: dict[str, Any], m: Mapping[str,
         return 0.0
     last = int(m["id"])
     exs = {n: [e for e in es if (e.id or 0) <= last] for n, es in t["examples"].items()}
-    lib, key = learned(sc, list(m["lessons"]), exs, int(config["seed"]))
+    lib, key = learned(sc, list(m["lessons"]), exs, int(config["seed"]), classifier=classifier_of(config))
     if key not in judged:
         judged[key] = judge(sc, lib, top.name, top.bindings, config)
     return judged[key]

@@ -10,6 +10,7 @@ swarms' boxes and weight collected over time.
 
 from __future__ import annotations
 
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -18,7 +19,7 @@ import numpy as np
 from hitab.experiments.registry import Experiment, Options, register
 from hitab.experiments.report import line_plot, markdown_table, mean_ci
 
-__all__ = ["EXPERIMENT", "HIERARCHY_NAMES", "configs", "report", "run"]
+__all__ = ["EXPERIMENT", "HIERARCHY_NAMES", "RULE", "SEEDS", "configs", "race", "report", "run"]
 
 HIERARCHY_NAMES = ("L1", "L2", "L3", "L4")
 SEEDS = {"L1": 3, "L2": 3, "L3": 2, "L4": 2}
@@ -45,11 +46,20 @@ def configs(options: Options) -> list[dict[str, Any]]:
 
 
 def run(config: dict[str, Any]) -> dict[str, Any]:
-    """Teach hierarchy ``config["hierarchy"]`` with ``config["seed"]``, then race the learned and hand-coded swarms."""
+    """Teach hierarchy ``config["hierarchy"]`` with ``config["seed"]`` under ``CLASSIC``, then race the two swarms."""
+    from hitab.teach.demonstrator import CLASSIC
+
+    return race(config, CLASSIC)
+
+
+def race(config: Mapping[str, Any], demonstrator: Mapping[str, Any]) -> dict[str, Any]:
+    """Teach the config's hierarchy with the ``Demonstrator`` settings ``demonstrator``, then race the two swarms.
+
+    ``run`` passes ``CLASSIC``; ``swarm_scale_v2`` the teaching protocol's defaults (no settings).
+    """
     import tempfile
 
     from hitab.scenarios.swarm_baseline import run_baseline
-    from hitab.teach.demonstrator import CLASSIC
     from hitab.teach.swarm_demo import teach_swarm
 
     h = str(config["hierarchy"])
@@ -57,7 +67,7 @@ def run(config: dict[str, Any]) -> dict[str, Any]:
         raise ValueError(f"unknown hierarchy {h!r}; expected one of {', '.join(HIERARCHY_NAMES)}")
     seed = int(config["seed"])
     with tempfile.TemporaryDirectory(prefix="hitab-swarm-scale-") as tmp:
-        session, counts, sc = teach_swarm(h, seed=seed, project=Path(tmp) / "swarm.hitab", **CLASSIC)
+        session, counts, sc = teach_swarm(h, seed=seed, project=Path(tmp) / "swarm.hitab", **demonstrator)
         ticks = int(config.get("ticks") or sc.max_ticks)
         field = 1_000_000 + seed
         learned = sc.run(session.library, field, ticks=ticks, every=EVERY)
@@ -77,12 +87,17 @@ def _cell(values: list[float], digits: int = 1) -> str:
     return f"{m:.{digits}f}" if np.isnan(lo) else f"{m:.{digits}f} [{lo:.{digits}f}, {hi:.{digits}f}]"
 
 
-def report(records: list[dict[str, Any]], out: Path) -> dict[str, Any]:
-    """``report.md``: examples per level and boxes against the hand-coded swarm per hierarchy; one plot each."""
+def report(records: list[dict[str, Any]], out: Path, *, title: str = "swarm-scale",
+           verdicts: Callable[[Mapping[str, Any]], list[str]] | None = None, rule: str = RULE) -> dict[str, Any]:
+    """``report.md``: examples per level and boxes against the hand-coded swarm per hierarchy; one plot each.
+
+    ``title``, ``verdicts`` (a hierarchy's summary -> more lines of its verdict) and ``rule`` (printed at the
+    end): what another run of this grid (``swarm_scale_v2``) reports differently.
+    """
     by: dict[str, list[dict[str, Any]]] = {}
     for r in records:
         by.setdefault(r["config"]["hierarchy"], []).append(r["result"])
-    lines = ["# swarm-scale: swarm foraging taught bottom-up, four published sizes, against a hand-coded swarm", "",
+    lines = [f"# {title}: swarm foraging taught bottom-up, four published sizes, against a hand-coded swarm", "",
              "Each run teaches the whole curriculum with one seed and races the learned swarm against the "
              "hand-coded one on the same fresh field. Cells are means over seeds with 95% Student-t intervals "
              "(none with a single seed). The goals: fewer than 100 examples in all; the learned swarm collects "
@@ -104,8 +119,8 @@ def report(records: list[dict[str, Any]], out: Path) -> dict[str, Any]:
                      _cell(lb), _cell(hb), _cell(ratio, 2), _cell(lw, 0), _cell(hw, 0),
                      sum(bool(r["all_learned"]) for r in res)])
         summary[h] = {
-            "runs": len(res), "examples": mean_ci(total)[0], "examples_per_level": {k: mean_ci(v)[0] for k, v in
-                                                                                    per_level.items()},
+            "runs": len(res), "examples": mean_ci(total)[0], "examples_ci": list(mean_ci(total)[1:]),
+            "examples_per_level": {k: mean_ci(v)[0] for k, v in per_level.items()},
             "learned_boxes": mean_ci(lb)[0], "hand_boxes": mean_ci(hb)[0], "boxes_ratio": mean_ci(ratio)[0],
             "boxes_ratio_ci": list(mean_ci(ratio)[1:]), "learned_weight": mean_ci(lw)[0],
             "hand_weight": mean_ci(hw)[0], "under_100_examples": all(t < 100 for t in total),
@@ -133,8 +148,11 @@ def report(records: list[dict[str, Any]], out: Path) -> dict[str, Any]:
                        else "**100 or more examples in some run: the goal was not met**")
         verdict.append("at least 90% of the hand-coded boxes in every run" if s["ratio_at_least_0_9"]
                        else "**below 90% of the hand-coded boxes in some run: the goal was not met**")
-        lines += [f"## {h}", "", f"{h}: " + "; ".join(verdict) + ".", "", f"![boxes {h}](boxes-{h}.png)",
-                  f"![weight {h}](weight-{h}.png)", ""]
+        more = [] if verdicts is None else verdicts(s)
+        lines += [f"## {h}", "", f"{h}: " + "; ".join(verdict) + ".", "", *more, *([""] if more else []),
+                  f"![boxes {h}](boxes-{h}.png)", f"![weight {h}](weight-{h}.png)", ""]
+    if verdicts is not None:
+        lines += ["## Rules", "", rule, ""]
     (out / "report.md").write_text("\n".join(lines))
     return summary
 
