@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from teamlib import line_library
+from teamlib import DX, SA, SD, line_library, swarm_group, until_recalled
 
 import hitab.model as m
 import hitab.team as t
@@ -70,76 +70,18 @@ def test_a_coordinators_wrong_recall_is_traced_to_the_child_that_raised_done_too
     assert children and children[-1][:2] == [0, "reach"]
 
 
-SA, SD, DX, SEE = "someone_attached", "someone_done", "distance_to(X)", "can_see_box"
-
-
-def _helping(dx: float, see: float = 0.0, done: float = 0.0, failed: float = 0.0) -> dict[str, float]:
-    return {DX: dx, SEE: see, "done": done, "failed": failed}
-
-
-def _swarm_group(tmp_path: Path) -> tuple[Session, list[int]]:
-    """swarm-forage's control lesson: a group of five foragers and its coordinator, as a person left them.
-
-    ``help`` (the foragers') and ``control_forage`` (the coordinator's) are taught from examples, the rest
-    runs the scenario's own rules. Three presses of done while the forager was still on its way to the call,
-    36-42 m from it, gave help a band where it says done too early; the coordinator learned "help until
-    someone is done", never having been shown someone done while a member still holds the box.
-    """
-    from hitab.scenarios import scenario
-    from hitab.teach.projectlib import ruled_project
-
-    sc = scenario("swarm-forage")
-    path = ruled_project(tmp_path / "swarm.hitab", sc)
-    control = next(lesson for lesson in sc.curriculum if lesson.name == "control_forage")
-    s = Session(Project.open(path), control.make_world(0), basics=sc.library(), seed=0)
-    sc.prepare_session(s)
-
-    def press(hfa: str, frm: str, to: str, features: dict[str, float],
-              kind: ExampleKind = ExampleKind.DEMONSTRATION) -> list[int]:
-        rows = [Example(hfa=hfa, from_state=frm, to_state=to, features=features, kind=kind)]
-        if frm != to and to not in ("done", "failed"):  # nothing is recorded from a flag state
-            rows.append(Example(hfa=hfa, from_state=to, to_state=to, features=features, kind=ExampleKind.DEFAULT))
-        return [e.id for e in s.project.add_examples(rows) if e.id is not None]
-
-    for dx in (10.0, 20.0, 30.0, 35.0, 50.0, 60.0, 70.0, 80.0):
-        press("help", "start", "go", _helping(dx))
-    for dx in (5.0, 8.0, 11.0):
-        press("help", "go", "collect", _helping(dx, see=1.0))
-    for _ in range(2):
-        press("help", "go", "done", _helping(-1.0))  # the call is gone
-        press("help", "collect", "done", _helping(2.0, see=1.0, done=1.0))
-        press("help", "collect", "go", _helping(6.0, see=1.0, failed=1.0))
-    wrong = [i for dx in (38.0, 40.0, 42.0) for i in press("help", "go", "done", _helping(dx))]
-    s.learn("help")
-    press("control_forage", "start", "forage", {SA: 0.0, SD: 0.0})
-    for _ in range(2):
-        press("control_forage", "forage", "help", {SA: 1.0, SD: 0.0})
-        press("control_forage", "help", "forage", {SA: 0.0, SD: 1.0})
-        press("control_forage", "help", "help", {SA: 0.0, SD: 0.0}, ExampleKind.CORRECTION)
-    s.learn("control_forage")
-    s.select(1, 0)
-    s.train("control_forage")
-    return s, wrong
-
-
-def _until_recalled(s: Session, ticks: int) -> list[str]:
-    """Test from a fresh episode until the coordinator leaves help while a member still holds the box."""
-    seen = []
-    for _ in range(ticks):
-        f = s.runtime.features(s.agent)
-        seen.append(f"{s.runtime.tick} {s.state()} -> {s.next_state()} {f}")
-        if s.state() == "help" and s.next_state() == "forage" and f[SA] == 1.0:
-            break
-        s.step()
-    return seen
-
-
 def test_a_swarm_coordinators_wrong_decision_is_traced_to_the_forager_whose_done_fed_it(tmp_path: Path) -> None:
-    s, wrong = _swarm_group(tmp_path)
+    s, wrong = swarm_group(tmp_path / "swarm.hitab")
     s.testing()
-    seen = _until_recalled(s, 300)
+    seen = until_recalled(s, 300)
     assert s.state() == "help" and s.next_state() == "forage", "\n".join(seen[-5:])
     assert s.runtime.features(s.agent) == {SA: 1.0, SD: 1.0}  # a member holds the box; someone said done
+    # Why? The coordinator's choice turns on someone_done: the answer names the forager and its examples.
+    w = s.why()
+    assert w.choice == "forage" and "someone_done, fed by child" in w.fed_by and "of level 0" in w.fed_by, w.fed_by
+    below = [row for row in w.examples if row["level_kind"] == "child-flag"]
+    assert {row["id"] for row in below} >= set(wrong), below
+    assert all(row["hfa"] == "help" and row["level"] == 0 and f"child {row['agent']} " in w.fed_by for row in below)
     s.correct("help", unlearn=True)  # the demonstrator: keep helping, the box is not home
     r = s.last_unlearn
     assert r is not None
@@ -163,7 +105,7 @@ def test_a_swarm_coordinators_wrong_decision_is_traced_to_the_forager_whose_done
     # is home, and only then goes back to foraging.
     s.reset(0)
     s.testing()
-    seen = _until_recalled(s, 300)
+    seen = until_recalled(s, 300)
     assert not (s.state() == "help" and s.next_state() == "forage"), "\n".join(seen[-5:])
     helping = [line for line in seen if " help -> " in line]
     assert len(helping) > 60, "\n".join(seen)

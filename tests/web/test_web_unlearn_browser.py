@@ -3,7 +3,9 @@ Restore, and why the robot decides as it does."""
 
 from __future__ import annotations
 
+import sys
 from collections.abc import Callable, Sequence
+from pathlib import Path
 from typing import Any
 
 import pytest
@@ -157,3 +159,62 @@ def test_nothing_to_unlearn_says_why_in_one_line(make_trainer: Callable[..., Tra
         assert page.locator("#btn-unlearn").inner_text() == "Nothing to unlearn"
         assert page.locator("#btn-unlearn").get_attribute("title") == why
         assert {v.strip() for v in page.locator("#suspects tbody td.verdict").all_inner_texts()} == {"not judged"}
+
+
+def test_a_coordinators_correction_names_the_child_level_and_its_examples(
+    make_trainer: Callable[..., Trainer], page: Any, port: int, tmp_path: Path
+) -> None:
+    """swarm-forage's group recalled too early: Why? and the correction both point at the forager's presses."""
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "team"))
+    from teamlib import swarm_group, until_recalled
+
+    from hitab.scenarios import scenario
+    from hitab.teach.projectlib import ruled_project
+
+    path = ruled_project(tmp_path / "swarm.hitab", scenario("swarm-forage"))
+    trainer = make_trainer("swarm-forage", project=path, tps=20, test_taught=False)
+    trainer.session.pause()
+    s, wrong = swarm_group(path, trainer.session)
+    s.testing()
+    until_recalled(s, 300)
+    assert (s.state(), s.next_state()) == ("help", "forage")
+    page.set_viewport_size({"width": 1100, "height": 900})
+    with ServerThread(create_app(trainer, hosts=loopback_hosts(port)), port=port) as url:
+        page.goto(url)
+        page.wait_for_selector("#drive-badge:text('driving')")
+        page.wait_for_selector('#state-buttons .state-btn[data-state="help"]')
+        page.wait_for_selector("#mode-testing.on")
+        page.keyboard.press("w")  # why does it go back to foraging?
+        page.wait_for_function("() => document.querySelector('#why-head').textContent.includes('chooses forage')")
+        fed = page.locator("#why-fed").inner_text()
+        assert "someone_done, fed by child" in fed and "of level 0" in fed, fed
+        child = int(fed.split("fed by child ")[1].split()[0])
+        level = f"help (child flag, child {child} of level 0)"
+        cells = page.locator("#why-examples tbody td.level").all_inner_texts()
+        assert cells.count(level) >= 3, cells
+        over = page.evaluate("""() => {
+            const wrap = document.querySelector('#why-examples').closest('.table-wrap');
+            return wrap.scrollWidth - wrap.clientWidth;
+        }""")
+        assert over <= 1, f"the why rows overflow their box by {over}px"
+        key = page.locator('#state-buttons .state-btn[data-state="help"] kbd').inner_text()
+        page.keyboard.press(key)  # a correction: keep helping, the box is not home
+        page.wait_for_function("() => document.querySelector('#why-count').textContent !== ''")
+        page.wait_for_selector("#suspects-box:not([hidden])")
+        head = page.locator("#suspects-head").inner_text()
+        assert "child-flag at help.go (wanted go): exception" in head, head
+        assert f"fed by child {child} of level 0" in page.locator("#suspects-fault").inner_text()
+        why = page.locator("#suspects-why").inner_text().strip()
+        assert why.startswith("a legitimate exception") and "\n" not in why
+        rows = page.locator("#suspects tbody tr.exception")
+        assert {int(rows.nth(i).get_attribute("data-id")) for i in range(rows.count())} == set(wrong)
+        assert set(page.locator("#suspects tbody tr.exception td.level").all_inner_texts()) == {level}
+        assert "distance_to(X)=" in rows.first.locator("td.feats").inner_text()
+        _fits(page)
+        boxes = page.locator("#suspects tbody tr.exception input.confirm")
+        for i in range(boxes.count()):
+            boxes.nth(i).check()
+        page.click("#btn-confirm")
+        page.wait_for_function("() => document.querySelector('#suspects-head').textContent.includes(': noise')")
+        page.wait_for_function("() => document.querySelector('#log').textContent.includes('unlearned 3 examples')")
+        assert {trainer.session.project.example(i).status.value for i in wrong} == {"unlearned"}

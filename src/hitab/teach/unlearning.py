@@ -22,8 +22,10 @@ H should have gone to s' at f. When H's decision turns on the ``done`` or
 - otherwise H's own transition T_s is blamed.
 
 In a team, when the trained coordinator's decision turns on a feature that
-counts its children's flags, the children that raised the flag in the last
-ticks are reported (kind ``child-flag``) with the transition that raised it.
+counts its children's flags, the child that raised the flag in the last
+ticks is reported (kind ``child-flag``, its level and index) with the
+transition that raised it; :func:`why` answers such a choice with that
+child's examples beside the coordinator's own.
 
 **Applying** (:func:`unlearn_correction`). The examples judged mistakes are
 marked ``unlearned`` (with the default example recorded beside each, as undo
@@ -35,7 +37,7 @@ again.
 from __future__ import annotations
 
 from collections import deque
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, Protocol
 
@@ -315,20 +317,41 @@ def find_fault(session: Context, hfa: str, state: str, features: dict[str, float
                 return Fault("flag-missing", sub, now[1][1], feats, flag_states[0], 1,
                              f"{sub} did not raise {col} from {now[1][1]}; {hfa} would have chosen {wanted} "
                              "had it", session.agent, session.level)
-    if session.level > 0:
-        # A coordinator: did its decision turn on a feature its children's flags feed?
-        child_flags = [t for t in trace if t.children]
-        for col, v in features.items():
-            if not any(w in col for w in RAISING_FLAGS) or col in flag_cols:
-                continue
-            flipped = {**features, col: 0.0 if v else 1.0}
-            if _choice(session, hfa, state, flipped, exclude) == wanted and child_flags:
-                t = child_flags[-1]
-                child, name, old, flag, feats = t.children[-1]
-                return Fault("child-flag", name, old, dict(feats), old, -1,
-                             f"{hfa} acted on {col}, fed by child {child} of level {session.level - 1}, whose "
-                             f"{name} raised {flag} at tick {t.tick} (from {old})", child, session.level - 1)
+    fed = _fed_by_child(session, hfa, state, features, lambda choice: choice == wanted, exclude)
+    if fed is not None:
+        child, name, old, feats, why_text = fed
+        return Fault("child-flag", name, old, dict(feats), old, -1, f"{hfa} acted on {why_text}", child,
+                     session.level - 1)
     return own
+
+
+def _fed_by_child(session: Context, hfa: str, state: str, features: dict[str, float],
+                  flipped_is: Callable[[str], bool], exclude: Sequence[int] = ()
+                  ) -> tuple[int, str, str, dict[str, float], str] | None:
+    """For a coordinator: the child whose flag fed the feature its decision turns on.
+
+    (child, its HFA, the state it left, the features it saw then, why in words).
+
+    A feature counts when it is built on a flag (its name says ``done`` or ``failed``), is not the HFA's own
+    flag, and flipping it makes ``state``'s examples choose what ``flipped_is`` accepts. The child is the
+    last one the trace saw raising a flag. None when the decision is the coordinator's own.
+    """
+    if session.level <= 0:
+        return None
+    h = session.library.hfa(hfa)
+    flag_cols = {fu.column(()) for fu in h.features if session.library.feature(fu.feature).builtin}
+    raised = [t for t in session.trace.ticks if t.children]
+    if not raised:
+        return None
+    for col, v in features.items():
+        if not any(w in col for w in RAISING_FLAGS) or col in flag_cols:
+            continue
+        if flipped_is(_choice(session, hfa, state, {**features, col: 0.0 if v else 1.0}, exclude)):
+            t = raised[-1]
+            child, name, old, flag, feats = t.children[-1]
+            return child, name, old, dict(feats), (f"{col}, fed by child {child} of level {session.level - 1}, "
+                                                   f"whose {name} raised {flag} at tick {t.tick} (from {old})")
+    return None
 
 
 @dataclass(frozen=True)
@@ -476,15 +499,25 @@ class Why:
     region: str
     examples: tuple[dict[str, Any], ...]
     stack: tuple[tuple[str, str], ...]
+    fed_by: str = ""
+    """For a coordinator whose choice turns on its children's flags: which feature, which child, which raise.
+    The examples behind that child's raise follow the coordinator's own among ``examples``."""
 
     def to_json(self) -> dict[str, Any]:
         return {"hfa": self.hfa, "state": self.state, "choice": self.choice, "features": self.features,
                 "method": self.method, "region": self.region, "examples": list(self.examples),
-                "stack": [list(s) for s in self.stack]}
+                "stack": [list(s) for s in self.stack], "fed_by": self.fed_by}
 
 
-def why(session: Context, *, hfa: str, state: str, features: dict[str, float], stack: Sequence[tuple[str, str]] = ()) -> Why:
-    """The examples of ``state`` behind the decision its learned function makes at ``features``."""
+def why(session: Context, *, hfa: str, state: str, features: dict[str, float], stack: Sequence[tuple[str, str]] = (),
+        level: int | None = None) -> Why:
+    """The examples of ``state`` behind the decision its learned function makes at ``features``.
+
+    ``level`` is the team level of the agent running ``hfa`` (default: the trained agent's). A coordinator
+    whose choice turns on a flag its children raised is answered with the child's examples too
+    (``Why.fed_by``).
+    """
+    level = session.level if level is None else level
     d = _state_data(session, hfa, state)
     if not d.examples:
         return Why(hfa, state, state, dict(features), "none", "no examples from this state: it stays", (), tuple(stack))
@@ -498,7 +531,7 @@ def why(session: Context, *, hfa: str, state: str, features: dict[str, float], s
                          "tick": e.tick, "episode": e.episode, "features": dict(e.features),
                          "distance": round(float(dist[i]), 6), "weight": round(1 / len(d.examples), 6),
                          "why": f"one of the {len(d.examples)} examples of {state}, all saying stay",
-                         "depth": 0, "level_kind": "own-transition", "level": session.level, "agent": None,
+                         "depth": 0, "level_kind": "own-transition", "level": level, "agent": None,
                          "noise": False, "reasons": []})
         return Why(hfa, state, state, dict(features), "stays", "every example of this state says stay",
                    tuple(rows), tuple(stack))
@@ -508,11 +541,20 @@ def why(session: Context, *, hfa: str, state: str, features: dict[str, float], s
     nobody = len(d.present)  # a label no example has: every responsible example is listed
     found = clf.blame(d.X, d.y, x, nobody, kinds=d.kinds, periods=d.periods, seed=session.seed,
                       feature_names=d.cols, class_names=[*d.present, "(none)"])
-    fault = Fault("own-transition", hfa, state, dict(features), choice, 0, "", level=session.level)
+    fault = Fault("own-transition", hfa, state, dict(features), choice, 0, "", level=level)
     rows = _suspect_rows(d, found, None, fault)
     for r in rows:
         r["why"] = r["why"].replace("(none)", choice)
-    return Why(hfa, state, choice, dict(features), found.method, found.region, tuple(rows), tuple(stack))
+    fed = _fed_by_child(session, hfa, state, features, lambda other: other != choice) if level == session.level else None
+    if fed is None:
+        return Why(hfa, state, choice, dict(features), found.method, found.region, tuple(rows), tuple(stack))
+    # The choice is the child's raise as much as the coordinator's: the examples behind that raise too.
+    child, name, old, feats, text = fed
+    below = why(session, hfa=name, state=old, features=feats, level=session.level - 1)
+    for r in below.examples:
+        r.update(depth=-1, level_kind="child-flag", level=session.level - 1, agent=child)
+    return Why(hfa, state, choice, dict(features), found.method, found.region, (*rows, *below.examples),
+               tuple(stack), f"{choice} turns on {text}")
 
 
 def restore(session: Context, ids: Sequence[int] | None = None, *, hfa: str | None = None) -> list[int]:

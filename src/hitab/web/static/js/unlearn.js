@@ -6,12 +6,24 @@ import { app, status } from "./page.js";
 import { api, quiet, send } from "./conn.js";
 import { showTab } from "./tabs.js";
 
-function featureText(f) {
-  return Object.entries(f || {}).map(([k, v]) => `${k}=${v === null ? "—" : fmtNum(v)}`).join(", ");
+function featureList(f) {
+  return Object.entries(f || {}).map(([k, v]) => `${k}=${v === null ? "—" : fmtNum(v)}`);
 }
 
+function featureText(f) { return featureList(f).join(", "); }
+
+// In a row, one feature a line: a narrow column then breaks between features, not inside their names.
+function featureCell(f) {
+  return el("td", { class: "feats", title: featureText(f) }, ...featureList(f).map((t) => el("div", { text: t })));
+}
+
+// Which HFA the example belongs to and, when it is not the trained agent's own decision, why it is blamed;
+// a child's example also names the child and its level.
 function levelText(r) {
-  return r.level_kind === "own-transition" ? r.hfa : `${r.hfa} (${r.level_kind.replace(/-/g, " ")})`;
+  if (r.level_kind === "own-transition") return r.hfa;
+  const who = r.level_kind === "child-flag" && r.agent !== null && r.agent !== undefined
+    ? `, child ${r.agent} of level ${r.level}` : "";
+  return `${r.hfa} (${r.level_kind.replace(/-/g, " ")}${who})`;
 }
 
 // The reason a verdict rests on: the last of the finding's reasons says it; the others are in the tooltip.
@@ -32,7 +44,7 @@ function exampleRows(list, judged) {
   return list.map((r) => {
     const cells = [
       el("td", { text: r.id }), el("td", { class: "tr", text: `${r.from} → ${r.to}` }),
-      el("td", { class: "feats", text: featureText(r.features) }), el("td", { text: fmtNum(r.distance) }),
+      featureCell(r.features), el("td", { text: fmtNum(r.distance) }),
       el("td", { class: "level", text: levelText(r) })];
     if (judged) cells.push(verdictCell(r));
     const all = [r.why, ...(r.reasons || [])].join("; ");
@@ -82,6 +94,8 @@ export async function showWhy() {
   try { doc = await api("/api/why"); } catch (e) { status(`why: ${e.message}`, "error"); return; }
   $("#why-head").textContent = `${doc.hfa} in ${doc.state} chooses ${doc.choice} now` +
     (doc.method === "none" ? "" : ` (${doc.method}: ${doc.region})`);
+  $("#why-fed").textContent = doc.fed_by || "";
+  $("#why-fed").hidden = !doc.fed_by;
   $("#why-features").textContent = featureText(doc.features);
   $("#why-examples thead").replaceChildren(el("tr", {}, ...HEAD.map((h) => el("th", { text: h }))));
   $("#why-examples tbody").replaceChildren(...exampleRows(doc.examples, false));
