@@ -13,6 +13,7 @@ second to make instead of the demo's minutes of teaching.
 
 from __future__ import annotations
 
+import os
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -24,6 +25,8 @@ from hitab.web.server import Trainer
 pytestmark = pytest.mark.browser
 
 TOPS = 5
+GROUP_COLOURS = ["#1c7ed6", "#e8590c", "#2b8a3e", "#9c36b5", "#c92a2a", "#5f3dc4", "#087f5b", "#d9480f"]
+"""The page's colours of level-1 coordinators (hitab/web/static/js/team.js)."""
 
 
 SUPERVISE4 = {"work", "lend"}
@@ -91,3 +94,76 @@ def test_the_lesson_world_is_entered_and_left_by_a_button_and_a_chip_keeps_the_h
     assert page.locator("#hfa-name").inner_text() == "supervise4"
     _wait_text(page, "#status", "training supervise4 on coordinator 3 of level 4")
     assert set(_top_states(page)) <= SUPERVISE4
+
+
+
+_COUNT_CALLS = """() => {
+    const g = document.querySelector('#world').getContext('2d');
+    window.calls = {};
+    for (const m of ['fill', 'stroke', 'fillText', 'fillRect', 'strokeRect']) {
+        const f = g[m].bind(g);
+        window.calls[m] = 0;
+        g[m] = (...a) => { window.calls[m]++; return f(...a); };
+    }
+}"""
+
+
+def _per_frame(page: Any, seconds: float) -> dict[str, float]:
+    """Canvas calls and milliseconds of painting per frame painted, over ``seconds`` of the swarm running."""
+    before = page.evaluate("() => [window.hitabPage.painted, window.hitabPage.paintMs, {...window.calls}]")
+    page.wait_for_timeout(seconds * 1000)
+    after = page.evaluate("() => [window.hitabPage.painted, window.hitabPage.paintMs, {...window.calls}]")
+    frames = after[0] - before[0]
+    assert frames >= 5, f"only {frames} frames painted in {seconds} s"
+    out = {m: (after[2][m] - before[2][m]) / frames for m in after[2]}
+    out["ms"] = (after[1] - before[1]) / frames
+    return out
+
+
+def test_the_whole_field_draws_each_forager_s_coordinator_in_a_few_paths(l4_page: Any) -> None:
+    page = l4_page
+    page.wait_for_selector("#mode-testing.on")
+    # Who is whose is read once (/api/team): 3,125 foragers under 625 coordinators of level 1.
+    page.wait_for_function("() => window.hitabPage.team && window.hitabPage.team.n === 3125", timeout=15000)
+    assert page.evaluate("() => [window.hitabPage.team.groups.length, window.hitabPage.team.shown.length]") == [
+        3125, 625]
+    # The pointer over a forager: the card names its coordinator, drawn in focus over the field, in its colour,
+    # at its foragers' centre, with its links in full.
+    x, y = page.evaluate("""() => {
+        const app = window.hitabPage, v = app.view, R = app.robots, RS = R.length / app.header.n;
+        const rect = document.querySelector('#world').getBoundingClientRect();
+        return [rect.left + v.left + R[7 * RS] * v.scale, rect.top + v.pad + (v.H - R[7 * RS + 1]) * v.scale];
+    }""")
+    page.mouse.move(x, y)
+    page.wait_for_selector("#hover-card:not([hidden])")
+    a = int(page.locator("#hover-card").get_attribute("data-agent") or -1)
+    g = page.evaluate("a => window.hitabPage.team.groups[a]", a)
+    assert f"coordinator {g} of level 1: " in page.locator("#hover-card").inner_text()
+    page.wait_for_timeout(200)  # painted again with it in focus
+    colour = page.evaluate("""g => {
+        const app = window.hitabPage, t = app.team, v = app.view;
+        const px = document.querySelector('#world').getContext('2d')
+            .getImageData(Math.round(t.sx[g] * v.dpr), Math.round(t.sy[g] * v.dpr), 1, 1).data;
+        return '#' + [0, 1, 2].map(i => px[i].toString(16).padStart(2, '0')).join('');
+    }""", g)
+    assert colour == GROUP_COLOURS[g % len(GROUP_COLOURS)], f"coordinator {g} is not drawn in focus: {colour}"
+    if os.environ.get("HITAB_SCREENSHOTS"):
+        page.locator("#world").screenshot(path=str(Path(os.environ["HITAB_SCREENSHOTS"]) / "l4-team-focus.png"))
+    # Drawn in a few paths, one per colour, not one per forager; and cheaply beside the same field without it.
+    page.evaluate(_COUNT_CALLS)
+    drawn = _per_frame(page, 3)
+    # The same field with the team not drawn: what the page reads of it from here on fits no frame.
+    page.mouse.move(0, 0)
+
+    def unfit(route: Any) -> None:
+        got = route.fetch()
+        route.fulfill(response=got, json={**got.json(), "n": -1})
+
+    page.route("**/api/team*", unfit)
+    page.evaluate("() => { window.hitabPage.team = { n: -1, rev: -1 }; }")
+    bare = _per_frame(page, 3)
+    print(f"per frame painted: with the team {drawn}, without {bare}")
+    # A path per colour (8), and the coordinator in focus: its links, its diamond's edge, its name.
+    assert drawn["stroke"] <= bare["stroke"] + 10 and drawn["fillText"] <= 1, (drawn, bare)
+    assert sum(drawn[m] for m in ("fill", "stroke", "fillText")) < 400, drawn
+    assert drawn["ms"] < bare["ms"] + 15, (drawn, bare)

@@ -31,8 +31,11 @@ def _hover_agent(page: Any, agent: int) -> str:
     """Move the pointer onto ``agent`` as the page draws it; the hover card's text."""
     x, y = page.evaluate("""a => {
         const app = window.hitabPage, v = app.view, R = app.robots, RS = R.length / app.header.n;
+        const copy = app.scene.per_copy ? Math.floor(a / app.scene.per_copy) : 0;  // rooms side by side
+        const ox = v.left + (copy % v.cols) * (v.W * v.scale + v.gap);
+        const oy = v.pad + Math.floor(copy / v.cols) * (v.H * v.scale + v.gap);
         const rect = document.querySelector('#world').getBoundingClientRect();
-        return [rect.left + v.left + R[a * RS] * v.scale, rect.top + v.pad + (v.H - R[a * RS + 1]) * v.scale];
+        return [rect.left + ox + R[a * RS] * v.scale, rect.top + oy + (v.H - R[a * RS + 1]) * v.scale];
     }""", agent)
     page.mouse.move(x, y)
     page.wait_for_selector(f'#hover-card[data-agent="{agent}"]:not([hidden])')
@@ -42,7 +45,8 @@ def _hover_agent(page: Any, agent: int) -> str:
 
 def test_robots_show_their_role_and_coordinator(forage_page: Any) -> None:
     page = forage_page
-    team = page.evaluate("() => window.hitabPage.header.team")
+    page.wait_for_function("() => window.hitabPage.team && window.hitabPage.team.n === 6")
+    team = page.evaluate("() => window.hitabPage.team")
     assert team["roles"] == ["scout", "scout", "pusher", "pusher", "pusher", "pusher"]
     assert team["group_roles"] == ["pool", "box0", "box1"]
     card = _hover_agent(page, 2)
@@ -59,6 +63,35 @@ def test_robots_show_their_role_and_coordinator(forage_page: Any) -> None:
         return [px[0], px[1], px[2]];
     }""")
     assert colour == [0x1C, 0x7E, 0xD6], f"no coordinator drawn at the pool's centre: {colour}"
+
+
+def test_a_team_of_more_than_64_robots_shows_roles_and_coordinators(
+    serve: Callable[..., tuple[Trainer, str]], page: Any,
+) -> None:
+    # Twelve rooms side by side: 72 robots under 36 coordinators of level 1 (a pool and two crews a room).
+    _, url = serve("forage", tps=10, agents=12)
+    page.goto(url)
+    page.wait_for_selector("#drive-badge:text('driving')")
+    page.wait_for_function("() => window.hitabPage.team && window.hitabPage.team.n === 72")
+    page.evaluate("""() => {
+        const g = document.querySelector('#world').getContext('2d'), f = g.fillText.bind(g);
+        window.letters = [];
+        g.fillText = (t, ...a) => { if (t.length === 1) window.letters.push(t); return f(t, ...a); };
+    }""")
+    page.wait_for_function("() => window.letters.length >= 72")
+    letters = page.evaluate("() => window.letters.slice(0, 72)")
+    assert letters == (["S", "S", "P", "P", "P", "P"] * 12), letters
+    # The pointer over room 1's first pusher (agent 8): its card, and its coordinator (3, room 1's pool) in focus.
+    card = _hover_agent(page, 8)
+    assert "role pusher" in card and "coordinator 3 of level 1 (pool)" in card, card
+    page.wait_for_timeout(300)
+    colour = page.evaluate("""() => {
+        const app = window.hitabPage, t = app.team, v = app.view;
+        const px = document.querySelector('#world').getContext('2d')
+            .getImageData(Math.round(t.sx[3] * v.dpr), Math.round(t.sy[3] * v.dpr), 1, 1).data;
+        return [px[0], px[1], px[2]];
+    }""")
+    assert colour == [0x9C, 0x36, 0xB5], f"room 1's pool is not drawn in focus at its robots' centre: {colour}"
 
 
 def test_lesson_cards_name_their_level(forage_page: Any) -> None:

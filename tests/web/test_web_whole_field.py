@@ -46,9 +46,21 @@ def test_a_taught_l4_project_opens_testing_its_whole_task_on_every_top_coordinat
     # Check episodes are judged for the world's own agents: a coordinator's frame promises none.
     head = decode_frame(trainer._frame())
     assert head["hfa"] == "supervise4" and "checks" not in head
+    # Who is whose is read once per version (/api/team), not carried by each frame of 3,125 foragers.
+    rev = head["team_rev"]
+    assert "team" not in head and int.from_bytes(trainer._last_frame[4:8], "little") < 4000  # the JSON header
+    team = trainer.team_doc()
+    assert (team["n"], len(team["roles"]), len(team["group_roles"]), team["rev"]) == (3125, 3125, 625, rev)
+    assert team["groups"][:6] == [0, 0, 0, 0, 0, 1] and max(team["groups"]) == 624
+    trainer._tick(False)
+    assert decode_frame(trainer._frame())["team_rev"] == rev  # the same team: the same version
+    assert s.team is not None
+    s.team.move(0, [0], 1)  # type: ignore[attr-defined]
+    assert decode_frame(trainer._frame())["team_rev"] == rev + 1 and trainer.team_doc()["groups"][0] == 1
     # Into the lesson's own world and back: the HFA, its mode and its coordinator stay, the whole field runs it.
     assert _do(trainer, "world", own=True)["text"] == "supervise4's own world: 625 agents (Whole field goes back)"
     assert (s.hfa, s.mode, s.agents_runtime.n) == ("supervise4", Mode.TESTING, 625)
+    assert trainer.team_doc()["n"] == 625 and decode_frame(trainer._frame())["team_rev"] == rev + 2
     assert _do(trainer, "world", own=False)["text"] == "the whole field: 3125 agents; supervise4 goes on"
     assert (s.hfa, s.mode, s.agents_runtime.n) == ("supervise4", Mode.TESTING, 3125)
     assert _runs(trainer, 4) == ["supervise4"] * 5

@@ -96,6 +96,10 @@ def create_app(trainer: Trainer, *, token: str | None = None, hosts: Iterable[st
     async def why() -> JSONResponse:
         return JSONResponse(await read(trainer.why_doc))
 
+    @app.get("/api/team")
+    async def team() -> JSONResponse:
+        return JSONResponse(await read(trainer.team_doc))
+
     @app.get("/favicon.ico", include_in_schema=False)
     async def favicon() -> Response:
         return FileResponse(here / "favicon.svg", media_type="image/svg+xml")

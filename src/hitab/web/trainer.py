@@ -63,9 +63,6 @@ __all__ = ["Trainer"]
 log = logging.getLogger("hitab.web")
 T = TypeVar("T")
 
-TEAM_DRAWN = 64
-"""With at most this many agents in a team, each frame says every agent's role and coordinator (the page draws them)."""
-
 NEXT_EPISODE_AFTER = 1.5
 """Seconds the world holds still on a check episode's end before the next episode starts by itself."""
 
@@ -116,6 +113,8 @@ class Trainer:
         self.opening = ""
         """What the page says first (the whole task tested at the start, ``test_whole_task``)."""
         self._last_frame = b""
+        self._team_key: tuple[Any, bytes] | None = None
+        self._team_revs = 0
         self.ticks = 0
         self.frames = 0
         self._events = 0
@@ -275,8 +274,9 @@ class Trainer:
                 table, index = frames.labels(layer)
                 levels.append({"n": layer.n, "labels": table, "index": index.tolist()})
             header["levels"] = levels
-            if s.agents_runtime.n <= TEAM_DRAWN:
-                header["team"] = _team_facts(team, s.agents_runtime.n)
+            # Who is whose (roles, coordinators) changes rarely: a frame says only which version it is, and the
+            # page reads it (/api/team) when that changes, so a swarm's frames stay small.
+            header["team_rev"] = self._team_rev()
         data = frames.encode_frame(s.world, s.agents_runtime, header)
         self.frames += 1
         self._last_frame = data
@@ -749,17 +749,21 @@ class Trainer:
     def why_doc(self) -> dict[str, Any]:
         return views.why_doc(self.session)
 
+    def team_doc(self) -> dict[str, Any]:
+        return {**views.team_doc(self.session), "rev": self._team_rev()}
+
+    def _team_rev(self) -> int:
+        """The version of who is whose in the team: it changes with the team (a new world) or its membership."""
+        team = self.session.team
+        parents = team.parent(0).tobytes() if team is not None else b""
+        if self._team_key is None or self._team_key[0] is not team or self._team_key[1] != parents:
+            self._team_key = (team, parents)
+            self._team_revs += 1
+        return self._team_revs
+
 
 def _agents(n: int) -> str:
     return f"{n} agent{'s' if n != 1 else ''}"
-
-
-def _team_facts(team: Any, n: int) -> dict[str, Any]:
-    """Who is whose in a small team: each agent's role and level-1 coordinator, each such coordinator's role."""
-    groups = [int(g) for g in team.parent(0)]
-    size = team.layer(1).n
-    return {"roles": [team.role_of(0, a) for a in range(n)], "groups": groups,
-            "group_roles": [team.role_of(1, g) for g in range(size)]}
 
 
 def _bindings(b: Mapping[str, Any]) -> dict[str, Any]:

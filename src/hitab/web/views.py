@@ -23,7 +23,7 @@ from hitab.teach.session import Session
 from hitab.team.aggregates import TeamFeature
 from hitab.team.command import behaviour_level
 
-__all__ = ["examples_doc", "finite", "hfa_doc", "library_doc", "rules_doc", "untaught_hfas", "why_doc"]
+__all__ = ["examples_doc", "finite", "hfa_doc", "library_doc", "rules_doc", "team_doc", "untaught_hfas", "why_doc"]
 
 _FLAGS = tuple(FLAG_BEHAVIOURS)  # start, done, failed
 
@@ -216,3 +216,16 @@ def why_doc(session: Session) -> dict[str, Any]:
     if session.hfa is None:
         raise HitabError("no HFA is being trained: start a lesson or define a new HFA first")
     return finite(session.why().to_json())
+
+
+def team_doc(session: Session) -> dict[str, Any]:
+    """Who is whose in the team: each agent's role and level-1 coordinator, each such coordinator's role.
+
+    Read by the page when a frame's ``team_rev`` changes (not sent with every frame: a swarm has thousands).
+    """
+    team = session.team
+    if team is None:
+        raise HitabError("this world has no team: there are no coordinators to draw")
+    n = session.agents_runtime.n
+    return {"n": n, "roles": [team.role_of(0, a) for a in range(n)], "groups": team.parent(0).tolist(),
+            "group_roles": [team.role_of(1, g) for g in range(team.layer(1).n)]}

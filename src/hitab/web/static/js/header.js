@@ -5,6 +5,7 @@ import { quiet, send } from "./conn.js";
 import { refreshExamples } from "./examples.js";
 import { highlight, refreshHFA } from "./hfa.js";
 import { followLevel } from "./newhfa.js";
+import { followTeam } from "./team.js";
 
 export function setControl(youDrive, driver) {
   app.youDrive = youDrive;
@@ -56,6 +57,7 @@ export function onHeader(h) {
   showSupport(h.support);
   showFeatures(h.features || {});
   showCoordinators(h);
+  followTeam(h);
   showWorld(h.world, h.n);
 }
 

@@ -7,8 +7,8 @@ export const app = {
   ws: null, connected: false, youDrive: false, driver: false, nextId: 1, pending: new Map(),
   scene: null, info: null, header: null, robots: null, objects: null, dirty: false,
   hfa: undefined, hfaDoc: null, library: null, picked: null, tab: "diagram",
-  framesSeen: 0, painted: 0, received: 0, fpsShown: 0, fpsT0: performance.now(), lastTick: -1, retry: 500,
-  stateKeys: new Map(), currentState: null, mode: "training", lastLevel: 0,
+  framesSeen: 0, painted: 0, paintMs: 0, paintedBefore: 0, paintMsBefore: 0, received: 0, fpsShown: 0, fpsT0: performance.now(), lastTick: -1, retry: 500,
+  stateKeys: new Map(), currentState: null, mode: "training", lastLevel: 0, team: null, pointed: -1,
 };
 window.hitabPage = app; // for a curious developer's console; the page itself never reads it back
 

@@ -4,6 +4,7 @@ import { $, el } from "./dom.js";
 import { BUMPED, CARRYING, OS, OV, OX, OY, PALETTE, RF, RH, RL, RS, RX, RY } from "./facts.js";
 import { app } from "./page.js";
 import { quiet, send } from "./conn.js";
+import { describeMember, focusOf, groupColour, paintCoordinators, paintLinks, placeCoordinators, teamOf } from "./team.js";
 
 const canvas = $("#world");
 const ctx = canvas.getContext("2d");
@@ -116,7 +117,9 @@ export function draw() {
     app.framesSeen = 0;
     app.fpsT0 = now;
     $("#hud-fps").textContent = `${app.fpsShown.toFixed(0)} fps`;
-    $("#hud-fps").title = "frames painted per second";
+    const ms = app.painted > app.paintedBefore ? (app.paintMs - app.paintMsBefore) / (app.painted - app.paintedBefore) : 0;
+    app.paintedBefore = app.painted; app.paintMsBefore = app.paintMs;
+    $("#hud-fps").title = `frames painted per second (${ms.toFixed(1)} ms to paint one)`;
   }
   if (app.scene && pictured) {
     if (app.dirty && app.header) { app.dirty = false; app.framesSeen++; app.painted++; drawPicture(); drawLegend(); }
@@ -124,6 +127,7 @@ export function draw() {
     return;
   }
   if (!app.dirty || !app.scene || !app.view || !app.robots) return;
+  const t0 = performance.now();
   app.dirty = false;
   app.framesSeen++;
   app.painted++;
@@ -136,6 +140,7 @@ export function draw() {
     else if (!warned.has(layer.shape)) { warned.add(layer.shape); console.warn(`no painter for the shape ${layer.shape}`); }
   }
   drawLegend();
+  app.paintMs += performance.now() - t0;  // what painting costs (the HUD's tooltip says it per frame)
 }
 const warned = new Set();
 
@@ -238,6 +243,20 @@ function agentAt(L, a) {
   return [px, py - (L.lift && L.lift.length ? L.lift[a] : 0)];
 }
 
+/** Where every agent is drawn this frame (as agentAt says), worked out once: two arrays, no garbage. */
+let SX = new Float32Array(0), SY = new Float32Array(0);
+function placeAgents(L) {
+  const n = app.header.n, R = app.robots, v = app.view, per = app.scene.per_copy;
+  if (SX.length < n) { SX = new Float32Array(n); SY = new Float32Array(n); }
+  const lift = L.lift && L.lift.length ? L.lift : null, cw = v.W * v.scale + v.gap, ch = v.H * v.scale + v.gap;
+  for (let a = 0; a < n; a++) {
+    const copy = per ? Math.floor(a / per) : 0;
+    const ox = v.left + (copy % v.cols) * cw, oy = v.pad + Math.floor(copy / v.cols) * ch;
+    SX[a] = ox + R[a * RS + RX] * v.scale;
+    SY[a] = oy + (v.H - R[a * RS + RY]) * v.scale - (lift ? lift[a] : 0);
+  }
+}
+
 function agentRadius(L, a) {
   const r = each(L.r, a) * app.view.scale;
   return Math.max(L.px, L.max_px != null ? Math.min(L.max_px, r) : r);
@@ -248,6 +267,15 @@ function agentRadius(L, a) {
 function paintAgents(L, s) {
   const h = app.header, R = app.robots;
   const chosen = h.level === 0 && h.agent < h.n ? h.agent : -1;
+  // In a team, each agent's link to its coordinator under the agents, the coordinators over them.
+  placeAgents(L);
+  const team = teamOf(h);
+  if (team) { placeCoordinators(team, SX, SY); paintLinks(ctx, team, SX, SY); }
+  paintMembers(L, s, h, R, chosen, team);
+  if (team) paintCoordinators(ctx, team, (h.levels || [])[0], focusOf(team, h), SX, SY);
+}
+
+function paintMembers(L, s, h, R, chosen, team) {
   if (!L.outline && !L.heading && h.n > L.labels) {
     const byLabel = new Map();
     for (let a = 0; a < h.n; a++) {
@@ -255,15 +283,24 @@ function paintAgents(L, s) {
       if (!byLabel.has(li)) byLabel.set(li, []);
       byLabel.get(li).push(a);
     }
-    for (const [li, who] of byLabel) {
-      ctx.fillStyle = stateColour(h.labels[li] || "");
+    const mark = (who) => {
       ctx.beginPath();
       for (const a of who) {
-        const [px, py] = agentAt(L, a), r = agentRadius(L, a);
+        const px = SX[a], py = SY[a], r = agentRadius(L, a);
         if (L.mark === "square") ctx.rect(px - r, py - r, 2 * r, 2 * r);
         else { ctx.moveTo(px + r, py); ctx.arc(px, py, r, 0, TAU); }
       }
+    };
+    for (const [li, who] of byLabel) {
+      ctx.fillStyle = stateColour(h.labels[li] || "");
+      mark(who);
       ctx.fill();
+    }
+    if (team && agentRadius(L, 0) >= EDGED) {
+      // Big enough to show both: the edge in the coordinator's colour, one path per colour; roles by letter.
+      ctx.lineWidth = 1.5;
+      team.byColour.forEach((who, c) => { if (who.length) { ctx.strokeStyle = groupColour(c); mark(who); ctx.stroke(); } });
+      paintRoles(L, h, team);
     }
     if (chosen >= 0) {
       const [px, py] = agentAt(L, chosen);
@@ -272,12 +309,10 @@ function paintAgents(L, s) {
     }
     return;
   }
-  const team = h.team;
-  if (team) paintLinks(L, team);
   for (let a = 0; a < h.n; a++) {
     const c = panelOf(a);
     const hd = R[a * RS + RH], lab = h.labels[R[a * RS + RL]] || "", fl = R[a * RS + RF];
-    const [px, py] = agentAt(L, a);
+    const px = SX[a], py = SY[a];
     const r = agentRadius(L, a);
     const mine = a === chosen;
     ctx.fillStyle = stateColour(lab);
@@ -290,12 +325,6 @@ function paintAgents(L, s) {
       ctx.lineWidth = mine ? 3.5 : 2.5;
       ctx.strokeStyle = fl & CARRYING ? colour("carrying") : groupColour(team.groups[a]);
       ctx.stroke();
-      if (team.roles[a]) {
-        ctx.fillStyle = "#fff"; ctx.font = `600 ${Math.max(9, Math.round(r))}px system-ui, sans-serif`;
-        ctx.textAlign = "center"; ctx.textBaseline = "middle";
-        ctx.fillText(team.roles[a][0].toUpperCase(), px, py);
-        ctx.textAlign = "start"; ctx.textBaseline = "alphabetic";
-      }
     } else if (L.outline) {
       ctx.lineWidth = mine ? 3 : 1.5;
       ctx.strokeStyle = fl & CARRYING ? colour("carrying") : mine ? "#111" : "#222";
@@ -325,65 +354,34 @@ function paintAgents(L, s) {
       ctx.fillText(lab, lx + 3, ly + 4);
     }
   }
+  if (team) paintRoles(L, h, team);
 }
 
-const GROUP_COLOURS = ["#1c7ed6", "#e8590c", "#2b8a3e", "#9c36b5", "#c92a2a", "#5f3dc4", "#087f5b", "#d9480f"];
-const groupColour = (g) => GROUP_COLOURS[g % GROUP_COLOURS.length];
+/** Agents drawn at least this many pixels across (radius) show their coordinator's colour as an edge. */
+const EDGED = 3;
+/** ... and at least this many, their role's letter. */
+const LETTERED = 4;
 
-/** Where each level-1 coordinator of a small team is drawn: a diamond at its agents' centre, in its panel. */
-function coordinatorSpots(L, team) {
-  const spots = new Map();
-  for (let a = 0; a < team.groups.length; a++) {
-    const g = team.groups[a];
-    if (g < 0) continue;
-    const [px, py] = agentAt(L, a);
-    const s = spots.get(g) || { x: 0, y: 0, k: 0, members: [] };
-    s.x += px; s.y += py; s.k += 1; s.members.push(a);
-    spots.set(g, s);
+/** Each agent's role, a letter inside it, where it is big enough to read: one font, one colour. */
+function paintRoles(L, h, team) {
+  if (!team.hasRoles) return;
+  ctx.fillStyle = "#fff"; ctx.textAlign = "center"; ctx.textBaseline = "middle";
+  let size = -1;
+  for (let a = 0; a < h.n; a++) {
+    const role = team.roles[a], r = agentRadius(L, a);
+    if (!role || r < LETTERED) continue;
+    const px = Math.max(9, Math.round(r));
+    if (px !== size) { size = px; ctx.font = `600 ${px}px system-ui, sans-serif`; }
+    ctx.fillText(role[0].toUpperCase(), SX[a], SY[a]);
   }
-  for (const s of spots.values()) { s.x /= s.k; s.y /= s.k; }
-  return spots;
-}
-
-/** Each agent's link to its coordinator: a dashed line from the agent to the coordinator's diamond, which
- * names the coordinator, its role and its state. */
-function paintLinks(L, team) {
-  const h = app.header, lv = (h.levels || [])[0];
-  ctx.save();
-  for (const [g, s] of coordinatorSpots(L, team)) {
-    const col = groupColour(g);
-    ctx.strokeStyle = col; ctx.globalAlpha = 0.55; ctx.lineWidth = 1.2; ctx.setLineDash([4, 3]);
-    ctx.beginPath();
-    for (const a of s.members) { const [px, py] = agentAt(L, a); ctx.moveTo(s.x, s.y); ctx.lineTo(px, py); }
-    ctx.stroke();
-    ctx.setLineDash([]); ctx.globalAlpha = 1;
-    const d = 7;
-    ctx.fillStyle = col;
-    ctx.beginPath(); ctx.moveTo(s.x, s.y - d); ctx.lineTo(s.x + d, s.y); ctx.lineTo(s.x, s.y + d); ctx.lineTo(s.x - d, s.y);
-    ctx.closePath(); ctx.fill();
-    const state = lv ? lv.labels[lv.index[g]] : "";
-    const text = `L1 #${g}${team.group_roles[g] ? ` ${team.group_roles[g]}` : ""}: ${state}`;
-    ctx.font = "11px system-ui, sans-serif";
-    const tw = ctx.measureText(text).width;
-    ctx.fillStyle = "rgba(255,255,255,0.85)"; ctx.fillRect(s.x + d + 2, s.y - 8, tw + 6, 15);
-    ctx.fillStyle = col; ctx.fillText(text, s.x + d + 5, s.y + 3);
-  }
-  ctx.restore();
+  ctx.textAlign = "start"; ctx.textBaseline = "alphabetic";
 }
 
 /** What the hover card says of agent a: its state, its role, its coordinator and what that does. */
 function describeAgent(a) {
-  const h = app.header, R = app.robots, team = h.team;
+  const h = app.header, R = app.robots, team = teamOf(h);
   const lines = [`agent ${a}: ${h.labels[R[a * RS + RL]] || "?"}`];
-  if (team) {
-    if (team.roles[a]) lines.push(`role ${team.roles[a]}`);
-    const g = team.groups[a], lv = (h.levels || [])[0];
-    if (g >= 0) {
-      const role = team.group_roles[g] ? ` (${team.group_roles[g]})` : "";
-      lines.push(`coordinator ${g} of level 1${role}: ${lv ? lv.labels[lv.index[g]] : "?"}`);
-    }
-  }
-  return lines;
+  return team ? lines.concat(describeMember(team, a, (h.levels || [])[0])) : lines;
 }
 
 /** A world that draws itself: its picture stands in for the canvas (see drawPicture). */
@@ -434,18 +432,19 @@ canvas.addEventListener("click", (ev) => {
   if (a >= 0) quiet(send("select", { level: 0, index: a }));
 });
 
-// In a small team, a card under the pointer says who an agent is: its state, role and coordinator.
+// In a team, a card under the pointer says who an agent is: its state, role and coordinator.
 const card = el("div", { id: "hover-card", class: "hover-card", role: "tooltip", hidden: true });
 $("#canvas-wrap").append(card);
 canvas.addEventListener("mousemove", (ev) => {
   const h = app.header;
-  const [a, mx, my] = h && h.team ? agentUnder(ev) : [-1, 0, 0];
+  const [a, mx, my] = teamOf(h) ? agentUnder(ev) : [-1, 0, 0];
   card.hidden = a < 0;
+  if (a !== app.pointed) { app.pointed = a; app.dirty = true; }  // its coordinator is drawn in focus
   if (a < 0) return;
   card.replaceChildren(...describeAgent(a).map((t) => el("div", { text: t })));
   card.dataset.agent = String(a);
   card.style.left = `${mx + 14}px`;
   card.style.top = `${my + 10}px`;
 });
-canvas.addEventListener("mouseleave", () => { card.hidden = true; });
+canvas.addEventListener("mouseleave", () => { card.hidden = true; app.pointed = -1; app.dirty = true; });
 window.addEventListener("resize", () => { layout(); app.dirty = true; });
