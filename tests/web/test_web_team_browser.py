@@ -162,3 +162,26 @@ def test_the_new_hfa_form_offers_what_its_level_can_use(forage_page: Any) -> Non
     page.locator("#level-select").select_option("1")
     page.wait_for_function("() => document.querySelector('#new-level').value === '1'")
     assert "n_pushers" in _options(page, feature) and "box_known" not in _options(page, feature)
+
+
+def test_the_form_knows_the_level_of_an_hfa_it_made_for_coordinators(forage_page: Any) -> None:
+    # An HFA for the coordinators of level 1 whose one state is the robots' stop and that reads only done:
+    # its definition alone would put it with the robots.
+    page = forage_page
+    page.click(".tab[data-tab=new]")
+    page.locator("#new-level").select_option("1")
+    page.fill("#new-name", "halt_all")
+    page.locator("#new-states .state-row input.nm").fill("halt")
+    page.locator("#new-states .state-row select").first.select_option("stop")
+    page.click("#new-form button[type=submit]")
+    page.wait_for_function("() => document.querySelector('#hfa-name').textContent === 'halt_all'")
+    assert page.locator("#agent-line").inner_text() == "on coordinator 0 (level 1)"
+    page.wait_for_function("() => (window.hitabPage.library.hfas.find(h => h.name === 'halt_all') || {}).level === 1")
+    page.click(".tab[data-tab=new]")
+    state = "#new-states .state-row select"
+    page.locator("#new-level").select_option("2")
+    assert "halt_all" in _options(page, state)  # a level-2 coordinator commands it
+    page.locator("#new-level").select_option("1")
+    assert "halt_all" not in _options(page, state)
+    page.locator("#new-level").select_option("0")
+    assert "halt_all" not in _options(page, state)

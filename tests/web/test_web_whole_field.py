@@ -122,3 +122,24 @@ def test_a_lesson_s_own_world_is_entered_only_when_asked(make_trainer: Callable[
     # Another lesson, not asked into its own world, leaves search's for the whole one.
     _do(trainer, "train", name="search", lesson="reach")
     assert (s.agents_runtime.n, trainer._world_facts()["lesson"]) == (6, None)
+
+
+def test_an_hfa_made_for_coordinators_keeps_its_level_though_it_reads_only_done(
+    make_trainer: Callable[..., Trainer],
+) -> None:
+    # Its one state is a robot's behaviour and it reads only done: the robots' own HFA, or their coordinator's?
+    trainer = make_trainer("forage")
+    _do(trainer, "select", level=1, index=0)
+    _do(trainer, "new_hfa", name="halt_all", states=[{"name": "halt", "behaviour": "stop"}],
+        features=[{"feature": "done"}])
+    _do(trainer, "save", name="halt_crew")  # saved under another name: the same level
+    _do(trainer, "select", level=0, index=0)
+    _do(trainer, "new_hfa", name="halt_one", states=[{"name": "halt", "behaviour": "stop"}],
+        features=[{"feature": "done"}])
+    levels = {h["name"]: h["level"] for h in trainer.library_doc()["hfas"]}
+    assert (levels["halt_crew"], levels["halt_one"]) == (1, 0), levels
+    # Kept in the project: opened again, the library says the same.
+    path = trainer.session.project.path
+    trainer.session.close()
+    again = make_trainer("forage", project=path)
+    assert {h["name"]: h["level"] for h in again.library_doc()["hfas"]}["halt_crew"] == 1

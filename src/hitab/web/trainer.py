@@ -548,9 +548,11 @@ class Trainer:
             case P.Train(name=name, bindings=bindings, lesson=lesson, own_world=own_world):
                 self._use_lesson(lesson or name, own_world)
                 s.train(name, dict(bindings) or self._bindings_for(lesson or name))
+                views.remember_level(s, name)
                 out["text"] = f"training {name}"
             case P.Save(name=name, parameters=parameters):
                 h = s.save(name, dict(parameters))
+                views.remember_level(s, h.name)
                 params = f"({', '.join(h.parameters)})" if h.parameters else ""
                 out["text"] = f"saved {h.name}{params} to the library"
                 out["name"] = h.name
@@ -700,6 +702,7 @@ class Trainer:
         self._use_lesson(cmd.lesson, cmd.own_world)
         bindings = dict(cmd.bindings) or (self._bindings_for(cmd.lesson) if cmd.lesson else {})
         s.new_hfa(cmd.name, states, feats, parameters=list(cmd.parameters), bindings=bindings, doc=cmd.doc)
+        views.remember_level(s, cmd.name)
 
     # ------------------------------------------------------------------ reads (HTTP)
 

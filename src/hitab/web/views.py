@@ -23,7 +23,10 @@ from hitab.teach.session import Session
 from hitab.team.aggregates import TeamFeature
 from hitab.team.command import behaviour_level
 
-__all__ = ["examples_doc", "finite", "hfa_doc", "library_doc", "rules_doc", "team_doc", "untaught_hfas", "why_doc"]
+__all__ = [
+    "LEVEL_KEY", "examples_doc", "finite", "hfa_doc", "library_doc", "remember_level", "rules_doc", "team_doc",
+    "untaught_hfas", "why_doc",
+]
 
 _FLAGS = tuple(FLAG_BEHAVIOURS)  # start, done, failed
 
@@ -42,7 +45,7 @@ def library_doc(session: Session, lessons: Mapping[str, Lesson]) -> dict[str, An
     """The Library tab's document: trained HFAs, basics, features, the scenario's lessons (ready "new HFA"s), the targets."""
     s = session
     lib = s.library
-    level = _levels(lib, lessons)
+    level = _levels(s, lessons)
     hfas = []
     for name in lib.order():
         h = lib.hfa(name)
@@ -106,17 +109,35 @@ def library_doc(session: Session, lessons: Mapping[str, Lesson]) -> dict[str, An
     }
 
 
-def _levels(lib: Library, lessons: Mapping[str, Lesson]) -> Any:
+LEVEL_KEY = "level:"
+"""A project's meta key for the level of the team an HFA was made or trained at (``level:<hfa>``)."""
+
+
+def remember_level(session: Session, name: str) -> None:
+    """Keep in the project the level of the team ``name`` is made or trained at (no team: nothing to keep)."""
+    if session.team is not None:
+        session.project.set_meta(LEVEL_KEY + name, str(session.level))
+
+
+def _levels(session: Session, lessons: Mapping[str, Lesson]) -> Any:
     """The level of the team a behaviour runs at (None: every level, as the flags and idle), by name.
 
-    A lesson's HFA is at the level the lesson trains; any other behaviour at the level its features and
-    states say (``hitab.team.command.behaviour_level``: a team feature's level, a team behaviour's own).
+    A lesson's HFA is at the level the lesson trains; any other HFA at the level it was made or trained at,
+    as the project keeps it (an HFA whose states are the robots' behaviours and that reads only done and
+    failed may be the robots' own or their coordinator's: its definition cannot say); else at the level its
+    features and states say (``hitab.team.command.behaviour_level``: a team feature's level, a team
+    behaviour's own).
     """
+    lib = session.library
     memo: dict[str, int] = {}
 
     def level(name: str) -> int | None:
         if name in lessons:
             return lessons[name].level
+        if lib.is_hfa(name):
+            kept = session.project.meta(LEVEL_KEY + name)
+            if kept is not None and kept.isdigit():
+                return int(kept)
         lv = behaviour_level(lib, name, memo)
         return None if lv < 0 else lv
 
