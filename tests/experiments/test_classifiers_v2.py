@@ -12,7 +12,16 @@ from hitab.errors import ExperimentError
 from hitab.experiments import Options, get
 from hitab.experiments import classifiers_v2 as cv2
 from hitab.experiments import sample_efficiency_v2 as v2
-from hitab.experiments.classifiers_v2 import CLASSIFIERS, REFERENCE, SEEDS, configs, report, run
+from hitab.experiments.classifiers_v2 import (
+    CHEAP,
+    CLASSIFIERS,
+    QUICK,
+    REFERENCE,
+    SEEDS,
+    configs,
+    report,
+    run,
+)
 from hitab.experiments.measure import GRID
 
 
@@ -27,22 +36,31 @@ def _without_timings(result: Any) -> Any:
 def test_the_grid_is_an_oracle_and_a_teaching_per_classifier_for_every_seed() -> None:
     full = configs(Options())
     assert len(full) == sum((1 + len(CLASSIFIERS)) * n for n in SEEDS.values())
+    assert len({json.dumps(c, sort_keys=True) for c in full}) == len(full)
     for sc, n in SEEDS.items():
         mine = [c for c in full if c["scenario"] == sc]
         assert sorted({c["seed"] for c in mine}) == list(range(n))
-        assert sorted(c.get("classifier", "") for c in mine if c["seed"] == 0) == sorted(["", *CLASSIFIERS])
+        for k in range(n):
+            runs = [c.get("classifier", "") for c in mine if c["seed"] == k]
+            assert runs[0] == "" and sorted(runs) == sorted(["", *CLASSIFIERS])  # the oracle first
     assert all(c["budgets"] == list(GRID) and c["worlds"] == 10 and c["errors"] == "none" for c in full)
+    # The order: three seeds of servo and harvest for the cheaper classifiers, then patrol's first; knn and forest last.
+    first = [(c["scenario"], c["seed"]) for c in full[:3 * 2 * (1 + len(CHEAP))]]
+    assert sorted(set(first)) == [(s, k) for s in ("harvest", "servo") for k in range(3)]
+    assert full[3 * 2 * (1 + len(CHEAP))] == {**full[3 * 2 * (1 + len(CHEAP))], "scenario": "patrol", "seed": 0,
+                                             "method": "oracle"}
+    dear = [i for i, c in enumerate(full) if c.get("classifier") in ("knn", "forest")]
+    assert dear == list(range(len(full) - len(dear), len(full)))
     # A teaching's config is v2's hierarchical one with the classifier named: c45's reads as v3's records do.
     ours = [{k: v for k, v in c.items() if k != "classifier"} for c in full
             if c["seed"] == 0 and c.get("classifier") == REFERENCE]
     theirs = [c for c in v2.configs(Options(seeds=1)) if c["method"] == "hierarchical"]
-    assert ours == theirs
-    # Seed by seed: every scenario's seed 0 comes before any seed 1.
-    seeds = [c["seed"] for c in full]
-    assert seeds == sorted(seeds)
+    assert sorted(ours, key=lambda c: c["scenario"]) == sorted(theirs, key=lambda c: c["scenario"])
     quick = configs(Options(quick=True))
-    assert {c["scenario"] for c in quick} == {"servo"} and len(quick) == 1 + len(CLASSIFIERS)
-    assert len(configs(Options(seeds=2))) == 2 * len(SEEDS) * (1 + len(CLASSIFIERS))
+    assert {c["scenario"] for c in quick} == {"servo"} and len(quick) == 1 + len(QUICK)
+    two = configs(Options(seeds=2))
+    assert len(two) == 2 * len(SEEDS) * (1 + len(CLASSIFIERS))
+    assert [c["seed"] for c in two] == sorted(c["seed"] for c in two)
     with pytest.raises(ExperimentError, match="novice"):
         configs(Options(novice=True))
     e = get("classifiers-v2")
@@ -108,7 +126,8 @@ def test_the_summary_reads_each_classifier_against_the_oracle_and_c45(tmp_path: 
 
 
 def test_the_verdict_reads_the_interval_of_the_ratio() -> None:
-    assert cv2.verdict({"median": 0.7, "interval": [0.5, 1.0]}) == "not decided (the interval contains 1)"
-    assert cv2.verdict({"median": 2.0, "interval": [1.4, 2.8]}) == "more examples than c45"
-    assert cv2.verdict({"median": None, "interval": [None, None]}).startswith("not decided (no seed")
+    assert cv2.verdict({"median": 0.7, "interval": [0.5, 1.0], "seeds": 5}) == "not decided (the interval contains 1)"
+    assert cv2.verdict({"median": 2.0, "interval": [1.4, 2.8], "seeds": 3}) == "more examples than c45"
+    assert cv2.verdict({"median": 2.0, "interval": [2.0, 2.0], "seeds": 2}) == "not decided (2 of the 3 seeds a verdict needs)"
+    assert cv2.verdict({"median": None, "interval": [None, None], "seeds": 0}).startswith("not decided (no seed")
     assert cv2.verdict(None).startswith("not decided")

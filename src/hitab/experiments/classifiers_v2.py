@@ -42,15 +42,31 @@ from hitab.experiments.measure import (
 from hitab.experiments.registry import Experiment, Options, register
 from hitab.experiments.report import fmt, line_plot, markdown_table, mean_ci
 
-__all__ = ["CLASSIFIERS", "EXPERIMENT", "REFERENCE", "SCENARIOS", "SEEDS", "configs", "report", "run", "verdict"]
+__all__ = ["BLOCKS", "CHEAP", "CLASSIFIERS", "EXPERIMENT", "MIN_SEEDS", "QUICK", "REFERENCE", "SCENARIOS", "SEEDS", "configs", "report", "run", "verdict"]
 
 SCENARIOS = v2.SCENARIOS
 REFERENCE = "c45"
 """The classifier every other is compared with: the default."""
-SEEDS: Mapping[str, int] = {"servo": 5, "harvest": 5, "patrol": 2}
-"""Seeds per scenario in the registered run (``--seeds N``: N for every scenario); sized in PROTOCOLS.md."""
+SEEDS: Mapping[str, int] = {"servo": 5, "harvest": 5, "patrol": 3}
+"""Seeds per scenario in the registered grid (``--seeds N``: N for every scenario)."""
+CHEAP = ("c45", "oc1", "hmm", "svm", "cart")
+"""The classifiers whose teachings cost tens of CPU-seconds a run; ``knn`` and ``forest`` cost ten times that."""
+BLOCKS: tuple[tuple[tuple[str, ...], tuple[str, ...], range], ...] = (
+    (("servo", "harvest"), CHEAP, range(0, 3)),
+    (("patrol",), CHEAP, range(0, 1)),
+    (("servo", "harvest"), CHEAP, range(3, 5)),
+    (("patrol",), CHEAP, range(1, 3)),
+    (("servo", "harvest"), ("knn", "forest"), range(0, 5)),
+    (("patrol",), ("knn", "forest"), range(0, 3)),
+)
+"""The registered grid's order, in blocks of (scenarios, classifiers, seeds), each block seed by seed: three seeds
+of servo and harvest for the cheaper classifiers first, then patrol, then the rest, ``knn`` and ``forest`` last
+(a run stopped part way holds the most seeds of the most classifiers it can)."""
+MIN_SEEDS = 3
+"""Seeds a ratio needs (where either classifier got there) before its interval gives a verdict."""
 QUICK_BUDGETS = GRID[2:9]
-"""``--quick``: servo at 8 to 45 examples, one seed."""
+"""``--quick``: servo at 8 to 45 examples, one seed, the classifiers in ``QUICK``."""
+QUICK = ("c45", "oc1", "cart")
 
 RULE = f"""\
 Registered in docs/experiments/PROTOCOLS.md before any full run, the same for every classifier:
@@ -67,31 +83,42 @@ Registered in docs/experiments/PROTOCOLS.md before any full run, the same for ev
   larger budget ("never": above the grid); per classifier the median over seeds with a 95% percentile bootstrap
   interval. ratio_to_{REFERENCE}: per seed the classifier's budget / {REFERENCE}'s, paired by seed, median and
   bootstrap interval (seeds where neither got there left out).
-- Verdict per scenario and classifier: it needed fewer examples than {REFERENCE} when the ratio's interval lies
-  below 1, more when it lies above 1, not decided when it contains 1 (or no seed got there)."""
+- The grid runs in blocks, seed by seed (servo and harvest seeds 0-2 for {", ".join(CHEAP)}; patrol seed 0; servo
+  and harvest seeds 3-4; patrol seeds 1-2; then knn and forest), stopped at the time PROTOCOLS.md registers; the
+  report is of the runs that finished.
+- Verdict per scenario and classifier, on at least {MIN_SEEDS} seeds in the ratio: it needed fewer examples than
+  {REFERENCE} when the ratio's interval lies below 1, more when it lies above 1, not decided when it contains 1;
+  with fewer seeds in the ratio (or none where either got there), not decided, its figures reported."""
 
 
 def configs(options: Options) -> list[dict[str, Any]]:
-    """Per seed and scenario, the oracle's run and one teaching per classifier (``--quick``: servo, 7 budgets, 1 seed).
+    """Teachings in ``BLOCKS``' order, each (scenario, seed)'s oracle run before its first teaching.
 
-    Seed by seed across the scenarios, so that a grid stopped part way holds whole seeds.
+    ``--seeds N``: N seeds of every scenario, seed by seed, the cheaper classifiers before ``knn`` and
+    ``forest`` in each. ``--quick``: servo, 7 budgets (8 to 45), one seed, ``QUICK``'s classifiers.
     """
     if options.novice:
         raise ExperimentError("classifiers-v2 has no --novice variant: its demonstrator makes no errors")
-    budgets: tuple[int, ...]
+    budgets: tuple[int, ...] = GRID
+    blocks: Sequence[tuple[tuple[str, ...], tuple[str, ...], range]]
     if options.quick:
-        budgets, seeds = QUICK_BUDGETS, {"servo": options.seeds_or(1)}
+        budgets, blocks = QUICK_BUDGETS, [(("servo",), QUICK, range(options.seeds_or(1)))]
+    elif options.seeds is not None:
+        dear = tuple(c for c in CLASSIFIERS if c not in CHEAP)
+        blocks = [(SCENARIOS, group, range(k, k + 1)) for k in range(options.seeds) for group in (CHEAP, dear)]
     else:
-        budgets, seeds = GRID, {s: options.seeds_or(SEEDS[s]) for s in SCENARIOS}
+        blocks = BLOCKS
     out: list[dict[str, Any]] = []
-    for k in range(max(seeds.values())):
-        for s in SCENARIOS:
-            if k >= seeds.get(s, 0):
-                continue
-            base = {"scenario": s, "seed": k, "errors": "none", "budgets": list(budgets), "episodes": v2.EPISODES[s],
-                    "worlds": v2.WORLDS, "rounds": v2.ROUNDS, "ticks": v2.TICKS}
-            out.append({**base, "method": "oracle"})
-            out += [{**base, "method": "hierarchical", "classifier": c} for c in CLASSIFIERS]
+    oracles: set[tuple[str, int]] = set()
+    for scenarios, classifiers, seeds in blocks:
+        for k in seeds:
+            for s in scenarios:
+                base = {"scenario": s, "seed": k, "errors": "none", "budgets": list(budgets),
+                        "episodes": v2.EPISODES[s], "worlds": v2.WORLDS, "rounds": v2.ROUNDS, "ticks": v2.TICKS}
+                if (s, k) not in oracles:
+                    oracles.add((s, k))
+                    out.append({**base, "method": "oracle"})
+                out += [{**base, "method": "hierarchical", "classifier": c} for c in classifiers]
     return out
 
 
@@ -135,6 +162,8 @@ def verdict(ratio: Mapping[str, Any] | None) -> str:
     """The registered verdict of one classifier against the reference, from its paired ratio (``Ratio.as_dict()``)."""
     if ratio is None or ratio["median"] is None:
         return "not decided (no seed where either got there)"
+    if ratio["seeds"] < MIN_SEEDS:
+        return f"not decided ({ratio['seeds']} of the {MIN_SEEDS} seeds a verdict needs)"
     lo, hi = ratio["interval"]
     if hi < 1:
         return f"fewer examples than {REFERENCE}"
