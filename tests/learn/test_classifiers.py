@@ -152,3 +152,21 @@ def test_register_a_classifier(monkeypatch):
         register_classifier("majority", C45Classifier)
     with pytest.raises(DefinitionError, match="identifier"):
         register_classifier("no name", Majority)
+
+
+@pytest.mark.parametrize("name", [n for n in ALL if not getattr(make_classifier(n), "history", 0)])
+def test_the_predictor_answers_as_predict_does_and_follows_a_new_fit(name):
+    X, y = demo()
+    Q = demo(300, seed=1)[0]
+    Q[::7, 1] = np.nan
+    Q[::5, 0] = np.nan
+    Q[::11, 1] += 4 * math.pi  # bearings outside one turn read as the same angles
+    clf = fit(name, X, y)
+    fast = clf.predictor()
+    got = fast(Q)
+    assert got.dtype == np.int64
+    np.testing.assert_array_equal(got, clf.predict(Q))
+    assert fast(Q[:0]).shape == (0,)
+    clf.fit(X, 2 - y, kinds=KINDS, periods=PERIODS)  # fitted again: the predictor made before answers anew
+    np.testing.assert_array_equal(fast(Q), clf.predict(Q))
+    assert not np.array_equal(fast(Q), got)

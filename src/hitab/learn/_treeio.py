@@ -9,7 +9,7 @@ itself. Loading checks every field and raises LibraryFormatError naming it.
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from typing import Any, ClassVar, Self
 
 import numpy as np
@@ -66,6 +66,11 @@ class OwnTree(ClassifierMixin, BaseEstimator):
     def predict_arrays(self, X: np.ndarray) -> np.ndarray:
         """``predict`` for a float64 matrix of the fitted width (hitab's runtime, every tick)."""
         raise NotImplementedError
+
+    def labels_function(self) -> Callable[[np.ndarray], np.ndarray]:
+        """A function giving ``predict_arrays``'s labels for the tree as fitted now (a tree may make it cheaper)."""
+        self._check_fitted()
+        return self.predict_arrays
 
     def saved_params(self) -> dict[str, Any]:
         """The parameters as the model's JSON document holds them (its ``"params"``)."""

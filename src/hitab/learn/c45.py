@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import math
 import numbers
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, fields
 from typing import Any
 
@@ -32,7 +32,7 @@ import numpy as np
 from sklearn.utils.multiclass import check_classification_targets
 from sklearn.utils.validation import validate_data
 
-from hitab.learn._c45kernels import SMALL, first_max
+from hitab.learn._c45kernels import SMALL, first_max, predict_tree
 from hitab.learn._c45tree import (
     ARC,
     CAT,
@@ -277,6 +277,29 @@ class C45(OwnTree):
     def predict_arrays(self, X: np.ndarray) -> np.ndarray:
         """``predict`` for a float64 matrix of the fitted width (hitab's runtime, every tick)."""
         return self.classes_[first_max(self.proba_arrays(X))]
+
+    def labels_function(self) -> Callable[[np.ndarray], np.ndarray]:
+        """``predict_arrays`` as one closure over the fitted tree's arrays: the same labels, bit for bit,
+        without the layers between (hitab's runtime predicts with it for every group of agents, every tick)."""
+        self._check_fitted()
+        tor, periods = self._tor_plan
+        cats, n_cats = self._category_table()
+        t = self._compiled
+        classes, m, C = self.classes_, self.n_features_in_, len(self.classes_)
+        arrays = (t.kind, t.feature, t.threshold, t.lo, t.width, t.period, t.first_child, t.frac, t.n_children,
+                  t.proba)
+
+        def labels(X: np.ndarray) -> np.ndarray:
+            if X.ndim != 2 or X.shape[1] != m:
+                raise ValueError(f"X has shape {X.shape}; this C45 was fitted on {m} columns")
+            if X.shape[0] == 0:
+                return classes[first_max(np.zeros((0, C)))]
+            if tor:
+                X = X.copy()
+                X[:, tor] = _reduce(X[:, tor], periods)
+            return classes[first_max(predict_tree(np.ascontiguousarray(X, dtype=np.float64), cats, n_cats, *arrays))]
+
+        return labels
 
     def _proba(self, X: np.ndarray) -> np.ndarray:
         if X.shape[0] == 0:

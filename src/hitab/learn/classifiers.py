@@ -95,6 +95,14 @@ class TransitionClassifier(ABC):
     def predict(self, X: np.ndarray) -> np.ndarray:
         """(k,) int64 labels from ``classes_``; k may be 0."""
 
+    def predictor(self) -> Callable[[np.ndarray], np.ndarray]:
+        """A function giving ``predict``'s labels (int64) for the classifier as fitted now.
+
+        A learned transition calls it for every group of agents in its state, every tick; a classifier
+        may return something cheaper than ``predict`` itself, with the same labels.
+        """
+        return self.predict
+
     @abstractmethod
     def predict_proba(self, X: np.ndarray) -> np.ndarray:
         """(k, n_classes) probabilities in the order of ``classes_``."""
@@ -258,6 +266,21 @@ class _OwnTree(TransitionClassifier, Generic[_Tree]):
 
     def predict(self, X: np.ndarray) -> np.ndarray:
         return self._est().predict_arrays(np.asarray(X, dtype=np.float64)).astype(np.int64)
+
+    def predictor(self) -> Callable[[np.ndarray], np.ndarray]:
+        est = self.estimator_
+        if est is None:
+            return self.predict  # which says it is not fitted
+        labels = est.labels_function()
+        same_type = est.classes_.dtype == np.int64
+
+        def predict(X: np.ndarray) -> np.ndarray:
+            if self.estimator_ is not est:  # fitted again since: the new tree answers
+                return self.predict(X)
+            out = labels(np.asarray(X, dtype=np.float64))
+            return out if same_type else out.astype(np.int64)
+
+        return predict
 
     def predict_proba(self, X: np.ndarray) -> np.ndarray:
         return self._est().proba_arrays(np.asarray(X, dtype=np.float64))

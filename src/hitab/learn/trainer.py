@@ -46,12 +46,12 @@ class LearnedTransition(TransitionFunction):
         take = np.concatenate([one + b * len(columns) for b in range(1 + self.history)])
         to_state = np.array([states.index(s) for s in self.class_states], dtype=np.int64)
         same = list(self.feature_columns) == list(columns)
-        clf = self.classifier
+        predict = self.classifier.predictor()
 
         def decide(X: np.ndarray) -> np.ndarray:
             if len(X) == 0:
                 return np.zeros(0, dtype=np.int64)
-            labels = clf.predict(X if same else X[:, take])
+            labels = predict(X if same else X[:, take])
             return to_state[np.asarray(labels, dtype=np.int64)]
 
         return decide

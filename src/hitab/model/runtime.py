@@ -117,6 +117,10 @@ class _Node:
     """Past ticks of features each state's transition function reads (0: only the current ones)."""
     decidable: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=bool))
     """Whether each state has a transition function (kept with ``decide``)."""
+    any_decidable: bool = False
+    """Whether any state has one."""
+    any_history: bool = False
+    """Whether any state's transition function reads past ticks."""
 
 
 class Runtime:
@@ -268,6 +272,8 @@ class Runtime:
             node.decide[i] = fn.compile(node.columns, node.state_names, hfa=h.name, state=s)
             node.history[i] = int(fn.history)
         node.decidable = np.array([d is not None for d in node.decide], dtype=bool)
+        node.any_decidable = bool(node.decidable.any())
+        node.any_history = bool(node.history.any())
 
     def refresh(self, names: Iterable[str] | None = None) -> None:
         """Take up new transition functions of HFAs in the library (after learning).
@@ -511,10 +517,14 @@ class Runtime:
             for nid, agents in _groups(row[active], active):
                 node = self._nodes[nid]
                 st = self.state[level, agents]
+                basic = node.kinds[st] == _BASIC
+                if not basic.all():
+                    if not basic.any():
+                        continue
+                    st, agents = st[basic], agents[basic]
                 for s, sub in _groups(st, agents):
                     b = node.basic[s]
-                    if b is None:
-                        continue
+                    assert b is not None
                     ctx = Context(self.world, node.args[s], self.rng, self.world.tick, node.memory[s])
                     out = b.tick(ctx, sub)
                     if out is not None:
@@ -559,6 +569,11 @@ class Runtime:
         return X
 
     def _decide(self, level: int, node: _Node, agents: np.ndarray) -> None:
+        if node.hfa is None or (not node.any_decidable and (level or not self.watched.any())):
+            return  # no state decides, and no history is kept: every agent stays
+        if not node.any_history and (level or not self.watched.any()):
+            self._decide_now(level, node, agents)
+            return
         cur = self.state[level, agents]
         nxt = cur.copy()
         if node.hfa is not None:
@@ -582,6 +597,39 @@ class Runtime:
                 kept = np.nonzero(keep[who] > 0)[0]
                 if kept.size:
                     self._remember(node, agents[who[kept]], X[kept], keep[who[kept]])
+        changed = nxt != cur
+        if changed.any():
+            self._change(level, node, agents[changed], cur[changed], nxt[changed])
+
+    def _decide_now(self, level: int, node: _Node, agents: np.ndarray) -> None:
+        """``_decide`` where no feature history is kept: the same decisions, with less bookkeeping."""
+        cur = self.state[level, agents]
+        has_fn = node.decidable[cur]
+        if level == 0:
+            has_fn &= ~self.held[agents]
+        if has_fn.all():
+            who = None
+            sub, sub_cur = agents, cur
+        else:
+            who = np.flatnonzero(has_fn)
+            if who.size == 0:
+                return
+            sub, sub_cur = agents[who], cur[who]
+        X = self._features(node, level, sub)
+        nxt = cur.copy()
+        groups = _groups(sub_cur, np.arange(len(sub)))
+        if len(groups) == 1:
+            fn = node.decide[groups[0][0]]
+            assert fn is not None
+            if who is None:
+                nxt[:] = fn(X)
+            else:
+                nxt[who] = fn(X)
+        else:
+            for s, rows in groups:
+                fn = node.decide[s]
+                assert fn is not None
+                nxt[rows if who is None else who[rows]] = fn(X[rows])
         changed = nxt != cur
         if changed.any():
             self._change(level, node, agents[changed], cur[changed], nxt[changed])
@@ -691,10 +739,18 @@ def _groups(keys: np.ndarray, items: np.ndarray) -> list[tuple[int, np.ndarray]]
     """Split ``items`` by ``keys`` (same length): [(key, items with that key)], keys ascending."""
     if keys.size <= 1:
         return [(int(keys[0]), items)] if keys.size else []
-    first = keys[0]
-    if (keys == first).all():  # the common case: one group, no sort
-        return [(int(first), items)]
     lo, hi = int(keys.min()), int(keys.max())
+    if lo == hi:  # the common case: one group, no sort
+        return [(lo, items)]
+    if hi - lo < 4:
+        # A few keys (the usual case: a handful of states): one pass per key, each group in the
+        # order of ``items``, as a stable sort leaves it.
+        out: list[tuple[int, np.ndarray]] = []
+        for key in range(lo, hi + 1):
+            idx = np.flatnonzero(keys == key)
+            if idx.size:
+                out.append((key, items[idx]))
+        return out
     if lo >= 0 and hi < 256:  # states and node ids are small: a stable sort of bytes is a radix sort
         order = np.argsort(keys.astype(np.uint8), kind="stable")
     elif lo >= -32768 and hi < 32768:

@@ -51,7 +51,24 @@ class Help:
 
 
 def help_state(world: SwarmField, groups: np.ndarray, n_groups: int) -> Help:
-    """Who needs help now, given each forager's group (see the module docstring)."""
+    """Who needs help now, given each forager's group (see the module docstring).
+
+    Over the field's own groups it is made once per tick (several coordinators' features and behaviours
+    ask), and its arrays are read-only.
+    """
+    own = world.groups
+    if groups.shape == own.shape and groups.strides == own.strides and groups.ctypes.data == own.ctypes.data:
+        return world.per_tick(("help_state", int(n_groups)), lambda: _frozen(_help_state(world, own, n_groups)))
+    return _help_state(world, groups, n_groups)
+
+
+def _frozen(h: Help) -> Help:
+    for a in (h.call, h.free, h.call_of, h.free_in_group, h.short, h.needy):
+        a.setflags(write=False)
+    return h
+
+
+def _help_state(world: SwarmField, groups: np.ndarray, n_groups: int) -> Help:
     calls = world.calls
     call = np.full(n_groups, -1, dtype=np.int64)
     m = min(n_groups, calls.size)

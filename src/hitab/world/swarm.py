@@ -28,8 +28,9 @@ costs time in proportion to the foragers, not foragers times boxes.
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Hashable, Mapping, Sequence
 from dataclasses import dataclass, field
+from typing import Any, TypeVar
 
 import numpy as np
 from numba import njit
@@ -41,6 +42,8 @@ from hitab.model.library import Library
 from hitab.model.scene import CARRYING, Agents, Marks, Poses, Rect, Scene
 from hitab.model.world import World
 from hitab.world._motions import Motion, motions
+
+_T = TypeVar("_T")
 
 __all__ = [
     "ABSENT",
@@ -87,6 +90,7 @@ class _Tick:
     near_d: np.ndarray | None = None  # distance to its edge
     call: np.ndarray | None = None  # each forager's group's box (-1: none)
     cols: dict[tuple[str, str], np.ndarray] = field(default_factory=dict)
+    more: dict[Hashable, Any] = field(default_factory=dict)  # what per_tick keeps
 
 
 class SwarmField(World):
@@ -141,6 +145,15 @@ class SwarmField(World):
             raise WorldError(f"groups must give a group for each of the {self.n_agents} foragers; got shape {g.shape}")
         self._groups = g
         self._fresh_calls()
+
+    def per_tick(self, key: Hashable, make: Callable[[], _T]) -> _T:
+        """``make()``, made once while this tick's readings stand: they are forgotten when the field moves,
+        calls a group or is invalidated, so ``make`` must read only the field (and its groups)."""
+        more = self._t.more
+        if key not in more:
+            more[key] = make()
+        value: _T = more[key]
+        return value
 
     def invalidate(self) -> None:
         """Forget this tick's readings (membership changed, so the groups' calls read differently)."""
