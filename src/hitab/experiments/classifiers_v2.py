@@ -212,7 +212,7 @@ def report(records: list[dict[str, Any]], out: Path) -> dict[str, Any]:
                   logx=True)
         sections += [f"## {sc}", "", f"![{sc}]({sc}.png)", "",
                      f"Oracle success on the held-out worlds: {fmt(s['oracle_success'], 3)} (mean of "
-                     f"{s['seeds']} seeds). Bands: 95% t-intervals over seeds.", "",
+                     f"{s['seeds']} seed{'' if s['seeds'] == 1 else 's'}). Bands: 95% t-intervals over seeds.", "",
                      markdown_table(["classifier", "to 95% of the oracle (median [95%])", f"/ {REFERENCE} (paired)",
                                      "verdict", "area (log2 budget)", "relative success at the top budget",
                                      "CPU s a run", "seeds"], rows), ""]
