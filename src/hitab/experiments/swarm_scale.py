@@ -88,11 +88,11 @@ def _cell(values: list[float], digits: int = 1) -> str:
 
 
 def report(records: list[dict[str, Any]], out: Path, *, title: str = "swarm-scale",
-           verdicts: Callable[[Mapping[str, Any]], list[str]] | None = None, rule: str = RULE) -> dict[str, Any]:
+           verdicts: Callable[[Mapping[str, Any]], list[str]] | None = None) -> dict[str, Any]:
     """``report.md``: examples per level and boxes against the hand-coded swarm per hierarchy; one plot each.
 
-    ``title``, ``verdicts`` (a hierarchy's summary -> more lines of its verdict) and ``rule`` (printed at the
-    end): what another run of this grid (``swarm_scale_v2``) reports differently.
+    ``title`` and ``verdicts`` (a hierarchy's summary -> more lines of its verdict): what another run of this
+    grid (``swarm_scale_v2``) reports differently.
     """
     by: dict[str, list[dict[str, Any]]] = {}
     for r in records:
@@ -151,8 +151,6 @@ def report(records: list[dict[str, Any]], out: Path, *, title: str = "swarm-scal
         more = [] if verdicts is None else verdicts(s)
         lines += [f"## {h}", "", f"{h}: " + "; ".join(verdict) + ".", "", *more, *([""] if more else []),
                   f"![boxes {h}](boxes-{h}.png)", f"![weight {h}](weight-{h}.png)", ""]
-    if verdicts is not None:
-        lines += ["## Rules", "", rule, ""]
     (out / "report.md").write_text("\n".join(lines))
     return summary
 

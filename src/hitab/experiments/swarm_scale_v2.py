@@ -72,15 +72,20 @@ def verdicts(s: Mapping[str, Any]) -> list[str]:
     """A hierarchy's registered verdict lines, read from its summary's intervals."""
     elo, ehi = s["examples_ci"]
     rlo, rhi = s["boxes_ratio_ci"]
-    return [f"Verdict (intervals over {s['runs']} seeds): fewer than {GOAL_EXAMPLES} examples "
-            f"{_goal(elo, ehi, below=GOAL_EXAMPLES)} (mean {s['examples']:.1f} [{elo:.1f}, {ehi:.1f}]); "
+
+    def said(mean: float, lo: float, hi: float, digits: int) -> str:
+        band = f" [{lo:.{digits}f}, {hi:.{digits}f}]" if np.isfinite(lo) and np.isfinite(hi) else ""
+        return f"mean {mean:.{digits}f}{band}"
+    n = s["runs"]
+    return [f"Verdict (intervals over {n} seed{'' if n == 1 else 's'}): fewer than {GOAL_EXAMPLES} examples "
+            f"{_goal(elo, ehi, below=GOAL_EXAMPLES)} ({said(s['examples'], elo, ehi, 1)}); "
             f"learned / hand-coded boxes >= {GOAL_RATIO} {_goal(rlo, rhi, at_least=GOAL_RATIO)} "
-            f"(mean {s['boxes_ratio']:.2f} [{rlo:.2f}, {rhi:.2f}])."]
+            f"({said(s['boxes_ratio'], rlo, rhi, 2)})."]
 
 
 def report(records: list[dict[str, Any]], out: Path) -> dict[str, Any]:
     """``swarm-scale``'s report and summary, headed as v2, with each hierarchy's verdict and the run's CPU time."""
-    summary = v1.report(records, out, title="swarm-scale v2", verdicts=verdicts, rule=RULE)
+    summary = v1.report(records, out, title="swarm-scale v2", verdicts=verdicts)
     for h, s in summary.items():
         s["verdict"] = {"examples": _goal(*s["examples_ci"], below=GOAL_EXAMPLES),
                         "boxes": _goal(*s["boxes_ratio_ci"], at_least=GOAL_RATIO)}
