@@ -189,3 +189,34 @@ def test_hitab_run_runs_a_taught_task_bound_as_it_was_taught(tmp_path: Path, cap
     run_demo("gymnasium:BabyAI-PickupLoc-v0", episodes=2, project=project, rounds=4)
     assert main(["run", str(project), "--episodes", "4", "--quiet"]) == 0
     assert "success" in capsys.readouterr().out
+
+
+class _Readings:
+    """Feature readings drawn at random for any column asked for, remembering which columns were asked for."""
+
+    def __init__(self, rng: np.random.Generator) -> None:
+        self.rng = rng
+        self.asked: set[str] = set()
+
+    def get(self, key: str, default: float = 0.0) -> float:
+        self.asked.add(key)
+        return float(self.rng.integers(0, 5))
+
+
+@pytest.mark.parametrize(("level", "lesson"), [("GoToLocal", "goto"), ("PutNextLocal", "approach")])
+def test_a_motion_lesson_reads_what_its_demonstrator_decides_by_and_nothing_else(level: str, lesson: str) -> None:
+    # goto read the view's offsets, the walk's length and the free cells around as well: in GoToSeqS5R2 its
+    # trees split their few examples on those, never on way(T), and the taught sequence succeeded in 0.19.
+    from hitab.scenarios.babyai import _by_features
+
+    sc = scenario(f"gymnasium:BabyAI-{level}-v0")
+    les = next(x for x in sc.curriculum if x.name == lesson)
+    columns = {fu.column(sc.library().feature(fu.feature).parameters) for fu in les.hfa.features}
+    rng = np.random.default_rng(0)
+    asked: set[str] = set()
+    for _ in range(400):
+        f = _Readings(rng)
+        _by_features(lesson, f, "T")  # type: ignore[arg-type]
+        asked |= f.asked
+    assert asked == columns, (sorted(asked), sorted(columns))
+

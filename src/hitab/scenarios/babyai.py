@@ -8,7 +8,8 @@ that exercises it:
 
 * ``goto(T)`` on ``GoToObj`` (one object in a room; ``GoToRedBallGrey`` for
   that level): ``left``, ``right``, ``forward``, ``toggle`` until T is in the
-  cell in front, then ``done``;
+  cell in front, then ``done``, reading ``facing(T)``, ``way(T)``,
+  ``front_closed`` and ``explore_way`` only (``GOTO_FEATURES``);
 * ``pick_up(T)`` on ``PickupLoc``: ``goto(T)``, then ``pickup`` (the env's
   action), ``done`` once it holds T;
 * ``open(D)`` on ``OpenDoor``: ``goto(D)``, then ``toggle``, ``done`` once D
@@ -37,7 +38,7 @@ The demonstrator of every lesson is BabyAI's bot
 Where there is no world to ask the bot (the oracle of
 ``oracle_library``, which decides from features alone), the same states
 are chosen by the rules of ``_by_features``: turn toward T when it is seen,
-follow the shortest walk to it through the free cells in view, and when
+follow the shortest walk to it through the free cells seen so far, and when
 no way to it is seen follow the walk to the nearest cell not yet seen
 (``explore_way``), as the bot explores.
 
@@ -60,7 +61,7 @@ from hitab.model.world import World
 from hitab.scenarios.base import Lesson, PolicyView
 from hitab.scenarios.envs import EnvScenario
 
-__all__ = ["LESSON_LEVELS", "TAUGHT", "VERBS", "BabyAIScenario", "BotPolicy", "babyai_scenario", "babyai_scenarios", "is_babyai", "level_of"]
+__all__ = ["APPROACH_FEATURES", "GOTO_FEATURES", "LESSON_LEVELS", "TAUGHT", "VERBS", "BabyAIScenario", "BotPolicy", "babyai_scenario", "babyai_scenarios", "is_babyai", "level_of"]
 
 LESSON_LEVELS = {"goto": "GoToObj", "pick_up": "PickupLoc", "open": "OpenDoor", "approach": "PutNextLocal",
                  "put_next": "PutNextLocal"}
@@ -96,7 +97,7 @@ def _by_features(hfa: str, f: Mapping[str, float], p: str) -> str:
     if hfa == "sequence":  # go to the target of the first step not done yet; done after the last
         k = int(f.get("steps_done", 0.0))
         return "done" if k >= f.get("mission_steps", 1.0) else f"go{k + 1}"
-    facing = f.get(f"facing({p})", 0.0) > 0.5
+    facing = f.get(f"facing({p})", 0.0) > 0.5 if hfa in ("goto", "pick_up", "open") else False
     if hfa == "goto":
         if facing:
             return "done"
@@ -131,13 +132,14 @@ def _by_features(hfa: str, f: Mapping[str, float], p: str) -> str:
 
 
 def _explore(f: Mapping[str, float]) -> str:
-    """No way to the target seen: walk to face the nearest cell not yet seen (opening a closed door in front)."""
+    """No way to the target seen: walk to face the nearest cell not yet seen (opening a closed door in front);
+    with nothing left to see either, turn to look round."""
     way = f.get("explore_way", NO_WAY)
     if way == 0:
         return "toggle" if f.get("front_closed", 0.0) > 0.5 else "forward"
     if way in (1, 2, 3):
         return "left" if way == 3 else "right"
-    return "forward" if f.get("front_free", 0.0) > 0.5 and f.get("free_ahead", 0.0) > 1 else "left"
+    return "left"
 
 
 class BotPolicy:
@@ -214,15 +216,21 @@ def _reached(feature: str, parameter: str) -> Callable[[World, Runtime, int], bo
     return ok
 
 
+GOTO_FEATURES = (FeatureUse("facing", _t()), FeatureUse("way", _t()), FeatureUse("front_closed"),
+                 FeatureUse("explore_way"))
+"""What ``goto(T)`` reads: those its choice depends on (``_by_features``), no more. With the view's offsets, the
+walk's length and the free cells around beside them, C4.5 split its few examples on readings unrelated to the
+bot's choice (a GoToSeqS5R2 teaching's goto never split on ``way(T)`` at all)."""
+APPROACH_FEATURES = (FeatureUse("front_beside", _t()), FeatureUse("drop_way", _t()), FeatureUse("explore_way"),
+                     FeatureUse("front_closed"))
+"""What ``approach(T)`` reads, for the same reason."""
+
+
 def _goto(level: str) -> Lesson:
     return Lesson(
         hfa=HFA("goto", (State("left", "left"), State("right", "right"), State("forward", "forward"),
                          State("toggle", "toggle"), State("done", "done")),
-                (FeatureUse("seen", _t()), FeatureUse("ahead", _t()), FeatureUse("side", _t()),
-                 FeatureUse("facing", _t()), FeatureUse("way", _t()), FeatureUse("steps", _t()), FeatureUse("front_free"),
-                 FeatureUse("front_closed"),
-                 FeatureUse("left_free"), FeatureUse("right_free"), FeatureUse("free_ahead"),
-                 FeatureUse("explore_way"), FeatureUse("explore_steps")),
+                GOTO_FEATURES,
                 parameters=("T",),
                 doc="Go next to T and face it: follow the walk to it over what has been seen, else walk to face "
                     "what has not been seen yet (opening doors); done when T is in the cell in front."),
@@ -265,8 +273,7 @@ def _approach() -> Lesson:
     return Lesson(
         hfa=HFA("approach", (State("left", "left"), State("right", "right"), State("forward", "forward"),
                              State("done", "done")),
-                (FeatureUse("front_beside", _t()), FeatureUse("drop_way", _t()), FeatureUse("drop_steps", _t()),
-                 FeatureUse("front_free"), FeatureUse("free_ahead"), FeatureUse("explore_way")),
+                APPROACH_FEATURES,
                 parameters=("T",),
                 doc="Go next to T: walk to face an empty cell beside a T (where a thing dropped lies next to it); "
                     "done when in front."),
