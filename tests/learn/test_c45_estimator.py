@@ -169,3 +169,29 @@ def test_warm_up_compiles_every_path():
     c45.warm_up()  # every feature kind, missing values, pruning and prediction
     for fn in (K.grow_tree, K.collapse_and_prune, K.predict_tree, K.first_max):  # entry points from Python
         assert fn.signatures, f"{fn.__name__} was not compiled by warm_up"
+
+
+def test_fit_on_plain_arrays_grows_the_tree_the_validated_path_grows():
+    pd = pytest.importorskip("pandas")
+
+    rng = np.random.default_rng(3)
+    X = np.column_stack([rng.uniform(0, 10, 150), rng.uniform(-3, 3, 150), rng.integers(0, 3, 150)]).astype(float)
+    X[::9, 1] = np.nan
+    y = (X[:, 0] > 4).astype(np.int64) + (X[:, 2] == 1)
+    kinds = ["continuous", "toroidal", "categorical"]
+    plain = C45(feature_kinds=kinds).fit(X, y)  # float64 matrix, integer labels: scikit-learn's checks skipped
+    listed = C45(feature_kinds=kinds).fit(X.tolist(), y.tolist())  # through scikit-learn's validation
+    assert json.dumps(plain.to_json()) == json.dumps(listed.to_json())
+    assert plain.n_features_in_ == 3
+    # Fitted on a frame, then again on plain arrays: the frame's column names are forgotten, as validation does.
+    framed = C45(feature_kinds=kinds).fit(pd.DataFrame(X, columns=["d", "b", "c"]), y)
+    assert list(framed.feature_names_in_) == ["d", "b", "c"]
+    framed.fit(X, y)
+    assert not hasattr(framed, "feature_names_in_")
+    assert json.dumps(framed.to_json()) == json.dumps(plain.to_json())
+    bad = X.copy()
+    bad[0, 0] = np.inf
+    with pytest.raises(ValueError, match="infinity"):
+        C45(feature_kinds=kinds).fit(bad, y)
+    with pytest.raises(ValueError, match="Unknown label type"):
+        C45(feature_kinds=kinds).fit(X, y + 0.5)

@@ -211,6 +211,12 @@ class C45(OwnTree):
 
     def _builder(self, X: Any, y: Any) -> Builder:
         """Validate the data and parameters, set the fitted column facts, and make the tree builder."""
+        if _plain_arrays(X, y):
+            # What scikit-learn's validation would pass as it is: its checks cost more than a small fit.
+            self.n_features_in_ = X.shape[1]
+            if hasattr(self, "feature_names_in_"):
+                del self.feature_names_in_
+            return self._prepare(X, y)
         X, y = validate_data(self, X, y, dtype=np.float64, ensure_all_finite="allow-nan")
         check_classification_targets(y)
         return self._prepare(X, y)
@@ -495,6 +501,16 @@ def _breadth_first(root: Node) -> list[Node]:
         order.extend(order[i].children)
         i += 1
     return order
+
+
+def _plain_arrays(X: Any, y: Any) -> bool:
+    """Whether ``X``, ``y`` are a finite-or-NaN float64 matrix and integer labels, one per row: data that
+    scikit-learn's validation and target check would accept unchanged."""
+    return (
+        type(X) is np.ndarray and type(y) is np.ndarray and X.dtype == np.float64 and X.ndim == 2
+        and X.shape[0] >= 1 and X.shape[1] >= 1 and y.ndim == 1 and y.shape[0] == X.shape[0]
+        and y.dtype.kind in "iu" and not np.isinf(X).any()
+    )
 
 
 def _toroidal_plan(kinds: tuple[str, ...], periods: tuple[float | None, ...]) -> tuple[list[int], np.ndarray]:
