@@ -14,6 +14,7 @@ from servo_goto import B, rate, servo_session
 import hitab.model as m
 from hitab.model.examples import Example, ExampleKind
 from hitab.model.jsonfmt import hfa_to_json
+from hitab.model.library import basics as registered_basics
 from hitab.scenarios import scenario
 from hitab.scenarios.base import Lesson, RulePolicy
 from hitab.store.project import Project
@@ -74,20 +75,35 @@ class _Bounce:
         return False
 
 
+@dataclass
+class _BackBy5(_Bounce):
+    """The bounce, whose task is to be back at 6 or below by the end of its 6 ticks (the policy is, at 5)."""
+
+    def success(self, world: m.LineWorld, runtime: Any, agent: int) -> bool:
+        return world.tick >= 6 and float(world.pos[agent]) <= 6.0
+
+    def library(self) -> m.Library:
+        return registered_basics("line")  # the demonstrator's own run of a check drives the policy on these
+
+
 def _bounce(tmp: Path, name: str, turn_at: float | None, patience: int, *, ticks: int = 12,
-            modes: list[tuple[int, str]] | None = None, **demonstrator: Any) -> list[tuple[str, str, int]]:
+            modes: list[tuple[int, str]] | None = None, back_at: float | None = None, task: type = _Bounce,
+            **demonstrator: Any) -> list[tuple[str, str, int]]:
     """The corrections the demonstrator makes of an agent that turns at ``turn_at`` (None: never), on one test.
 
+    ``back_at``: once going left, the agent turns right again at every tick it is above it (the policy only at 2).
     ``modes`` gets each change of mode, with its tick.
     """
     policy = RulePolicy({"start": m.Rules([], otherwise="right"), "right": m.Rules([(("position", ">=", 8), "left")]),
                          "left": m.Rules([(("position", "<=", 2), "right")])})
     h = m.HFA("bounce", [m.State("left", "left"), m.State("right", "right")], ["position"])
     lesson = Lesson(hfa=h, policy=policy, episode_ticks=ticks)
-    sc = _Bounce(curriculum=(lesson,), monolithic=lesson)
+    sc = task(curriculum=(lesson,), monolithic=lesson)
     agent = {"start": m.Rules([], otherwise="right")}
     if turn_at is not None:
         agent["right"] = m.Rules([(("position", ">=", turn_at), "left")])
+    if back_at is not None:
+        agent["left"] = m.Rules([(("position", ">", back_at), "right")])
     with Session(Project.open(tmp / f"{name}.hitab"), sc.make_world(0), basics="line") as s:
         s.library.add(h.with_transitions(agent))  # the agent decides by these rules: it has no examples to learn
         s.project.put_definition(h.name, hfa_to_json(h.with_transitions(agent)))
@@ -103,6 +119,43 @@ def test_a_one_tick_disagreement_is_not_corrected_and_a_persisting_one_is(tmp_pa
     assert _bounce(tmp_path, "late", 9, patience=3) == []  # turning one tick late is let go
     assert _bounce(tmp_path, "never", None, patience=3) == [("right", "left", 6)]  # let go 3 ticks, then corrected
     assert _bounce(tmp_path, "late-at-once", 9, patience=0)[0] == ("right", "left", 3)  # patience 0: at once
+
+
+def test_a_mistake_that_comes_back_every_other_tick_is_corrected(tmp_path: Path) -> None:
+    # The agent turns left at 8 (tick 3) as the policy does, then goes right again at every tick it is in left:
+    # wrong at ticks 4, 6, 8, 10 (right at 5, 7, 9), never 3 ticks in a row. Seen at 4 of the last 7 ticks at
+    # tick 10, it is corrected there (to stay left).
+    assert _bounce(tmp_path, "alternating", 8, patience=3, back_at=6, ticks=14) == [("left", "left", 10)]
+
+
+def _give_up(tmp: Path, name: str, **demonstrator: Any) -> list[tuple[str, str, int]]:
+    """The demonstrations of one training episode of a behaviour whose policy gives up at 8: go right, then fail."""
+    policy = RulePolicy({"start": m.Rules([], otherwise="right"), "right": m.Rules([(("position", ">=", 8), "failed")])})
+    h = m.HFA("give_up", [m.State("right", "right"), m.State("failed", "failed")], ["position"])
+    lesson = Lesson(hfa=h, policy=policy, episode_ticks=12)
+    sc = _Bounce(curriculum=(lesson,), monolithic=lesson)
+    with Session(Project.open(tmp / f"{name}.hitab"), sc.make_world(0), basics="line") as s:
+        Demonstrator(sc, seed=0, train_episodes=1, rounds=1, **demonstrator).teach_lesson(s, lesson)
+        return [(e.from_state, e.to_state, e.tick) for e in s.project.examples("give_up")
+                if e.kind is ExampleKind.DEMONSTRATION]
+
+
+def test_pressing_failed_ends_the_training_episode(tmp_path: Path) -> None:
+    # From 5 the policy reaches 8 at tick 3 and gives up; after failed the HFA is back at start, from where the
+    # policy would go right again and give up again at the next tick, an example a tick while it stays at 8 or more.
+    assert _give_up(tmp_path, "ends") == [("start", "right", 0), ("right", "failed", 3)]
+    looped = _give_up(tmp_path, "loops", failed_ends=False)
+    assert len(looped) > 4 and looped[2:4] == [("start", "right", 4), ("right", "failed", 5)]
+
+
+def test_a_check_that_failed_without_a_correction_is_watched_again_and_its_first_mistake_corrected(
+        tmp_path: Path) -> None:
+    # Turning at 9, one tick late (tick 3), is let go, but the agent is back only at 7 by tick 6: the check
+    # fails, and nothing was corrected in it. Watched again from its first tick, the late turn is corrected.
+    assert _bounce(tmp_path, "late", 9, patience=3, ticks=6, task=_BackBy5, replay=False) == []
+    assert _bounce(tmp_path, "replayed", 9, patience=3, ticks=6, task=_BackBy5) == [("right", "left", 3)]
+    # A check that succeeds is not watched again.
+    assert _bounce(tmp_path, "fine", 8, patience=3, ticks=6, task=_BackBy5) == []
 
 
 def test_a_correction_of_the_trained_level_is_shown_through_until_the_policy_moves_it(tmp_path: Path) -> None:
@@ -168,8 +221,9 @@ def test_the_budget_is_shared_between_lessons_by_the_rule(tmp_path: Path) -> Non
 def test_classic_settings_keep_the_first_experiments_protocol(tmp_path: Path) -> None:
     sc = scenario("servo")
     d = Demonstrator(sc, **CLASSIC)
-    assert (d.patience, d.at_fault, d.stopping, d.linger, d.share, d.show_through, d.late_stays) == (
-        0, False, "clean-rounds", 20, False, False, True)
+    assert (d.patience, d.at_fault, d.stopping, d.linger, d.share, d.show_through, d.late_stays, d.failed_ends,
+            d.replay) == (
+        0, False, "clean-rounds", 20, False, False, True, False, False)
     with Session(Project.open(tmp_path / "p.hitab"), sc.make_world(0), basics=sc.library(), seed=0) as s:
         results = Demonstrator(sc, seed=0, total_budget=5, **CLASSIC).teach(s)
     # Without sharing, the first lesson may spend the whole budget and teaching stops there.

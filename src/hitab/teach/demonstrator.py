@@ -38,91 +38,19 @@ from hitab.teach.error_model import NOVICE, ErrorModel
 from hitab.teach.judge import Follow, Judge, Seen
 from hitab.teach.levels import started_here
 from hitab.teach.referee import EpisodeStart, Referee, Run
+from hitab.teach.results import LessonResult, Stop, Tally
 from hitab.teach.session import Mode, Session
 
 __all__ = ["CLASSIC", "NOVICE", "Demonstrator", "ErrorModel", "LessonResult", "Stop", "Tally"]
 
 
-@dataclass
-class Tally:
-    """The demonstrator's running totals over every lesson taught so far."""
-
-    examples: int = 0
-    """Demonstrations and corrections recorded (default examples not counted)."""
-    ticks: int = 0
-    """Ticks watched, training and testing (a person's time: 10 ticks a second)."""
-    presses: int = 0
-    """Keys pressed: state keys (wrong ones included) and the switches to testing."""
-
-
-class Stop(str, Enum):
-    """Why a lesson ended."""
-
-    GOOD_ENOUGH = "good-enough"
-    """Its stopping rule held: ``checks`` check episodes in a row succeeded (or, classic: needed no correction)."""
-    OUT_OF_BUDGET = "out-of-budget"
-    """It spent what it could spend; it is used as it is."""
-    OUT_OF_ROUNDS = "out-of-rounds"
-    """Its test-and-correct rounds ran out first; it is used as it is."""
-
-
 CLASSIC: Mapping[str, Any] = MappingProxyType(
     {"patience": 0, "at_fault": False, "stopping": "clean-rounds", "linger": 20, "share": False, "show_through": False,
-     "late_stays": True}
+     "late_stays": True, "failed_ends": False, "replay": False}
 )
 """The protocol of the first committed experiments (see ``Demonstrator``): pass ``**CLASSIC`` to a ``Demonstrator``."""
 
 _STOPPING = ("good-enough", "clean-rounds")
-
-
-@dataclass
-class LessonResult:
-    """What teaching one HFA took."""
-
-    hfa: str
-    demonstrations: int = 0
-    corrections: int = 0
-    defaults: int = 0
-    rounds: int = 0
-    episodes: int = 0
-    learned: bool = False
-    mistakes: int = 0
-    missed: int = 0
-    ticks: int = 0
-    presses: int = 0
-    seconds: float = 0.0
-    stopped: Stop | None = None
-    """Why its lesson ended."""
-    checks_passed: int = 0
-    """Check episodes that succeeded (its own lesson's and its checks again)."""
-    corrections_in_context: int = 0
-    """Corrections recorded in this HFA while a parent was tested (counted in ``corrections`` too)."""
-    allowance: int = 0
-    """The examples its lesson could spend (``budget``, or the share rule)."""
-    spent: int = 0
-    """The examples recorded while its lesson was taught, in any HFA (corrections at fault included)."""
-    dropped: int = 0
-    """Late corrections that landed where they changed nothing: in a sub-behaviour that had stopped, or asking
-    for the state the agent was in and staying in."""
-    rechecks: list[dict[str, Any]] = field(default_factory=list)
-    """Each time it was checked again where a parent enters it: after which lesson, how it ended."""
-    _start: int = field(default=0, repr=False)
-
-    @property
-    def examples(self) -> int:
-        """Demonstrated transitions and corrections (default examples not counted)."""
-        return self.demonstrations + self.corrections
-
-    def as_dict(self) -> dict[str, Any]:
-        return {
-            "examples": self.examples, "demonstrations": self.demonstrations, "corrections": self.corrections,
-            "default_examples": self.defaults, "rounds": self.rounds, "episodes": self.episodes,
-            "learned": self.learned, "mistakes": self.mistakes, "missed": self.missed, "ticks": self.ticks,
-            "presses": self.presses, "seconds": round(self.seconds, 3),
-            "stopped": None if self.stopped is None else self.stopped.value, "checks_passed": self.checks_passed,
-            "corrections_in_context": self.corrections_in_context, "allowance": self.allowance, "spent": self.spent,
-            "dropped": self.dropped, "rechecks": [dict(r) for r in self.rechecks],
-        }
 
 
 @dataclass
@@ -140,6 +68,8 @@ class _Watch:
     """The disagreement seen at the last tick."""
     streak: int = 0
     """Ticks in a row it has lasted (at the same level)."""
+    recent: list[tuple[int, tuple[int, str, str]]] = field(default_factory=list)
+    """The wrong choices seen in the last ``2 * patience`` ticks and this one: the tick, the level, HFA and state."""
     let_go: tuple[int, str, str, str, str] | None = None
     """A mistake the demonstrator did not notice: not noticed again until something changes."""
     fix: _Press | None = None
@@ -148,10 +78,12 @@ class _Watch:
     """Where its policy would have each level of the stack."""
     press: tuple[int, str] | None = None
     """In training mode, a press of the top level on its way: the tick it lands, the key meant."""
+    eager: bool = False
+    """Notice the next disagreement at once (a failed check watched again, rule 3)."""
 
     def anew(self) -> None:
         """Back to testing after a correction shown through: what is seen from now on is a new disagreement."""
-        self.prev, self.streak, self.press = None, 0, None
+        self.prev, self.streak, self.recent, self.press = None, 0, [], None
         self.follow.ghosts.pop(0, None)
 
 
@@ -163,6 +95,8 @@ class _Drove(Enum):
     """A state's key was pressed and recorded."""
     SPENT = "spent"
     """The lesson's budget ran out."""
+    GAVE_UP = "gave-up"
+    """``failed`` was pressed and recorded: the episode is over (rule 1)."""
 
 
 @dataclass
@@ -193,8 +127,13 @@ class Demonstrator:
     1. **Correct a visible mistake, not a one-tick difference** (``patience``
        [3]). A disagreement between what the agent is about to do and the
        policy is corrected once it has lasted ``patience`` ticks and is still
-       there (0: at once, the rule of the first experiments). The policy is
-       followed along: it is asked from the state it would have each level
+       there, or once the agent, at that level, has made the same wrong
+       choice (the same wrong state) at more than ``patience`` of the last
+       ``2 * patience + 1`` ticks, this one included: a mistake that comes
+       back every other tick (a turn held every other tick, so the agent
+       arcs; an agent spinning) is corrected too (0: at once, the rule of the
+       first experiments). The
+       policy is followed along: it is asked from the state it would have each level
        in by now, so an agent that moved into a wrong state from which the
        policy would simply stay is still seen to be wrong; but when what the
        agent is about to do is wrong from where it is too, it is corrected
@@ -210,7 +149,12 @@ class Demonstrator:
        agent in training, and the demonstrator drives it on by its policy
        until the policy next moves it (that move is recorded), then tests
        again; what it sees from then on is a new disagreement, let go for
-       ``patience`` ticks again. (False: it tests again at once, the rule of
+       ``patience`` ticks again. While it drives the HFA taught, a press of
+       ``failed`` ends the episode (``failed_ends`` [True]; False: it goes on,
+       the first experiments' rule): the behaviour gave up as its policy says,
+       and pressing on, the policy would start it again and give up again, an
+       example a tick until the episode or the budget ran out.
+       (``show_through`` False: it tests again at once, the rule of
        the first experiments, under which a correction to stay was followed
        by another at the next tick as long as the relearned HFA still left,
        each moving the learned boundary by one tick.)
@@ -239,7 +183,11 @@ class Demonstrator:
        comes before the policy's own (a robot whose teacher, driving, would
        have touched an obstacle by then has done no worse), and a start from
        which the policy itself fails the success test is no check (counted
-       neither way). (A team's lesson, which cannot be run again alone,
+       neither way). A check that failed with no correction made in it
+       (every disagreement let go as too short, yet it went wrong) is watched
+       again from its first tick (``replay`` [True]), as a person replays
+       what went wrong, and its first disagreement is corrected at once; the
+       replay is no check. (A team's lesson, which cannot be run again alone,
        fails a check on a correction of a failure: a flag taken away or
        raised for it, or one made at once.) A lesson ends after ``checks``
        successes in a row, the behaviour as it is then having succeeded in
@@ -288,9 +236,11 @@ class Demonstrator:
     (``Demonstrator(sc, **CLASSIC)``): corrections at once and at the trained
     level only, tested again at once, a lesson ending after ``checks`` rounds in a row without any
     correction, 20 ticks watched after the goal, a ``budget`` per lesson,
-    a ``total_budget`` that ends all teaching once spent, and late presses
+    a ``total_budget`` that ends all teaching once spent, late presses
     recorded even when they ask for the state the agent is in and stays in
-    (``late_stays``; by default they are not: see ``ErrorModel``).
+    (``late_stays``; by default they are not: see ``ErrorModel``), and an
+    episode going on after ``failed`` was pressed (``failed_ends`` False), and no check watched again
+    (``replay`` False).
     """
 
     scenario: Scenario
@@ -314,6 +264,8 @@ class Demonstrator:
     recheck: bool = True
     show_through: bool = True
     late_stays: bool = False
+    failed_ends: bool = True
+    replay: bool = True
 
     def __post_init__(self) -> None:
         for name in ("budget", "rounds", "checks"):
@@ -323,8 +275,7 @@ class Demonstrator:
             if getattr(self, name) < 0:
                 raise ValueError(f"the Demonstrator's {name!r} must be >= 0. Got {getattr(self, name)!r}.")
         if self.stopping not in _STOPPING:
-            raise ValueError(f"the Demonstrator's stopping rule must be one of {list(_STOPPING)}. "
-                             f"Got {self.stopping!r}.")
+            raise ValueError(f"the Demonstrator's stopping rule must be one of {list(_STOPPING)}. Got {self.stopping!r}.")
         if not 0.0 <= self.mistakes <= 1.0:
             raise ValueError(f"the Demonstrator's mistake rate must be in [0, 1]. Got {self.mistakes!r}.")
         if not isinstance(self.errors, ErrorModel):
@@ -341,10 +292,8 @@ class Demonstrator:
         self._episode_seed = self.seed * 100_003
         self._results: dict[str, LessonResult] = {}
         self._lesson_of = {les.name: les for les in self.lessons()}
-        self._judge = Judge(self._lesson_of, self.patience, self.at_fault)
-        self._referee = Referee(self.scenario, self._judge, monolithic=self.monolithic)
-        """How it runs a check episode again and judges it (rule 3)."""
-        """How it judges what the agent is about to do (rules 1 and 2)."""
+        self._judge = Judge(self._lesson_of, self.patience, self.at_fault)  # rules 1 and 2, tick by tick
+        self._referee = Referee(self.scenario, self._judge, monolithic=self.monolithic)  # rule 3's runs again
 
     def lessons(self) -> Sequence[Lesson]:
         return (self.scenario.monolithic,) if self.monolithic else tuple(self.scenario.curriculum)
@@ -353,7 +302,8 @@ class Demonstrator:
         """The settings that make up its teaching protocol, as data (for reports)."""
         return {"patience": self.patience, "at_fault": self.at_fault, "stopping": self.stopping,
                 "checks": self.checks, "linger": self.linger, "share": self.share, "recheck": self.recheck,
-                "show_through": self.show_through, "late_stays": self.late_stays,
+                "show_through": self.show_through, "late_stays": self.late_stays, "failed_ends": self.failed_ends,
+                "replay": self.replay,
                 "budget": self.budget, "total_budget": self.total_budget, "rounds": self.rounds,
                 "train_episodes": self.train_episodes, "errors": self.errors.as_dict()}
 
@@ -469,12 +419,13 @@ class Demonstrator:
         ep = _Episode()
         watch = _Watch()
         for _ in range(lesson.episode_ticks):
-            if self._drive(session, lesson, result, result, ep, watch) is _Drove.SPENT:
+            drove = self._drive(session, lesson, result, result, ep, watch)
+            if drove is _Drove.SPENT:
                 break
             session.step()
             self._judge.advance(session, watch.follow)
             self._watched(result)
-            if self._finished(session, lesson):
+            if drove is _Drove.GAVE_UP or self._finished(session, lesson):
                 break
         return ep.below
 
@@ -500,31 +451,44 @@ class Demonstrator:
         if watch.press is not None and session.runtime.tick >= watch.press[0]:
             key, watch.press = watch.press[1], None
             if key != session.state():  # the key of the state it is in changes nothing
-                recorded = session.choose(self._press(session, lesson.hfa.state_names, session.state(), key, result))
+                pressed = self._press(session, lesson.hfa.state_names, session.state(), key, result)
+                recorded = session.choose(pressed)
                 if recorded[0].kind is ExampleKind.DEMONSTRATION:
                     result.demonstrations += 1
                 else:  # a move shown after a correction, before testing again (rule 1)
                     result.corrections += 1
                 self._recorded(result)
-                return _Drove.SPENT if self._spent(phase) else _Drove.PRESSED
+                if self._spent(phase):
+                    return _Drove.SPENT
+                # Given up: pressing on, the policy would start it again and give up again, an example a tick.
+                gave_up = self.failed_ends and lesson.hfa.state(pressed).behaviour == "failed"
+                return _Drove.GAVE_UP if gave_up else _Drove.PRESSED
         return _Drove.ON
 
     def _notice(self, watch: _Watch, seen: Seen | None, session: Session, result: LessonResult,
                 ep: _Episode) -> _Press | None:
         """Follow one more tick of disagreement (rules 1 and 3); the correction due to land now, if any.
 
-        A disagreement is noticed once it has lasted ``patience`` ticks (at
-        once when urgent), unless the error model lets it go; its correction
-        then lands after the press's delay.
+        A disagreement is noticed once it has lasted ``patience`` ticks or its wrong choice was made at more
+        than ``patience`` of the last ``2 * patience + 1`` ticks (at once when urgent), unless the error model
+        lets it go; its correction then lands after the press's delay.
         """
         watch.streak = 0 if seen is None else watch.streak + 1 if (
             watch.prev is not None and watch.prev.key == seen.key) else 1
         watch.prev = seen
+        now = session.runtime.tick
+        watch.recent = [(t, k) for t, k in watch.recent if t > now - 2 * self.patience - 1]
+        again = 0
+        if seen is not None:
+            wrong = (seen.level, seen.hfa, seen.nxt)
+            watch.recent.append((now, wrong))
+            again = sum(k == wrong for _, k in watch.recent)
         if watch.fix is None:
             if seen is None:
                 watch.let_go = None
-            elif (seen.urgent or watch.streak > self.patience) and seen.seen != watch.let_go:
-                watch.let_go = None
+            elif (seen.urgent or watch.eager or max(watch.streak, again) > self.patience) and (
+                    seen.seen != watch.let_go):
+                watch.let_go, watch.eager = None, False
                 if self.errors.missed and self.rng.random() < self.errors.missed:
                     watch.let_go = seen.seen
                     result.missed += 1
@@ -552,6 +516,8 @@ class Demonstrator:
             self._test(session, result)
             result.episodes += 1
             ep = self._check(session, lesson, result, phase, start)
+            if ep.succeeded is False and not ep.corrected and start is not None and self.replay:
+                ep.below |= self._replay(session, lesson, result, phase, start, entries=bool(entries))
             if ep.succeeded is not None:  # an episode the policy itself fails from its start is no check
                 in_row = in_row + 1 if ep.passed else 0
             result.checks_passed += int(ep.passed)
@@ -567,6 +533,20 @@ class Demonstrator:
             if ep.succeeded is False and self._check_below(session, ep.below, lesson, phase):
                 in_row = 0
         return Stop.OUT_OF_BUDGET if self._spent(phase) else Stop.OUT_OF_ROUNDS
+
+    def _replay(self, session: Session, lesson: Lesson, result: LessonResult, phase: LessonResult,
+                start: EpisodeStart, *, entries: bool) -> set[str]:
+        """Watch a check that failed with no correction again from its first tick, correcting its first
+        disagreement at once (rule 3); the sub-behaviours a correction landed in. The replay is no check."""
+        if self._spent(phase):
+            return set()
+        session.use_world(start.world.snapshot(), seed=None if entries else start.seed)
+        result.episodes += 1
+        ep = self._check(session, lesson, result, phase, None, eager=True)
+        if self.progress:
+            self.progress(f"{lesson.name}: round {result.rounds} watched again, "
+                          f"{'corrected' if ep.corrected else 'nothing to correct'}")
+        return ep.below
 
     def _as_it_is(self, session: Session, lesson: Lesson, result: LessonResult, start: EpisodeStart | None) -> bool:
         """Whether the behaviour as it is now, its corrections learned, succeeds in the episode ``start`` began.
@@ -617,12 +597,14 @@ class Demonstrator:
     # ------------------------------------------------------------------ a check episode
 
     def _check(self, session: Session, lesson: Lesson, result: LessonResult, phase: LessonResult,
-               start: EpisodeStart | None) -> _Episode:
-        """One testing episode: watch, correct by the rules, and judge it (rule 3)."""
+               start: EpisodeStart | None, *, eager: bool = False) -> _Episode:
+        """One testing episode: watch, correct by the rules, and judge it (rule 3); ``eager``: the first
+        disagreement is corrected at once."""
         ep = _Episode()
         over = -1  # ticks watched since the goal was reached
-        watch = _Watch()
+        watch = _Watch(eager=eager)
         for tick in range(lesson.episode_ticks):
+            drove = _Drove.ON
             if self.stopping == "good-enough" and not ep.corrected and not ep.flag:
                 why = self._judge.went_wrong(session.runtime, session.world, session.agent, lesson, session.library)
                 ep.flag = why == "flag"
@@ -632,7 +614,7 @@ class Demonstrator:
                 drove = self._drive(session, lesson, result, phase, ep, watch)
                 if drove is _Drove.SPENT:
                     break
-                if drove is _Drove.PRESSED:
+                if drove is not _Drove.ON:
                     self._test(session, result)
                     watch.anew()
             else:
@@ -646,6 +628,8 @@ class Demonstrator:
             session.step()
             self._judge.advance(session, watch.follow)
             self._watched(result)
+            if drove is _Drove.GAVE_UP:
+                break
             over = over + 1 if over >= 0 or self._finished(session, lesson) else -1
             # Without lingering, a correction already on its way lands before the episode ends.
             if over >= self.linger and (watch.fix is None or self.linger):
