@@ -6,9 +6,10 @@ whose ``run`` makes every record here), as ``sample-efficiency-v3`` ran
 them. What differs:
 
 * the teaching those records come from: since v3's records were made, the
-  scripted demonstrator corrects a mistake that recurs every other tick, a
-  teaching no longer loops on a failed flag, and a check round that fails
-  teaches what it found;
+  scripted demonstrator corrects a mistake that comes back every other tick,
+  pressing ``failed`` ends the episode (``failed_ends``), and a check that
+  failed with no correction is replayed and its first disagreement
+  corrected (``replay``);
 * more seeds (``SEEDS``), run seed by seed across the scenarios, so a run
   stopped part way holds whole seeds; the report reads whole seeds only;
 * one written change to the verdict rule: a ratio flat / hierarchy that
@@ -44,7 +45,7 @@ _V3_VERDICT = ("- Verdict per scenario and hierarchy: the claim held when the in
 
 RULE = v3.RULE.replace(
     "protocol's defaults as they are now, corrections of the HFA taught shown through (",
-    "protocol's defaults as they are now (a mistake recurring every other tick corrected, failed checks that teach),\n"
+    "protocol's defaults as they are now (a mistake coming back every other tick corrected, failed_ends, replay),\n"
     "  corrections of the HFA taught shown through (", 1).replace(
     _V3_VERDICT,
     "- Verdict per scenario and hierarchy: the claim held when the interval of ratio_flat_to_hierarchical lies above\n"
