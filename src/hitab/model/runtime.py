@@ -121,6 +121,19 @@ class _Node:
     """Whether any state has one."""
     any_history: bool = False
     """Whether any state's transition function reads past ticks."""
+    world_columns: list[tuple[int, str, dict[str, str]]] = field(default_factory=list)
+    """The columns the world computes by name: (column, feature, its arguments)."""
+    late_columns: list[tuple[int, int, Any, dict[str, str]]] = field(default_factory=list)
+    """The others, in column order: (column, the flag a built-in reads or -1, the feature's compute, its arguments)."""
+
+    def __post_init__(self) -> None:
+        for j, (f, args) in enumerate(self.features):
+            if f.builtin:
+                self.late_columns.append((j, int(FLAG_RAISED_BY[f.name]), None, args))
+            elif f.compute is not None:
+                self.late_columns.append((j, -1, f.compute, args))
+            else:
+                self.world_columns.append((j, f.name, args))
 
 
 class Runtime:
@@ -553,19 +566,21 @@ class Runtime:
             X = kept.copy()
         else:
             X = self._world_columns(node, agents)
-        for j, (f, args) in enumerate(node.features):
-            if f.builtin:
-                X[:, j] = self.raised[level, agents] == FLAG_RAISED_BY[f.name]
-            elif f.compute is not None:
-                X[:, j] = f.compute(self.world, agents, args)
+        raised = None
+        for j, flag, compute, args in node.late_columns:
+            if flag >= 0:
+                if raised is None:
+                    raised = self.raised[level, agents]
+                X[:, j] = raised == flag
+            else:
+                X[:, j] = compute(self.world, agents, args)
         return X
 
     def _world_columns(self, node: _Node, agents: np.ndarray) -> np.ndarray:
         """The feature columns the world computes by name (the others left at 0)."""
         X = np.zeros((len(agents), len(node.features)))
-        for j, (f, args) in enumerate(node.features):
-            if not f.builtin and f.compute is None:
-                X[:, j] = self.world.compute(f.name, agents, args)
+        for j, name, args in node.world_columns:
+            X[:, j] = self.world.compute(name, agents, args)
         return X
 
     def _decide(self, level: int, node: _Node, agents: np.ndarray) -> None:
