@@ -43,3 +43,19 @@ def test_runs_repeat_and_the_summary_has_each_levels_figures(tmp_path: Path) -> 
             assert set(cell) == {"median", "interval", "seeds", "never"} and cell["seeds"] == 1
     assert (tmp_path / "report.md").read_text().startswith("# BabyAI")
     assert (tmp_path / "demos.png").stat().st_size > 0
+
+
+def test_the_small_grid_is_the_registered_one() -> None:
+    from hitab.experiments import babyai_small
+
+    full = babyai_small.configs(Options())
+    assert [(c["seed"], c["level"], c["method"]) for c in full[:5]] == [
+        (0, "GoToRedBallGrey", "scratch"), (0, "GoToRedBallGrey", "bc"), (0, "GoToLocal", "scratch"),
+        (0, "GoToLocal", "library"), (0, "GoToLocal", "bc")]
+    assert len(full) == 15 and {c["seed"] for c in full} == {0, 1, 2}
+    assert all(c["budgets"] == [8, 16, 32, 64] and c["bc_demos"] == [1, 4, 16, 64] and c["episodes"] == 1000
+               and c["worlds"] == 10 for c in full)
+    assert next(c for c in full if c["method"] == "library")["below"] == ["GoToRedBallGrey"]
+    exp = registry.get("babyai-small")
+    assert exp.configs is babyai_small.configs and exp.run is run and exp.report is report
+    assert babyai_small.configs(Options(quick=True)) == configs(Options(quick=True))
