@@ -170,3 +170,14 @@ def test_the_predictor_answers_as_predict_does_and_follows_a_new_fit(name):
     clf.fit(X, 2 - y, kinds=KINDS, periods=PERIODS)  # fitted again: the predictor made before answers anew
     np.testing.assert_array_equal(fast(Q), clf.predict(Q))
     assert not np.array_equal(fast(Q), got)
+
+
+def test_the_c45_predictor_of_one_leaf_and_of_a_tree_that_never_tests_its_bearing():
+    X, y = demo()
+    Q = demo(80, seed=2)[0]
+    Q[::3, 1] += 10.0
+    Q[::4, 0] = np.nan
+    for labels in (np.full_like(y, 1), np.where(X[:, 0] < 3, 2, 0)):
+        clf = fit("c45", X, labels)
+        np.testing.assert_array_equal(clf.predictor()(Q), clf.predict(Q))
+        assert clf.predictor()(Q).dtype == np.int64

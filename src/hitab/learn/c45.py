@@ -294,12 +294,22 @@ class C45(OwnTree):
         classes, m, C = self.classes_, self.n_features_in_, len(self.classes_)
         arrays = (t.kind, t.feature, t.threshold, t.lo, t.width, t.period, t.first_child, t.frac, t.n_children,
                   t.proba)
+        # Only the columns the tree tests are read: toroidal ones it never tests need no reducing, and a
+        # tree that is one leaf answers its one label whatever the row.
+        tested = set(t.feature[t.kind != LEAF].tolist())
+        keep = [i for i, j in enumerate(tor) if j in tested]
+        tor, periods = [tor[i] for i in keep], periods[keep]
+        one = None
+        if not tested:
+            one = classes[first_max(predict_tree(np.full((1, m), np.nan), cats, n_cats, *arrays))][0]
 
         def labels(X: np.ndarray) -> np.ndarray:
             if X.ndim != 2 or X.shape[1] != m:
                 raise ValueError(f"X has shape {X.shape}; this C45 was fitted on {m} columns")
             if X.shape[0] == 0:
                 return classes[first_max(np.zeros((0, C)))]
+            if one is not None:
+                return np.full(X.shape[0], one, dtype=classes.dtype)
             if tor:
                 X = X.copy()
                 X[:, tor] = _reduce(X[:, tor], periods)
