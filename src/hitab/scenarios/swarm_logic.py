@@ -85,15 +85,25 @@ def _help_state(world: SwarmField, groups: np.ndarray, n_groups: int) -> Help:
     return Help(call, free, call_of, free_in_group, short, needy)
 
 
+def _among(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``np.isin(a, b)`` for arrays of small integers, by a table instead of a sort (every tick asks)."""
+    if a.size == 0 or b.size == 0:
+        return np.zeros(a.shape, dtype=bool)
+    lo = min(int(a.min()), int(b.min()))
+    table = np.zeros(max(int(a.max()), int(b.max())) - lo + 1, dtype=bool)
+    table[b - lo] = True
+    return table[a - lo]
+
+
 def lend(world: SwarmField, groups: np.ndarray, tops: np.ndarray, coords: np.ndarray, swap: Swap) -> int:
     """Coordinators ``coords`` lend free foragers of their own subtrees to the needy groups there; swaps made."""
     h = help_state(world, groups, len(tops))
-    wanted = h.needy & np.isin(tops, coords)
+    wanted = h.needy & _among(tops, coords)
     if not wanted.any():
         return 0
     g = np.maximum(groups, 0)
     # Lenders: free members of groups without a call, below one of the coordinators.
-    lender = np.flatnonzero(h.free & (h.call_of < 0) & (groups >= 0) & np.isin(tops[g], coords))
+    lender = np.flatnonzero(h.free & (h.call_of < 0) & (groups >= 0) & _among(tops[g], coords))
     used = np.zeros(len(tops), dtype=bool)
     short = h.short.copy()
     swaps = 0
@@ -132,7 +142,7 @@ def give_back(world: SwarmField, groups: np.ndarray, home: np.ndarray, tops: np.
     g = np.maximum(groups, 0)
     quiet = (h.call < 0)
     away = (groups != home) & (groups >= 0) & h.free & quiet[g] & quiet[np.maximum(home, 0)]
-    away &= np.isin(tops[g], coords)
+    away &= _among(tops[g], coords)
     todo = np.flatnonzero(away)
     if todo.size == 0:
         return 0
