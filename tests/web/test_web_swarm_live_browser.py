@@ -163,7 +163,8 @@ def test_the_whole_field_draws_each_forager_s_coordinator_in_a_few_paths(l4_page
     page.evaluate("() => { window.hitabPage.team = { n: -1, rev: -1 }; }")
     bare = _per_frame(page, 3)
     print(f"per frame painted: with the team {drawn}, without {bare}")
-    # A path per colour (8), and the coordinator in focus: its links, its diamond's edge, its name.
-    assert drawn["stroke"] <= bare["stroke"] + 10 and drawn["fillText"] <= 1, (drawn, bare)
+    # The coordinator in focus: its links, its diamond's edge, its name; the others' diamonds, a path a colour
+    # (the field's own marks stroke a few times a frame more or less as boxes are carried).
+    assert drawn["stroke"] < 20 and drawn["fillText"] <= 1, (drawn, bare)
     assert sum(drawn[m] for m in ("fill", "stroke", "fillText")) < 400, drawn
     assert drawn["ms"] < bare["ms"] + 15, (drawn, bare)

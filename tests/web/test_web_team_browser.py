@@ -81,7 +81,7 @@ def test_a_team_of_more_than_64_robots_shows_roles_and_coordinators(
     page.wait_for_function("() => window.letters.length >= 72")
     letters = page.evaluate("() => window.letters.slice(0, 72)")
     assert letters == (["S", "S", "P", "P", "P", "P"] * 12), letters
-    # The pointer over room 1's first pusher (agent 8): its card, and its coordinator (3, room 1's pool) in focus.
+    # The pointer over room 1's first pusher (agent 8): its card; its coordinator (3, room 1's pool) is drawn.
     card = _hover_agent(page, 8)
     assert "role pusher" in card and "coordinator 3 of level 1 (pool)" in card, card
     page.wait_for_timeout(300)
@@ -91,7 +91,7 @@ def test_a_team_of_more_than_64_robots_shows_roles_and_coordinators(
             .getImageData(Math.round(t.sx[3] * v.dpr), Math.round(t.sy[3] * v.dpr), 1, 1).data;
         return [px[0], px[1], px[2]];
     }""")
-    assert colour == [0x9C, 0x36, 0xB5], f"room 1's pool is not drawn in focus at its robots' centre: {colour}"
+    assert colour == [0x9C, 0x36, 0xB5], f"room 1's pool is not drawn at its robots' centre: {colour}"
 
 
 def test_lesson_cards_name_their_level(forage_page: Any) -> None:

@@ -1,11 +1,11 @@
 // A team on the canvas: who is whose (each agent's role and level-1 coordinator), read from /api/team when a
 // frame says it changed, and drawn in a few paths, one per colour, however many agents there are.
 //
-// Every agent has a link to its coordinator, drawn as a diamond at its agents' centre. In a small team the
-// links are dashed and each coordinator is named; in a big one (a swarm's hundreds of coordinators) the links
-// are faint and the diamonds small, so the agents' states stay readable, and the coordinator in focus (the
-// one of the agent under the pointer, else the one trained or the trained agent's) is drawn over them all
-// with its links in full and its name.
+// Each coordinator is drawn as a diamond at its agents' centre. With few coordinators every agent's link to
+// its own is drawn (dashed) and each coordinator is named; with many (a swarm's hundreds) the diamonds are
+// small and only the coordinator in focus (the one of the agent under the pointer, else the one trained or
+// the trained agent's) is drawn with its links and its name: thousands of links would hide the agents'
+// states and cost Chromium a quarter of its frames.
 import { app } from "./page.js";
 import { api } from "./conn.js";
 
@@ -66,13 +66,13 @@ export function focusOf(team, h) {
   return h.level === 0 && h.agent < team.n ? team.groups[h.agent] : -1;
 }
 
-/** Each agent's link to its coordinator, under the agents: one path per colour. */
+/** With few coordinators, each agent's link to its own, under the agents: one dashed path per colour. */
 export function paintLinks(ctx, team, X, Y) {
-  const few = team.shown.length <= NAMED;
+  if (team.shown.length > NAMED) return;
   ctx.save();
-  ctx.globalAlpha = few ? 0.55 : 0.16;
-  ctx.lineWidth = few ? 1.2 : 1;  // 1 px: a thinner line costs Chromium twice as much
-  if (few) ctx.setLineDash([4, 3]);
+  ctx.globalAlpha = 0.55;
+  ctx.lineWidth = 1.2;
+  ctx.setLineDash([4, 3]);
   team.byColour.forEach((who, c) => {
     if (!who.length) return;
     ctx.strokeStyle = GROUP_COLOURS[c];
