@@ -13,7 +13,6 @@ second to make instead of the demo's minutes of teaching.
 
 from __future__ import annotations
 
-import os
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -147,8 +146,6 @@ def test_the_whole_field_draws_each_forager_s_coordinator_in_a_few_paths(l4_page
         return '#' + [0, 1, 2].map(i => px[i].toString(16).padStart(2, '0')).join('');
     }""", g)
     assert colour == GROUP_COLOURS[g % len(GROUP_COLOURS)], f"coordinator {g} is not drawn in focus: {colour}"
-    if os.environ.get("HITAB_SCREENSHOTS"):
-        page.locator("#world").screenshot(path=str(Path(os.environ["HITAB_SCREENSHOTS"]) / "l4-team-focus.png"))
     # Drawn in a few paths, one per colour, not one per forager; and cheaply beside the same field without it.
     page.evaluate(_COUNT_CALLS)
     drawn = _per_frame(page, 3)
