@@ -1,10 +1,12 @@
 """C45 against scikit-learn's CART (criterion="entropy"), measured in the same run.
 
-    .venv/bin/python benchmarks/c45.py [--quick]
+    .venv/bin/python benchmarks/c45.py [--quick] [--repeats N]
 
 For each data set: 10-fold accuracy of both learners on the same folds, the
 best-of-repeats fit time of each on the whole set and their ratio, then the
-relearn time of a typical state (200 examples, 8 features of mixed kinds).
+relearn time of a typical state (200 examples, 8 features of mixed kinds). The two
+learners' fits are timed in turn, so that a shared machine's changing load
+slows both alike; more ``--repeats`` steady the ratios when it is busy.
 CART gets the same columns as plain numbers (angles raw, category codes as
 numbers, NaN left to its own missing-value support). Each demonstration-like
 set is timed twice: with its bearings as toroidal columns (C45 also searches
@@ -49,12 +51,15 @@ def demonstration(n: int, m: int, n_classes: int, seed: int) -> tuple[np.ndarray
     return X, y, kinds
 
 
-def best_time(fn, repeats: int) -> float:
-    best = math.inf
+def best_times(fns, repeats: int) -> list[float]:
+    """The best time of each of ``fns`` over ``repeats`` rounds, taking them in turn within a round, so
+    that a machine whose load changes slows them alike."""
+    best = [math.inf] * len(fns)
     for _ in range(repeats):
-        t = time.perf_counter()
-        fn()
-        best = min(best, time.perf_counter() - t)
+        for i, fn in enumerate(fns):
+            t = time.perf_counter()
+            fn()
+            best[i] = min(best[i], time.perf_counter() - t)
     return best
 
 
@@ -69,6 +74,7 @@ def cv_accuracy(make, X: np.ndarray, y: np.ndarray) -> float:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="fewer repeats, no 10,000-row set")
+    ap.add_argument("--repeats", type=int, help="timed fits of each learner per set (default 3 with --quick, else 7)")
     args = ap.parse_args()
     sets: list[tuple[str, np.ndarray, np.ndarray, list[str]]] = []
     for name, loader in (("iris", load_iris), ("wine", load_wine), ("breast_cancer", load_breast_cancer), ("digits", load_digits)):
@@ -91,16 +97,16 @@ def main() -> None:
         cart = lambda: DecisionTreeClassifier(criterion="entropy", random_state=0)  # noqa: E731
         acc_c45 = cv_accuracy(c45, X, y)
         acc_cart = cv_accuracy(cart, X, y)
-        repeats = 3 if args.quick or len(y) > 5000 else 7
-        t_c45 = best_time(lambda c45=c45, X=X, y=y: c45().fit(X, y), repeats)
-        t_cart = best_time(lambda X=X, y=y, cart=cart: cart().fit(X, y), repeats)
+        repeats = args.repeats or (3 if args.quick or len(y) > 5000 else 7)
+        t_c45, t_cart = best_times([lambda c45=c45, X=X, y=y: c45().fit(X, y),
+                                    lambda X=X, y=y, cart=cart: cart().fit(X, y)], repeats)
         print(
             f"{name:<28}{len(y):>6}{X.shape[1]:>5}  {acc_c45:>8.3f}{acc_cart:>9.3f}"
             f"{t_c45 * 1e3:>8.1f}ms{t_cart * 1e3:>8.1f}ms{t_c45 / t_cart:>7.2f}"
         )
     X, y, kinds = demonstration(200, 8, 4, seed=1)
-    t = best_time(lambda: C45(feature_kinds=kinds).fit(X, y), 20)
-    t_cart = best_time(lambda: DecisionTreeClassifier(criterion="entropy").fit(X, y), 20)
+    t, t_cart = best_times([lambda: C45(feature_kinds=kinds).fit(X, y),
+                            lambda: DecisionTreeClassifier(criterion="entropy").fit(X, y)], max(20, args.repeats or 0))
     print(f"\nrelearn one state (200 examples x 8 mixed features): C45 {t * 1e3:.1f} ms, CART {t_cart * 1e3:.1f} ms, ratio {t / t_cart:.2f}")
 
 

@@ -13,7 +13,10 @@ directly in NumPy. Measured in the same run, on the same fields:
   field and the boxes scaled to keep L4's density and the same four levels
   of coordinators above (the goal: >= 1M agent-ticks/s at 100,000 on one core).
 
-    python benchmarks/swarm.py [--project P] [--ticks 100] [--sizes 3125 25000 100000]
+    python benchmarks/swarm.py [--project P] [--ticks 100] [--blocks 5] [--sizes 3125 25000 100000]
+
+Both swarms are built and warmed up first, then timed in turn, block by
+block, so that a shared machine's changing load slows them alike.
 """
 
 from __future__ import annotations
@@ -69,26 +72,37 @@ def field(n: int, seed: int):  # type: ignore[no-untyped-def]
     return swarm_field(cfg, seed, foragers=n, size=cfg.size * math.sqrt(scale), boxes=boxes)
 
 
-def time_learned(lib: object, n: int, ticks: int, warm: int, seed: int = 1) -> tuple[float, float, int]:
-    world = field(n, seed)
-    team = swarm_team(Runtime(lib, world, behaviour="idle", seed=seed))  # type: ignore[arg-type]
+def time_both(lib: object, n: int, ticks: int, warm: int, blocks: int, seed: int = 1) -> dict[str, float]:
+    """Both swarms on fields of ``n`` foragers from one seed, warmed up, then timed in turn, ``blocks`` blocks
+    of ``ticks / blocks`` ticks each (a shared machine's changing load slows both alike).
+
+    Per swarm: wall and CPU seconds per tick and boxes home; and the median over blocks of the learned /
+    hand-coded CPU time.
+    """
+    world_l, world_h = field(n, seed), field(n, seed)
+    team = swarm_team(Runtime(lib, world_l, behaviour="idle", seed=seed))  # type: ignore[arg-type]
     team.assign(4, np.arange(team.size(4)), "supervise4")
+    hand = HandCodedSwarm(world_h, seed=seed)
     team.step(warm)
-    w0, c0 = time.perf_counter(), time.process_time()
-    team.step(ticks)
-    wall, cpu = time.perf_counter() - w0, time.process_time() - c0
+    hand.step(warm)
+    per = max(1, ticks // blocks)
+    wall = {"learned": 0.0, "hand": 0.0}
+    cpu = {"learned": 0.0, "hand": 0.0}
+    ratios = []
+    for _ in range(blocks):
+        block = {}
+        for name, step in (("learned", team.step), ("hand", hand.step)):
+            w0, c0 = time.perf_counter(), time.process_time()
+            step(per)
+            block[name] = time.process_time() - c0
+            wall[name] += time.perf_counter() - w0
+            cpu[name] += block[name]
+        ratios.append(block["learned"] / block["hand"])
     check_hierarchy(team)
-    return wall / ticks, cpu / ticks, world.collected
-
-
-def time_hand(n: int, ticks: int, warm: int, seed: int = 1) -> tuple[float, float, int]:
-    world = field(n, seed)
-    swarm = HandCodedSwarm(world, seed=seed)
-    swarm.step(warm)
-    w0, c0 = time.perf_counter(), time.process_time()
-    swarm.step(ticks)
-    wall, cpu = time.perf_counter() - w0, time.process_time() - c0
-    return wall / ticks, cpu / ticks, world.collected
+    done = per * blocks
+    return {"lw": wall["learned"] / done, "lc": cpu["learned"] / done, "lb": world_l.collected,
+            "hw": wall["hand"] / done, "hc": cpu["hand"] / done, "hb": world_h.collected,
+            "median": float(np.median(ratios))}
 
 
 def main() -> None:
@@ -97,6 +111,7 @@ def main() -> None:
     ap.add_argument("--ticks", type=int, default=100, help="ticks timed per measurement")
     ap.add_argument("--warm", type=int, default=300, help="ticks run first (boxes found, help lent) and not timed")
     ap.add_argument("--sizes", type=int, nargs="+", default=[3125, 12500, 50000, 100000])
+    ap.add_argument("--blocks", type=int, default=5, help="timed blocks per swarm, taken in turn (default 5)")
     args = ap.parse_args()
     lib, how = learned_library(args.project)
     print(f"learned L4 swarm: {how}")
@@ -106,17 +121,16 @@ def main() -> None:
     print(f"{'foragers':>9} {'swarm':>11} {'ms/tick':>9} {'cpu ms/tick':>12} {'agent-ticks/s (cpu)':>20} {'boxes':>6}")
     rows = []
     for n in args.sizes:
-        lw, lc, lb = time_learned(lib, n, args.ticks, args.warm)
-        hw, hc, hb = time_hand(n, args.ticks, args.warm)
-        rows.append((n, lw, lc, hw, hc))
-        for name, w, c, b in (("learned", lw, lc, lb), ("hand-coded", hw, hc, hb)):
+        r = time_both(lib, n, args.ticks, args.warm, args.blocks)
+        rows.append((n, r))
+        for name, w, c, b in (("learned", r["lw"], r["lc"], r["lb"]), ("hand-coded", r["hw"], r["hc"], r["hb"])):
             print(f"{n:>9,} {name:>11} {w * 1e3:>9.1f} {c * 1e3:>12.1f} {n / c:>20,.0f} {b:>6}", flush=True)
     print()
-    for n, lw, lc, hw, hc in rows:
-        print(f"{n:>9,} foragers: learned / hand-coded tick time = {lc / hc:.2f} (CPU), {lw / hw:.2f} (wall); "
-              "goal <= 1.5")
-    n, lw, lc, _, _ = rows[-1]
-    print(f"learned swarm at {n:,} foragers: {n / lc:,.0f} agent-ticks/s of CPU time (goal >= 1,000,000)")
+    for n, r in rows:
+        print(f"{n:>9,} foragers: learned / hand-coded tick time = {r['lc'] / r['hc']:.2f} (CPU), "
+              f"{r['lw'] / r['hw']:.2f} (wall), {r['median']:.2f} (median of {args.blocks} blocks' CPU); goal <= 1.5")
+    n, r = rows[-1]
+    print(f"learned swarm at {n:,} foragers: {n / r['lc']:,.0f} agent-ticks/s of CPU time (goal >= 1,000,000)")
 
 
 if __name__ == "__main__":
