@@ -247,3 +247,23 @@ def test_behaviour_lifecycle_start_tick_stop() -> None:
     rt = m.Runtime(lib, m.LineWorld(2), behaviour="p")
     rt.step(4)
     assert log == [("start", [0, 1]), ("tick", [0, 1]), ("tick", [0, 1]), ("stop", [0, 1])]
+
+
+def test_an_assign_made_while_a_level_decides_runs_its_behaviour_in_that_same_tick() -> None:
+    # A listener (a session, a coordinator's behaviour) may give agents a new top level while the
+    # runtime is deciding; step 4 of that level must run the new behaviour, not the one it grouped before.
+    lib = three_levels()
+    rt = m.Runtime(lib, m.LineWorld(2, start=[5.0, 5.0]))
+    rt.assign([0], "fetch", {"T": "a"})
+    rt.assign([1], "idle")
+
+    def hear(e: m.Event) -> None:
+        if isinstance(e, m.StateChanged) and e.agent == 0 and e.new == "go":
+            rt.assign([1], "right")
+
+    rt.subscribe(hear)
+    rt.step()
+    world = rt.world
+    assert isinstance(world, m.LineWorld)
+    assert rt.stack(1) == [("right", "right")]
+    assert world.pos.tolist() == [4.0, 6.0]  # agent 1 moved right in the tick it was assigned

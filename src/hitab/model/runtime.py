@@ -520,14 +520,19 @@ class Runtime:
             active = np.nonzero(row >= 0)[0]
             if active.size == 0:
                 break
-            for nid, agents in _groups(row[active], active):
+            before = row.copy()
+            groups = _groups(row[active], active)
+            for nid, agents in groups:
                 self._decide(level, self._nodes[nid], agents)
-            # Step 4 for this level: the basic behaviours of the states just settled.
+            # Step 4 for this level: the basic behaviours of the states just settled. Deciding changes
+            # the nodes of the levels below, not of this one, unless an assign came in meanwhile.
             row = self.node[level]
-            active = np.nonzero(row >= 0)[0]
-            if active.size == 0:
-                break
-            for nid, agents in _groups(row[active], active):
+            if not np.array_equal(row, before):
+                active = np.nonzero(row >= 0)[0]
+                if active.size == 0:
+                    break
+                groups = _groups(row[active], active)
+            for nid, agents in groups:
                 node = self._nodes[nid]
                 st = self.state[level, agents]
                 basic = node.kinds[st] == _BASIC
