@@ -59,9 +59,9 @@ def test_check_episodes_are_said_counted_marked_and_make_a_lesson_ready(
         # A correction fails the check under way: said plainly, and the count goes on.
         page.keyboard.press(" ")
         page.wait_for_selector("#pause-label:text('Run')")
-        page.keyboard.press("r")
-        page.keyboard.press(".")  # a tick of the new episode: the check under way
-        _text(page, "#check-line", "this episode is one")
+        page.keyboard.press("r")  # (failing the check under way, if one was: R before it succeeded)
+        page.keyboard.press(".")  # a tick of the new episode: its check under way
+        page.wait_for_function("() => window.hitabPage.header.checks.running === true")
         key = page.locator('#state-buttons .state-btn[data-state="search"] kbd').inner_text()
         page.keyboard.press(key)
         _text(page, "#episode-end", "✗ Failed approach_ball")

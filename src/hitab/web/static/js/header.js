@@ -18,9 +18,13 @@ export function setControl(youDrive, driver) {
   document.body.classList.toggle("watching", !youDrive);
 }
 
+/** Set what changed only: a write of the same value still costs the page a style pass, many times a second. */
+function setText(node, text) { if (node.textContent !== text) node.textContent = text; }
+function setHidden(node, hidden) { if (node.hidden !== hidden) node.hidden = hidden; }
+
 export function onHeader(h) {
   $("#hud-tick").textContent = `tick ${h.tick}`;
-  $("#hud-episode").textContent = `episode ${h.episode}`;
+  setText($("#hud-episode"), `episode ${h.episode}`);
   if (h.paused !== app.paused) {
     app.paused = h.paused;
     $("#pause-label").textContent = h.paused ? "Run" : "Pause";
@@ -48,7 +52,7 @@ export function onHeader(h) {
   pick.disabled = !h.hfa;
   if (document.activeElement !== pick && h.classifier && pick.value !== h.classifier) pick.value = h.classifier;
   const who = h.level ? `coordinator ${h.agent} (level ${h.level})` : `agent ${h.agent}`;
-  $("#agent-line").textContent = h.hfa ? `on ${who}` : who;
+  setText($("#agent-line"), h.hfa ? `on ${who}` : who);
   if (document.activeElement !== $("#agent-select")) $("#agent-select").value = String(h.agent);
   if (Number($("#level-select").value || 0) !== h.level) $("#level-select").value = String(h.level);
   if (h.level !== app.lastLevel) { app.lastLevel = h.level; followLevel(h.level); }
@@ -66,7 +70,7 @@ export function onHeader(h) {
 function showWorld(w, n) {
   const bar = $("#world-bar");
   const show = !!w && (w.lesson !== null || w.own !== null);
-  bar.hidden = !show;
+  setHidden(bar, !show);
   if (!show) return;
   const own = w.lesson !== null, agents = `${n} agent${n === 1 ? "" : "s"}`;
   const where = own ? `${w.lesson}'s own world, ${agents} (a lesson is taught in a world of its own)`
@@ -75,7 +79,7 @@ function showWorld(w, n) {
   const btn = $("#world-switch");
   const label = own ? "Back to the whole field" : `Teach in ${w.own}'s own world`;
   if (btn.textContent !== label) btn.textContent = label;
-  btn.dataset.own = own ? "0" : "1";
+  if (btn.dataset.own !== (own ? "0" : "1")) btn.dataset.own = own ? "0" : "1";
   bar.classList.toggle("own", own);
 }
 
@@ -119,7 +123,7 @@ export function hideEpisodeEnd() {
 /** The lesson's check episodes: how many in a row succeeded, and "ready" when its stopping rule holds. */
 function showChecks(c) {
   const line = $("#check-line");
-  line.hidden = !c;
+  setHidden(line, !c);
   if (!c) return;
   const all = `${c.passed} passed in all`;
   const text = c.ready ? `Ready: ${c.in_row} check episodes in a row succeeded (${all}).`
@@ -133,7 +137,7 @@ function showChecks(c) {
 /** While testing: what the running state decides now, and how many examples (or how sure) it rests on. */
 function showSupport(sp) {
   const line = $("#support-line");
-  line.hidden = !sp;
+  setHidden(line, !sp);
   if (!sp) return;
   const move = sp.choice === sp.state ? `${sp.state}: stays` : `${sp.state} → ${sp.choice}`;
   const pct = sp.confidence === null ? "" : `${Math.round(sp.confidence * 100)}%`;
@@ -148,7 +152,8 @@ function showSupport(sp) {
   if (sp.thin) text += " — little behind it: teach here";
   if (line.textContent !== text) line.textContent = text;
   line.classList.toggle("thin", sp.thin);
-  line.title = `what ${sp.hfa}'s learned transition from ${sp.state} decides at this tick, and on how much it rests`;
+  const title = `what ${sp.hfa}'s learned transition from ${sp.state} decides at this tick, and on how much it rests`;
+  if (line.title !== title) line.title = title;
 }
 
 function showFeatures(f) {
@@ -172,8 +177,8 @@ const MANY = 24; // coordinators a level shows one by one; above that, by state
 function showCoordinators(h) {
   const box = $("#coordinators");
   const levels = h.levels || [];
-  if (!levels.length) { box.hidden = true; return; }
-  box.hidden = false;
+  if (!levels.length) { setHidden(box, true); return; }
+  setHidden(box, false);
   const want = []; // one chip each: {id, lv, a, text, on}
   const name = (lv, a, label) => (levels.length > 1 ? `L${lv} #${a} ${label}` : `#${a} ${label}`);
   levels.forEach((lv, i) => {
@@ -213,8 +218,8 @@ function showCoordinators(h) {
       const chip = b;
       b.addEventListener("click", () => quiet(send("select", { level: Number(chip.dataset.level), index: Number(chip.dataset.index) })));
     }
-    b.dataset.level = String(c.lv);
-    b.dataset.index = String(c.a);
+    if (b.dataset.level !== String(c.lv)) b.dataset.level = String(c.lv);
+    if (b.dataset.index !== String(c.a)) b.dataset.index = String(c.a);
     if (b.textContent !== c.text) b.textContent = c.text;
     const title = `train coordinator ${c.a} of level ${c.lv}`;
     if (b.title !== title) b.title = title;

@@ -395,20 +395,21 @@ const PAINTERS = {
 function drawLegend() {
   const h = app.header;
   if (!h) return;
-  const key = h.labels.join("|");
-  const box = $("#legend");
-  if (box.dataset.key === key) return;
-  box.dataset.key = key;
   // One entry per colour: agents are coloured by their innermost state, so "approach/start" and "servo/start"
-  // share one, named by that state (the full paths in its tooltip).
+  // share one, named by that state (the full paths in its tooltip, as they were when the entries changed).
   const byLeaf = new Map();
   for (const l of h.labels) {
     const leaf = l.split("/").pop();
     if (!byLeaf.has(leaf)) byLeaf.set(leaf, []);
     byLeaf.get(leaf).push(l);
   }
-  box.replaceChildren(...[...byLeaf].map(([leaf, all]) =>
-    el("span", { title: all.join(", ") }, el("i", { style: `background:${stateColour(leaf)}` }), leaf)));
+  const leaves = [...byLeaf.keys()].sort();
+  const key = leaves.join("|");
+  const box = $("#legend");
+  if (box.dataset.key === key) return;  // a swarm's paths change many times a second, its states' colours seldom
+  box.dataset.key = key;
+  box.replaceChildren(...leaves.map((leaf) =>
+    el("span", { title: byLeaf.get(leaf).join(", ") }, el("i", { style: `background:${stateColour(leaf)}` }), leaf)));
 }
 
 /** The agent under the pointer (within 24 px), or -1, and where the pointer is on the canvas. */
