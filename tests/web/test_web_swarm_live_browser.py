@@ -153,12 +153,16 @@ def test_the_whole_field_draws_each_forager_s_coordinator_in_a_few_paths(l4_page
     page.mouse.move(0, 0)
 
     def unfit(route: Any) -> None:
-        got = route.fetch()
-        route.fulfill(response=got, json={**got.json(), "n": -1})
+        try:
+            got = route.fetch()
+            route.fulfill(response=got, json={**got.json(), "n": -1})
+        except Exception:  # the page went away meanwhile
+            pass
 
     page.route("**/api/team*", unfit)
     page.evaluate("() => { window.hitabPage.team = { n: -1, rev: -1 }; }")
     bare = _per_frame(page, 3)
+    page.unroute_all(behavior="ignoreErrors")  # a read under way when the page closes is not this test's
     print(f"per frame painted: with the team {drawn}, without {bare}")
     # The coordinator in focus: its links, its diamond's edge, its name; the others' diamonds, a path a colour
     # (the field's own marks stroke a few times a frame more or less as boxes are carried).
