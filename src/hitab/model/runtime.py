@@ -126,7 +126,11 @@ class _Node:
     late_columns: list[tuple[int, int, Any, dict[str, str]]] = field(default_factory=list)
     """The others, in column order: (column, the flag a built-in reads or -1, the feature's compute, its arguments)."""
 
+    acts: np.ndarray = field(init=False, repr=False)
+    """Whether each state does something when started or stopped (a basic behaviour or a sub-HFA)."""
+
     def __post_init__(self) -> None:
+        self.acts = (self.kinds == _BASIC) | (self.kinds == _CHILD)
         for j, (f, args) in enumerate(self.features):
             if f.builtin:
                 self.late_columns.append((j, int(FLAG_RAISED_BY[f.name]), None, args))
@@ -655,8 +659,12 @@ class Runtime:
             self._change(level, node, agents[changed], cur[changed], nxt[changed])
 
     def _change(self, level: int, node: _Node, agents: np.ndarray, old: np.ndarray, new: np.ndarray) -> None:
-        for s, sub in _groups(old, agents):
-            self._stop_state(level, node, s, sub)
+        # Only basic behaviours and sub-HFAs are stopped and started; start and the flags have nothing to do.
+        acts = node.acts[old]
+        if acts.any():
+            o, a = (old, agents) if acts.all() else (old[acts], agents[acts])
+            for s, sub in _groups(o, a):
+                self._stop_state(level, node, s, sub)
         self._forget(node.id, agents)
         self.raised[level, agents] = 0
         self.state[level, agents] = new
@@ -673,9 +681,11 @@ class Runtime:
                 if hit.size:
                     self._raise(level - 1, hit, Flag(k), None, from_node=node, from_level=level)
             self.state[level, fa] = 0
-        rest = ~flagged
-        for s, sub in _groups(new[rest], agents[rest]):
-            self._start_state(level, node, s, sub)
+        acts = node.acts[new]  # never a flag state: those went back to start
+        if acts.any():
+            n_, a = (new, agents) if acts.all() else (new[acts], agents[acts])
+            for s, sub in _groups(n_, a):
+                self._start_state(level, node, s, sub)
 
     def _raise(self, level: int, agents: np.ndarray, flag: Flag, node: _Node | None, *,
                from_node: _Node | None = None, from_level: int | None = None) -> None:
@@ -729,9 +739,14 @@ class Runtime:
                 continue
             for nid, sub in _groups(row[on], agents[on]):
                 node = self._nodes[nid]
-                for s, sub2 in _groups(self.state[k, sub], sub):
-                    if node.kinds[s] == _BASIC:
-                        self._stop_state(k, node, s, sub2)
+                st = self.state[k, sub]
+                basic = node.kinds[st] == _BASIC
+                if not basic.any():
+                    continue
+                if not basic.all():
+                    st, sub = st[basic], sub[basic]
+                for s, sub2 in _groups(st, sub):
+                    self._stop_state(k, node, s, sub2)
             self.node[k, agents] = -1
             self.state[k, agents] = -1
             self.raised[k, agents] = 0
