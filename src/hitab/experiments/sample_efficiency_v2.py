@@ -185,19 +185,23 @@ class Labels:
 
 
 def classifier_of(config: Mapping[str, Any]) -> str:
-    """The classifier a run's teaching learns every state with: ``config["classifier"]``, C4.5 when it names none."""
-    return str(config.get("classifier", "c45"))
+    """The classifier a run's teaching learns every state with: ``config["classifier"]``, the default when it names none."""
+    from hitab.learn.classifiers import DEFAULT_CLASSIFIER
+
+    return str(config.get("classifier", DEFAULT_CLASSIFIER.name))
 
 
 def learned(sc: Any, names: Sequence[str], examples: Mapping[str, Sequence[Any]], seed: int, *,
-            classifier: str = "c45") -> tuple[Any, str]:
+            classifier: str | None = None) -> tuple[Any, str]:
     """The scenario's library with each of ``names``'s HFAs learned from ``examples`` as a session learns them.
 
     Also what was learned, as JSON text: two libraries that learned the same run the same. ``classifier``:
-    the registered classifier that learns every state (the teaching's own).
+    the registered classifier that learns every state (the teaching's own; the default when ``None``).
     """
-    from hitab.learn.classifiers import make_classifier
+    from hitab.learn.classifiers import DEFAULT_CLASSIFIER, make_classifier
     from hitab.learn.trainer import learn_state
+
+    name_of_classifier = classifier or DEFAULT_CLASSIFIER.name
 
     lib = sc.library()
     lessons = {les.name: les for les in (*sc.curriculum, sc.monolithic)}
@@ -208,7 +212,7 @@ def learned(sc: Any, names: Sequence[str], examples: Mapping[str, Sequence[Any]]
         for s in h.states:
             if s.behaviour in RAISING_FLAGS:
                 continue
-            fn = learn_state(lib, h, s.name, examples.get(name, []), lambda: make_classifier(classifier), seed=seed)
+            fn = learn_state(lib, h, s.name, examples.get(name, []), lambda: make_classifier(name_of_classifier), seed=seed)
             if fn is not None:
                 trans[s.name] = fn
         lib.add(h.with_transitions(trans))
