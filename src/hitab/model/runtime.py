@@ -593,34 +593,36 @@ class Runtime:
         return X
 
     def _decide(self, level: int, node: _Node, agents: np.ndarray) -> None:
-        if node.hfa is None or (not node.any_decidable and (level or not self.watched.any())):
+        if node.hfa is None:
+            return
+        unwatched = level > 0 or not self.watched.any()  # no watched agent's features are kept
+        if unwatched and not node.any_decidable:
             return  # no state decides, and no history is kept: every agent stays
-        if not node.any_history and (level or not self.watched.any()):
+        if unwatched and not node.any_history:
             self._decide_now(level, node, agents)
             return
         cur = self.state[level, agents]
         nxt = cur.copy()
-        if node.hfa is not None:
-            free = ~self.held[agents] if level == 0 else np.ones(len(agents), dtype=bool)
-            decidable = node.decidable[cur]
-            has_fn = decidable & free
-            keep = node.history[cur] * decidable
-            if level == 0:
-                keep = np.maximum(keep, self.watched[agents])
-            need = has_fn | (keep > 0)
-            if need.any():
-                who = np.nonzero(need)[0]
-                X = self._features(node, level, agents[who])
-                dec = np.nonzero(has_fn[who])[0]
-                for s, rows in _groups(cur[who[dec]], dec):
-                    fn = node.decide[s]
-                    assert fn is not None
-                    h = int(node.history[s])
-                    Xs = X[rows] if not h else np.hstack([X[rows], self._history(node, agents[who[rows]], h)])
-                    nxt[who[rows]] = fn(Xs)
-                kept = np.nonzero(keep[who] > 0)[0]
-                if kept.size:
-                    self._remember(node, agents[who[kept]], X[kept], keep[who[kept]])
+        free = ~self.held[agents] if level == 0 else np.ones(len(agents), dtype=bool)
+        decidable = node.decidable[cur]
+        has_fn = decidable & free
+        keep = node.history[cur] * decidable
+        if level == 0:
+            keep = np.maximum(keep, self.watched[agents])
+        need = has_fn | (keep > 0)
+        if need.any():
+            who = np.nonzero(need)[0]
+            X = self._features(node, level, agents[who])
+            dec = np.nonzero(has_fn[who])[0]
+            for s, rows in _groups(cur[who[dec]], dec):
+                fn = node.decide[s]
+                assert fn is not None
+                h = int(node.history[s])
+                Xs = X[rows] if not h else np.hstack([X[rows], self._history(node, agents[who[rows]], h)])
+                nxt[who[rows]] = fn(Xs)
+            kept = np.nonzero(keep[who] > 0)[0]
+            if kept.size:
+                self._remember(node, agents[who[kept]], X[kept], keep[who[kept]])
         changed = nxt != cur
         if changed.any():
             self._change(level, node, agents[changed], cur[changed], nxt[changed])
